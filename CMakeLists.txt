@@ -1,0 +1,33 @@
+cmake_minimum_required(VERSION 3.25)
+project(pfsd VERSION 0.1.0 DESCRIPTION "Parametric Free Space maps over DDS" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(PFS_BUILD_SERVICE "Build the DDS service (pfsd, pfs) and the IDL types" ON)
+option(PFS_BUILD_TESTS "Build the tests" ON)
+option(PFS_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(PFS_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(PFS_WERROR "Treat warnings in project code as errors" ON)
+
+include(GNUInstallDirs)
+include(cmake/ProjectOptions.cmake)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+pfs_find_opencv_module(core)
+pfs_find_opencv_module(imgproc)
+
+add_subdirectory(core)
+if(PFS_BUILD_SERVICE)
+  add_subdirectory(idl)
+  add_subdirectory(service)
+endif()
+if(PFS_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

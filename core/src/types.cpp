@@ -1,0 +1,2 @@
+// Anchors the core library; geometry helpers are header-only (pfs/types.hpp).
+#include "pfs/types.hpp"

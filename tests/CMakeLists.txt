@@ -1,0 +1,42 @@
+# Tests: every tests/unit/*_test.cpp (core only), tests/service/*_test.cpp and
+# tests/integration/*_test.cpp (service, DDS) becomes its own GoogleTest executable run by ctest.
+# tests/bench/*_bench.cpp are Google Benchmark executables, built but not run by ctest.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+set(PFS_FIXTURE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/fixtures)
+
+function(pfs_add_tests glob_dir)
+  file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${glob_dir}/*_test.cpp)
+  foreach(src ${tests})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main GTest::gmock)
+    target_compile_definitions(${name} PRIVATE PFS_FIXTURE_DIR="${PFS_FIXTURE_DIR}"
+                                               PFS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                               PFS_BINARY_DIR="${PROJECT_BINARY_DIR}")
+    pfs_project_target(${name})
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${glob_dir})
+  endforeach()
+endfunction()
+
+pfs_add_tests(unit pfs_core)
+if(PFS_BUILD_SERVICE)
+  pfs_add_tests(service pfs_service)
+  pfs_add_tests(integration pfs_service)
+endif()
+
+if(PFS_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  file(GLOB benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cpp)
+  foreach(src ${benches})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    if(PFS_BUILD_SERVICE)
+      target_link_libraries(${name} PRIVATE pfs_service)
+    endif()
+    target_link_libraries(${name} PRIVATE pfs_core benchmark::benchmark benchmark::benchmark_main)
+    target_compile_definitions(${name} PRIVATE PFS_FIXTURE_DIR="${PFS_FIXTURE_DIR}")
+    pfs_project_target(${name})
+  endforeach()
+endif()
