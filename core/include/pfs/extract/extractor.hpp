@@ -1,0 +1,96 @@
+// PFS extraction: from an occupancy grid (free probabilities) to a Parametric Free Space map, the
+// algorithm of Schreier, Willert, Adamy (IEEE IV 2013), section III-B and Fig. 3.
+//
+// CONTRACT shared with service/ (pfs extract, pfsd): field and function names below are used
+// there. New options may be added; rename nothing without updating service/.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <string>
+
+#include "pfs/grid_view.hpp"
+#include "pfs/pfs_map.hpp"
+#include "pfs/types.hpp"
+
+namespace pfs {
+
+/// Typed options of the extractor. Defaults are the paper's Table II where it gives a value.
+struct ExtractorOptions {
+  int median_kernel = 3;             ///< median filter size in cells: 1 (off), 3 or 5
+  double free_threshold = 0.7;       ///< a cell is free when its free probability >= this
+  double vehicle_radius_m = 1.1;     ///< structuring-element (disc) radius: half vehicle width
+  int control_points = 70;           ///< B-spline control points
+  int degree = 2;                    ///< B-spline degree (the paper's "order 3")
+  int max_primitives = 5;            ///< circles / oriented rectangles for inner objects
+  double selection_ray_length_m = 15.0;   ///< virtual rays cast ahead to pick the segment
+  double selection_ray_spread_rad = 0.6;  ///< full angular spread of those rays
+  int selection_ray_count = 9;            ///< number of those rays
+  double attribution_ray_length_m = 2.0;  ///< rays cast outward from the curve for attributes
+  bool tracking = true;              ///< recursive estimation over frames (information filter)
+};
+
+/// Per-stage wall time of one extraction, in microseconds.
+struct ExtractionTiming {
+  enum Stage : int {
+    kMedian = 0,
+    kThreshold,
+    kErosion,
+    kComponents,
+    kSelection,
+    kDilation,
+    kTracing,
+    kPrimitives,
+    kSpline,
+    kAttribution,
+    kStageCount
+  };
+  std::array<double, kStageCount> stage_us{};
+  double total_us = 0.0;
+
+  static const char* stage_name(int stage);  ///< "median", "threshold", ... (JSON keys)
+};
+
+/// Result of one extraction. `map` is expressed in the grid's frame (map_pose_in_world is left
+/// as the identity; the caller sets stamp and pose when it knows them).
+struct ExtractionResult {
+  PfsMap map;
+  ExtractionTiming timing;
+  bool segment_found = false;  ///< false: no free segment ahead, `map` is empty
+  std::string message;         ///< why the map is empty, or "" when it is not
+};
+
+/// Extracts PFS maps frame after frame. Buffers are sized on the first frame of a given grid
+/// size and reused: once warmed up, extract() allocates nothing.
+/// Thread-compatible: one instance per thread.
+class Extractor {
+ public:
+  /// Throws std::invalid_argument naming the option when an option is out of range.
+  explicit Extractor(const ExtractorOptions& options);
+  ~Extractor();
+  Extractor(const Extractor&) = delete;
+  Extractor& operator=(const Extractor&) = delete;
+
+  /// One frame. `ego_in_grid` is the vehicle pose (rear-axle centre, heading) in the grid's
+  /// frame. With options.tracking, the spline is estimated recursively: the previous estimate is
+  /// predicted by the ego motion since the previous call and updated with this frame's boundary.
+  /// Throws std::invalid_argument for an invalid grid view (null data, non-positive size or
+  /// resolution, stride < width) or an ego pose outside the grid.
+  const ExtractionResult& extract(const GridView& grid, const Pose2& ego_in_grid);
+
+  /// Forgets the tracked state (the next frame starts from scratch).
+  void reset();
+
+  const ExtractorOptions& options() const;
+  /// Replaces the options (e.g. on reload); resets tracking. Throws like the constructor.
+  void set_options(const ExtractorOptions& options);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Throws std::invalid_argument naming the first invalid option.
+void validate(const ExtractorOptions& options);
+
+}  // namespace pfs

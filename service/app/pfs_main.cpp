@@ -1,0 +1,26 @@
+// pfs: the command-line tool of pfsd, with sub-commands the way git or ros2 have them.
+#include <exception>
+#include <iostream>
+
+#include "pfsd/cli.hpp"
+#include "pfsd/yaml_reader.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"pfs: tools for Parametric Free Space maps (extract, simulate, inspect)"};
+  app.require_subcommand(1);
+  int exit_code = pfsd::cli::kExitOk;
+  pfsd::cli::add_version_command(app, exit_code);
+  pfsd::cli::add_extract_command(app, exit_code);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const pfsd::ConfigError& e) {
+    std::cerr << "pfs: configuration error: " << e.what() << '\n';
+    return pfsd::cli::kExitConfigError;
+  } catch (const std::exception& e) {
+    std::cerr << "pfs: error: " << e.what() << '\n';
+    return pfsd::cli::kExitFailure;
+  }
+  return exit_code;
+}
