@@ -83,7 +83,8 @@ YAML::Node YamlMap::value(const std::string& key, bool required) {
   read_.insert(key);
   if (!has(key)) {
     if (required) throw error(key, "is required but missing");
-    return YAML::Node();
+    // A default-constructed YAML::Node is a *defined* null node; callers test IsDefined().
+    return YAML::Node(YAML::NodeType::Undefined);
   }
   return node_[key];
 }
