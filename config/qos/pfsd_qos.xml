@@ -1,0 +1,164 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  QoS profiles of pfsd (Fast DDS 2.9). docs/topics.md gives each choice and its reason.
+  Chosen by name in config/pfsd.yaml (dds.*_profile keys). Settings that 2.9's XML cannot express
+  are applied in code (service/src/dds.cpp): the V2V flow controller (bandwidth limit), data
+  sharing off on the V2V writer, and intra-process delivery off for the whole process.
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <!-- V2V: UDP only (shared memory does not cross vehicles or containers). Every vehicle of
+           a V2V network must use the same maxMessageSize: a participant sizes its receive
+           buffer from its own value and truncates larger datagrams of peers. -->
+      <transport_descriptor>
+        <transport_id>pfsd.v2v_udp</transport_id>
+        <type>UDPv4</type>
+        <maxMessageSize>1400</maxMessageSize>
+        <maxInitialPeersRange>8</maxInitialPeersRange>
+      </transport_descriptor>
+    </transport_descriptors>
+
+    <!-- In-vehicle participant: Fast DDS default transports (UDPv4 + shared memory). -->
+    <participant profile_name="pfsd.participant">
+      <rtps>
+        <name>pfsd</name>
+      </rtps>
+    </participant>
+
+    <!-- V2V participant: UDP only, 1400-byte datagrams. -->
+    <participant profile_name="pfsd.v2v_participant">
+      <rtps>
+        <name>pfsd.v2v</name>
+        <userTransports>
+          <transport_id>pfsd.v2v_udp</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
+    <!-- Sensor inputs. Readers are BEST_EFFORT so they match best-effort and reliable sensor
+         writers alike; a late measurement is worth less than the next one. -->
+    <data_writer profile_name="pfsd.radar.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>5</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="pfsd.radar.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>5</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+
+    <data_writer profile_name="pfsd.disparity.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="pfsd.disparity.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+
+    <data_writer profile_name="pfsd.ego_motion.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>100</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="pfsd.ego_motion.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>100</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+
+    <!-- Full map: reliable + transient local, keep last 1, so a late joiner gets the latest map
+         at once. Deadline 200 ms (three radar cycles of 65 ms): a missed deadline is counted. -->
+    <data_writer profile_name="pfsd.map.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>200000000</nanosec></period></deadline>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="pfsd.map.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
+
+    <!-- V2V sample: best effort, volatile, keep last 1 (per vehicle: the topic is keyed), with a
+         lifespan of two radar cycles, published asynchronously behind the participant's flow
+         controller (added in code, with data sharing off). -->
+    <data_writer profile_name="pfsd.v2v.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <lifespan><duration><sec>0</sec><nanosec>130000000</nanosec></duration></lifespan>
+        <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="pfsd.v2v.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <lifespan><duration><sec>0</sec><nanosec>130000000</nanosec></duration></lifespan>
+      </qos>
+    </data_reader>
+
+    <!-- Status: reliable + transient local, about 1 Hz: a monitor that starts late sees the
+         last health report at once. -->
+    <data_writer profile_name="pfsd.status.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="pfsd.status.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
+
+    <!-- Debug grid: best effort, keep last 1, low rate (a viewer, not a consumer). -->
+    <data_writer profile_name="pfsd.grid.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="pfsd.grid.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+  </profiles>
+
+  <library_settings>
+    <intraprocess_delivery>OFF</intraprocess_delivery>
+  </library_settings>
+</dds>

@@ -1,0 +1,110 @@
+// Conversions between the generated IDL types (pfs_msgs, nav_msgs, ...) and core types, with the
+// checks the generated code does not do. Writers convert into a message the caller owns, so
+// buffers are reused from sample to sample.
+//
+// Every from_msg() checks the incoming sample (sequence bounds, finite numbers, valid stamps and
+// quaternions, consistent sizes) and returns a Rejection naming the reason; nothing unchecked
+// reaches core. Physical plausibility (field of view, ranges) is core's check.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "builtin_interfaces/msg/Time.h"
+#include "geometry_msgs/msg/Pose.h"
+#include "nav_msgs/msg/OccupancyGrid.h"
+#include "pfs/pfs_map.hpp"
+#include "pfs/sensor_data.hpp"
+#include "pfs_msgs/msg/DisparityImage.h"
+#include "pfs_msgs/msg/EgoMotion.h"
+#include "pfs_msgs/msg/PfsMap.h"
+#include "pfs_msgs/msg/PfsMapV2V.h"
+#include "pfs_msgs/msg/RadarScan.h"
+#include "pfs_msgs/msg/Status.h"
+
+namespace pfsd {
+
+/// Why a sample was rejected. The names (reason_name) are the keys of Status' reject counts.
+enum class RejectReason : std::uint8_t {
+  kBoundExceeded = 0,  ///< a sequence or string longer than its bound
+  kNonFinite,          ///< NaN or infinite number
+  kBadStamp,           ///< negative or malformed stamp (nanosec >= 1e9)
+  kBadPose,            ///< non-unit or non-finite quaternion / pose
+  kSizeMismatch,       ///< e.g. disparity buffer != width x height
+  kOutOfRange,         ///< a value outside its physical domain (negative range, zero baseline)
+  kDecodeFailed,       ///< V2V payload that does not decode
+  kCount
+};
+std::string_view reason_name(RejectReason r);
+
+struct Rejection {
+  RejectReason reason;
+  std::string detail;  ///< one line, for the (rate-limited) log
+};
+using CheckResult = std::optional<Rejection>;  ///< nullopt = accepted
+
+// --- time and poses -------------------------------------------------------------------------
+builtin_interfaces::msg::Time to_msg_time(pfs::StampNs stamp_ns);
+/// Rejects negative times and nanosec >= 1e9.
+CheckResult from_msg_time(const builtin_interfaces::msg::Time& t, pfs::StampNs& stamp_ns);
+void to_msg_pose(const pfs::MountingPose& p, geometry_msgs::msg::Pose& out);
+/// Rejects non-finite values and quaternions whose norm is not within 1e-3 of one.
+CheckResult from_msg_pose(const geometry_msgs::msg::Pose& p, pfs::MountingPose& out);
+
+// --- inputs ---------------------------------------------------------------------------------
+void to_msg(const pfs::RadarScan& in, std::string_view frame_id, pfs_msgs::msg::RadarScan& out);
+CheckResult from_msg(const pfs_msgs::msg::RadarScan& in, pfs::RadarScan& out);
+
+void to_msg(const pfs::DisparityImage& in, std::string_view frame_id,
+            pfs_msgs::msg::DisparityImage& out);
+CheckResult from_msg(const pfs_msgs::msg::DisparityImage& in, pfs::DisparityImage& out);
+
+void to_msg(const pfs::EgoMotion& in, std::string_view frame_id, pfs_msgs::msg::EgoMotion& out);
+CheckResult from_msg(const pfs_msgs::msg::EgoMotion& in, pfs::EgoMotion& out);
+
+// --- outputs --------------------------------------------------------------------------------
+/// Throws std::invalid_argument when the map exceeds the IDL bounds (a writer-side check).
+void to_msg(const pfs::PfsMap& in, const pfs::PfsMapParameters& params, bool inputs_stale,
+            std::string_view world_frame_id, pfs_msgs::msg::PfsMap& out);
+CheckResult from_msg(const pfs_msgs::msg::PfsMap& in, pfs::PfsMap& out,
+                     pfs::PfsMapParameters* params = nullptr);
+
+/// The V2V envelope around a codec payload (the codec itself lives in core).
+struct V2vEnvelope {
+  std::uint32_t vehicle_id = 0;
+  pfs::StampNs stamp_ns = 0;
+  pfs::Pose2 reference_pose;
+  std::vector<std::uint8_t> payload;
+};
+/// Throws std::invalid_argument when the payload exceeds its bound.
+void to_msg(const V2vEnvelope& in, pfs_msgs::msg::PfsMapV2V& out);
+CheckResult from_msg(const pfs_msgs::msg::PfsMapV2V& in, V2vEnvelope& out);
+
+/// A debug grid as nav_msgs/OccupancyGrid: occupancy 0..100, -1 unknown, row-major from the cell
+/// at the origin, rows along +y.
+struct OccupancyGridData {
+  pfs::StampNs stamp_ns = 0;
+  std::uint32_t width = 0;
+  std::uint32_t height = 0;
+  double resolution_m = 0.0;
+  pfs::Pose2 origin;  ///< lower-left corner of cell (0, 0) in the frame
+  std::vector<std::int8_t> data;
+};
+void to_msg(const OccupancyGridData& in, std::string_view frame_id,
+            nav_msgs::msg::OccupancyGrid& out);
+CheckResult from_msg(const nav_msgs::msg::OccupancyGrid& in, OccupancyGridData& out);
+
+/// Assigns `value` to a bounded IDL string (string<N>, which the generated code truncates
+/// silently). Returns false, and assigns nothing, when it does not fit.
+template <std::size_t N>
+bool assign_bounded(eprosima::fastrtps::fixed_string<N>& out, std::string_view value) {
+  if (value.size() > N) return false;
+  out = std::string(value);
+  return true;
+}
+
+}  // namespace pfsd

@@ -1,0 +1,227 @@
+// A thin layer over Fast DDS 2.9: participants built from XML profiles plus the settings that
+// must be enforced in code, and typed writers and readers. Constructors create their entities and
+// throw DdsError when one cannot be made; destructors delete what they created.
+#pragma once
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <thread>
+#include <string>
+#include <vector>
+
+namespace pfsd::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Loads a Fast DDS XML profiles file (throws DdsError naming the file when it cannot). Also
+/// turns intra-process delivery off for the whole process (see disable_intraprocess_delivery).
+void load_profiles(const std::string& xml_path);
+
+/// Intra-process delivery bypasses transports, QoS throughput limits and packet sizes; pfsd
+/// turns it off so that what is tested is what goes on the wire. Must be called before the
+/// first participant is created.
+void disable_intraprocess_delivery();
+
+/// How a participant talks.
+enum class Transport {
+  kProfile,       ///< whatever the participant profile (or the Fast DDS default) says
+  kUdpOnly,       ///< UDPv4 only: no shared memory (V2V, containers)
+  kLoopbackOnly,  ///< UDPv4 on 127.0.0.1 only (tests)
+};
+
+struct ParticipantOptions {
+  int domain_id = 0;
+  std::string name = "pfsd";
+  std::string profile;  ///< participant profile name from the loaded XML; "" = Fast DDS default
+  Transport transport = Transport::kProfile;
+  std::uint32_t max_message_size = 0;  ///< UDP transports built here; 0 = Fast DDS default
+  /// Flow controller for asynchronous writers of this participant: bytes per period. 0 = none.
+  std::int32_t flow_max_bytes_per_period = 0;
+  std::uint64_t flow_period_ms = 100;
+};
+
+/// Name of the flow controller a participant with flow_max_bytes_per_period > 0 registers.
+inline constexpr const char* kFlowControllerName = "pfsd.bandwidth_limit";
+
+/// A domain participant with one publisher and one subscriber, and the topics it has made.
+/// Thread-compatible; entities it hands out are owned by it.
+class Participant {
+ public:
+  explicit Participant(const ParticipantOptions& options);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  fdds::DomainParticipant* get() const { return participant_; }
+  fdds::Publisher* publisher() const { return publisher_; }
+  fdds::Subscriber* subscriber() const { return subscriber_; }
+  bool has_flow_controller() const { return has_flow_controller_; }
+
+  /// The topic of that name, created (with its type registered) on first use.
+  fdds::Topic* topic(const std::string& name, fdds::TypeSupport type);
+
+  /// Writer QoS from a profile ("" = defaults); throws DdsError for an unknown profile.
+  fdds::DataWriterQos writer_qos(const std::string& profile) const;
+  fdds::DataReaderQos reader_qos(const std::string& profile) const;
+
+ private:
+  fdds::DomainParticipant* participant_ = nullptr;
+  fdds::Publisher* publisher_ = nullptr;
+  fdds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, fdds::Topic*> topics_;
+  bool has_flow_controller_ = false;
+};
+
+/// Counts matches and missed deadlines. Every writer has its own listener: Fast DDS 2.9.1
+/// crashes when a writer with a deadline has none and a participant listener takes the event.
+class WriterListener : public fdds::DataWriterListener {
+ public:
+  void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& s) override {
+    matched.store(s.current_count);
+  }
+  void on_offered_deadline_missed(fdds::DataWriter*,
+                                  const fdds::OfferedDeadlineMissedStatus&) override {
+    deadlines_missed.fetch_add(1);
+  }
+  std::atomic<int> matched{0};
+  std::atomic<std::uint64_t> deadlines_missed{0};
+};
+
+/// Adjustments applied in code after the profile, because 2.9's XML cannot say them.
+struct WriterTweaks {
+  bool data_sharing_off = false;      ///< e.g. V2V: data sharing would bypass the flow limit
+  bool use_flow_controller = false;   ///< asynchronous, behind the participant's controller
+};
+
+/// A typed writer. `Msg` is a generated type, `PubSubType` its TopicDataType.
+template <class Msg, class PubSubType>
+class Writer {
+ public:
+  Writer(Participant& participant, const std::string& topic, const std::string& profile,
+         WriterTweaks tweaks = {})
+      : participant_(participant) {
+    fdds::DataWriterQos qos = participant.writer_qos(profile);
+    if (tweaks.data_sharing_off) qos.data_sharing().off();
+    if (tweaks.use_flow_controller) {
+      if (!participant.has_flow_controller()) {
+        throw DdsError("writer on " + topic + " needs a flow controller the participant lacks");
+      }
+      qos.publish_mode().kind = fdds::ASYNCHRONOUS_PUBLISH_MODE;
+      qos.publish_mode().flow_controller_name = kFlowControllerName;
+    }
+    fdds::Topic* t = participant.topic(topic, fdds::TypeSupport(new PubSubType()));
+    writer_ = participant.publisher()->create_datawriter(t, qos, &listener_,
+                                                         fdds::StatusMask::all());
+    if (writer_ == nullptr) throw DdsError("cannot create a writer on " + topic);
+  }
+  ~Writer() { participant_.publisher()->delete_datawriter(writer_); }
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  /// Returns false when the middleware refused the sample (e.g. history full, timeout).
+  bool write(const Msg& msg) { return writer_->write(const_cast<Msg*>(&msg)); }
+  int matched() const { return listener_.matched.load(); }
+  std::uint64_t deadlines_missed() const { return listener_.deadlines_missed.load(); }
+  fdds::DataWriter* get() const { return writer_; }
+
+  /// Waits until at least `n` readers matched or the timeout passed.
+  bool wait_for_readers(int n, std::chrono::milliseconds timeout) const {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (matched() < n) {
+      if (std::chrono::steady_clock::now() > end) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return true;
+  }
+
+ private:
+  Participant& participant_;
+  WriterListener listener_;
+  fdds::DataWriter* writer_ = nullptr;
+};
+
+/// A typed reader whose callback runs on a Fast DDS thread for every valid sample taken. The
+/// callback must be short (check, copy, return). The sample object is reused between calls.
+template <class Msg, class PubSubType>
+class Reader : private fdds::DataReaderListener {
+ public:
+  using Callback = std::function<void(const Msg&, const fdds::SampleInfo&)>;
+
+  Reader(Participant& participant, const std::string& topic, const std::string& profile,
+         Callback callback)
+      : participant_(participant), callback_(std::move(callback)) {
+    fdds::Topic* t = participant.topic(topic, fdds::TypeSupport(new PubSubType()));
+    reader_ = participant.subscriber()->create_datareader(t, participant.reader_qos(profile),
+                                                          this, fdds::StatusMask::all());
+    if (reader_ == nullptr) throw DdsError("cannot create a reader on " + topic);
+  }
+  ~Reader() override {
+    reader_->set_listener(nullptr);
+    participant_.subscriber()->delete_datareader(reader_);
+  }
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  int matched() const { return matched_.load(); }
+  std::uint64_t received() const { return received_.load(); }
+  std::uint64_t lost() const { return lost_.load(); }
+  fdds::DataReader* get() const { return reader_; }
+
+  bool wait_for_writers(int n, std::chrono::milliseconds timeout) const {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (matched() < n) {
+      if (std::chrono::steady_clock::now() > end) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return true;
+  }
+
+ private:
+  void on_data_available(fdds::DataReader* reader) override {
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      received_.fetch_add(1);
+      callback_(sample_, info);
+    }
+  }
+  void on_subscription_matched(fdds::DataReader*,
+                               const fdds::SubscriptionMatchedStatus& s) override {
+    matched_.store(s.current_count);
+  }
+  void on_sample_lost(fdds::DataReader*, const fdds::SampleLostStatus& s) override {
+    lost_.store(static_cast<std::uint64_t>(s.total_count));
+  }
+
+  Participant& participant_;
+  Callback callback_;
+  fdds::DataReader* reader_ = nullptr;
+  Msg sample_;
+  std::atomic<int> matched_{0};
+  std::atomic<std::uint64_t> received_{0};
+  std::atomic<std::uint64_t> lost_{0};
+};
+
+}  // namespace pfsd::dds

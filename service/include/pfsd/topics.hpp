@@ -1,0 +1,38 @@
+// Topic names and QoS profile names (docs/topics.md is the reference). Names follow ROS 2
+// conventions: the rt/ prefix is what ROS 2 puts on the DDS topic of ROS topic /sensors/... .
+#pragma once
+
+namespace pfsd::topics {
+
+inline constexpr const char* kRadarScan = "rt/sensors/radar/scan";
+inline constexpr const char* kDisparity = "rt/sensors/stereo/disparity";
+inline constexpr const char* kEgoMotion = "rt/vehicle/ego_motion";
+inline constexpr const char* kPfsMap = "rt/pfs/map";
+inline constexpr const char* kPfsV2v = "rt/pfs/v2v";
+inline constexpr const char* kStatus = "rt/pfs/status";
+inline constexpr const char* kGrid = "rt/pfs/grid";
+
+}  // namespace pfsd::topics
+
+namespace pfsd::profiles {
+
+// Participant profiles in config/qos/pfsd_qos.xml.
+inline constexpr const char* kParticipant = "pfsd.participant";          // UDP + shared memory
+inline constexpr const char* kV2vParticipant = "pfsd.v2v_participant";   // UDP only, small MTU
+// Writer / reader profiles, one pair per topic.
+inline constexpr const char* kSensorRadarWriter = "pfsd.radar.writer";
+inline constexpr const char* kSensorRadarReader = "pfsd.radar.reader";
+inline constexpr const char* kSensorDisparityWriter = "pfsd.disparity.writer";
+inline constexpr const char* kSensorDisparityReader = "pfsd.disparity.reader";
+inline constexpr const char* kEgoMotionWriter = "pfsd.ego_motion.writer";
+inline constexpr const char* kEgoMotionReader = "pfsd.ego_motion.reader";
+inline constexpr const char* kMapWriter = "pfsd.map.writer";
+inline constexpr const char* kMapReader = "pfsd.map.reader";
+inline constexpr const char* kV2vWriter = "pfsd.v2v.writer";
+inline constexpr const char* kV2vReader = "pfsd.v2v.reader";
+inline constexpr const char* kStatusWriter = "pfsd.status.writer";
+inline constexpr const char* kStatusReader = "pfsd.status.reader";
+inline constexpr const char* kGridWriter = "pfsd.grid.writer";
+inline constexpr const char* kGridReader = "pfsd.grid.reader";
+
+}  // namespace pfsd::profiles

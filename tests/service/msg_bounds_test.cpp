@@ -1,0 +1,48 @@
+// The bounds the project checks (pfsd/msg_bounds.hpp) must be the bounds in the IDL files.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include "pfsd/msg_bounds.hpp"
+
+namespace pfsd {
+namespace {
+
+std::string read_idl(const std::string& name) {
+  std::ifstream in(std::string(PFS_SOURCE_DIR) + "/idl/pfs_msgs/msg/" + name + ".idl");
+  EXPECT_TRUE(in.good()) << name;
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// The bound N of `sequence<..., N> member;` or `string<N> member;` in an IDL text.
+std::size_t bound_of(const std::string& idl, const std::string& member) {
+  std::smatch m;
+  const std::regex seq("sequence<[^,>]+,\\s*([0-9]+)>\\s+" + member + ";");
+  if (std::regex_search(idl, m, seq)) return std::stoul(m[1]);
+  const std::regex str("string<([0-9]+)>\\s+" + member + ";");
+  if (std::regex_search(idl, m, str)) return std::stoul(m[1]);
+  ADD_FAILURE() << "no bounded member " << member;
+  return 0;
+}
+
+TEST(MsgBounds, MatchTheIdl) {
+  EXPECT_EQ(bound_of(read_idl("RadarScan"), "detections"), bounds::kRadarDetections);
+  EXPECT_EQ(bound_of(read_idl("DisparityImage"), "data"), bounds::kDisparityPixels);
+  EXPECT_EQ(bound_of(read_idl("PfsMap"), "control_points"), bounds::kControlPoints);
+  EXPECT_EQ(bound_of(read_idl("PfsMap"), "attributes"), bounds::kControlPoints);
+  EXPECT_EQ(bound_of(read_idl("PfsMap"), "primitives"), bounds::kPrimitives);
+  EXPECT_EQ(bound_of(read_idl("PfsMapV2V"), "payload"), bounds::kV2vPayloadBytes);
+  EXPECT_EQ(bound_of(read_idl("Status"), "inputs"), bounds::kStatusInputs);
+  EXPECT_EQ(bound_of(read_idl("Status"), "summary"), bounds::kSummaryChars);
+  EXPECT_EQ(bound_of(read_idl("InputStatus"), "rejected"), bounds::kRejectReasons);
+  EXPECT_EQ(bound_of(read_idl("InputStatus"), "topic"), bounds::kTopicChars);
+  EXPECT_EQ(bound_of(read_idl("RejectCount"), "reason"), bounds::kReasonChars);
+}
+
+}  // namespace
+}  // namespace pfsd
