@@ -9,6 +9,8 @@
 #include <memory>
 #include <string>
 
+#include <opencv2/core/mat.hpp>
+
 #include "pfs/grid_view.hpp"
 #include "pfs/pfs_map.hpp"
 #include "pfs/types.hpp"
@@ -28,6 +30,26 @@ struct ExtractorOptions {
   int selection_ray_count = 9;            ///< number of those rays
   double attribution_ray_length_m = 2.0;  ///< rays cast outward from the curve for attributes
   bool tracking = true;              ///< recursive estimation over frames (information filter)
+
+  // --- Added by the extraction implementation (all have YAML keys of the same name). ---
+  /// A cell is occupied when its free probability <= this: it blocks selection rays, makes a
+  /// boundary span "obstacle" and is what the curve is pushed off (conservative fit).
+  double occupied_threshold = 0.3;
+  /// Consistency check: an eroded segment smaller than this (in m^2 of vehicle-centre positions)
+  /// is not accepted as the segment ahead.
+  double min_segment_area_m2 = 0.5;
+  /// Share (0..1) of the control points placed by turning angle rather than by arc length.
+  double spline_curvature_share = 0.5;
+  /// Fit iterations (least squares + foot-point re-parameterisation + conservative push).
+  int spline_fit_iterations = 5;
+  /// Upper bound on the boundary samples used by the fit (the traced boundary is subsampled).
+  int max_fit_samples = 1600;
+  /// Weight in (0, 1] of the previous frame's information after prediction (1 = no forgetting).
+  double tracking_forgetting = 0.5;
+  /// Objects surrounded by free space that get no primitive are folded into the outer boundary
+  /// by a keyhole cut; those of at most this area (m^2) are instead left inside the curve
+  /// (not conservative: 0 keeps every occupied cell out; see docs/extraction.md).
+  double max_absorbed_hole_area_m2 = 0.0;
 };
 
 /// Per-stage wall time of one extraction, in microseconds.
@@ -78,6 +100,19 @@ class Extractor {
   /// resolution, stride < width) or an ego pose outside the grid.
   const ExtractionResult& extract(const GridView& grid, const Pose2& ego_in_grid);
 
+  /// Same, for a grid frame that moved since the previous call: `previous_frame_in_current` is
+  /// the pose of the previous call's grid frame expressed in this call's grid frame (e.g. the
+  /// inverse of the vehicle's CTRV motion for a vehicle-fixed grid). The tracked control points
+  /// are moved with it before the update. The two-argument overload assumes a frame in which the
+  /// world is static (identity).
+  const ExtractionResult& extract(const GridView& grid, const Pose2& ego_in_grid,
+                                  const Pose2& previous_frame_in_current);
+
+  /// The relevant free space of the last frame: CV_8U, grid.height x grid.width, row 0 = the
+  /// grid's row 0, 255 = relevant free (the selected segment after dilation, within the free
+  /// cells), 0 otherwise. Empty before the first frame. Built on demand (not in the timing).
+  const cv::Mat& relevant_free_mask() const;
+
   /// Forgets the tracked state (the next frame starts from scratch).
   void reset();
 
@@ -92,5 +127,9 @@ class Extractor {
 
 /// Throws std::invalid_argument naming the first invalid option.
 void validate(const ExtractorOptions& options);
+
+/// Constant Turn Rate and Velocity motion of the vehicle over dt_s: the pose at the end
+/// expressed in the vehicle frame at the start.
+Pose2 ctrv_motion(double speed_mps, double yaw_rate_radps, double dt_s);
 
 }  // namespace pfs

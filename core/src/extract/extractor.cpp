@@ -1,0 +1,726 @@
+// The PFS extraction pipeline (docs/extraction.md explains every step and choice).
+#include "pfs/extract/extractor.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "bitgrid.hpp"
+#include "hull.hpp"
+#include "pfs/bspline.hpp"
+#include "spline_fit.hpp"
+
+namespace pfs {
+
+using namespace extract_detail;
+
+const char* ExtractionTiming::stage_name(int stage) {
+  static const char* const kNames[kStageCount] = {
+      "median",   "threshold", "erosion",    "components", "selection",
+      "dilation", "tracing",   "primitives", "spline",     "attribution"};
+  if (stage < 0 || stage >= kStageCount) return "unknown";
+  return kNames[stage];
+}
+
+namespace {
+
+void require(bool ok, const char* what) {
+  if (!ok) throw std::invalid_argument(std::string("ExtractorOptions: ") + what);
+}
+
+using Clock = std::chrono::steady_clock;
+double us_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+}
+
+// Directions of the crack tracer: E, N, W, S.
+constexpr int kDx[4] = {1, 0, -1, 0};
+constexpr int kDy[4] = {0, 1, 0, -1};
+
+struct HoleInfo {
+  int seed_x, seed_y;
+  long long area;
+  int x_min, x_max, y_min, y_max;
+  int kind;  // 0 folded (keyhole), 1 primitive, 2 absorbed
+  bool connected;
+};
+
+}  // namespace
+
+void validate(const ExtractorOptions& o) {
+  require(o.median_kernel == 1 || o.median_kernel == 3 || o.median_kernel == 5,
+          "median_kernel must be 1, 3 or 5");
+  require(std::isfinite(o.free_threshold) && o.free_threshold > 0.0 && o.free_threshold <= 1.0,
+          "free_threshold must be in (0, 1]");
+  require(std::isfinite(o.occupied_threshold) && o.occupied_threshold >= 0.0 &&
+              o.occupied_threshold < o.free_threshold,
+          "occupied_threshold must be in [0, free_threshold)");
+  require(std::isfinite(o.vehicle_radius_m) && o.vehicle_radius_m > 0.0 &&
+              o.vehicle_radius_m <= 20.0,
+          "vehicle_radius_m must be in (0, 20]");
+  require(o.degree >= 1 && o.degree <= 7, "degree must be in [1, 7]");
+  require(o.control_points >= std::max(4, o.degree + 1) && o.control_points <= 2000,
+          "control_points must be in [max(4, degree + 1), 2000]");
+  require(o.max_primitives >= 0 && o.max_primitives <= 1000, "max_primitives must be in [0, 1000]");
+  require(std::isfinite(o.selection_ray_length_m) && o.selection_ray_length_m > 0.0 &&
+              o.selection_ray_length_m <= 1000.0,
+          "selection_ray_length_m must be in (0, 1000]");
+  require(std::isfinite(o.selection_ray_spread_rad) && o.selection_ray_spread_rad >= 0.0 &&
+              o.selection_ray_spread_rad <= 2.0 * M_PI,
+          "selection_ray_spread_rad must be in [0, 2 pi]");
+  require(o.selection_ray_count >= 1 && o.selection_ray_count <= 1000,
+          "selection_ray_count must be in [1, 1000]");
+  require(std::isfinite(o.attribution_ray_length_m) && o.attribution_ray_length_m >= 0.0 &&
+              o.attribution_ray_length_m <= 100.0,
+          "attribution_ray_length_m must be in [0, 100]");
+  require(std::isfinite(o.min_segment_area_m2) && o.min_segment_area_m2 >= 0.0,
+          "min_segment_area_m2 must be >= 0");
+  require(std::isfinite(o.spline_curvature_share) && o.spline_curvature_share >= 0.0 &&
+              o.spline_curvature_share <= 1.0,
+          "spline_curvature_share must be in [0, 1]");
+  require(o.spline_fit_iterations >= 1 && o.spline_fit_iterations <= 50,
+          "spline_fit_iterations must be in [1, 50]");
+  require(o.max_fit_samples >= 2 * o.control_points && o.max_fit_samples <= 1000000,
+          "max_fit_samples must be in [2 * control_points, 1e6]");
+  require(std::isfinite(o.tracking_forgetting) && o.tracking_forgetting > 0.0 &&
+              o.tracking_forgetting <= 1.0,
+          "tracking_forgetting must be in (0, 1]");
+  require(std::isfinite(o.max_absorbed_hole_area_m2) && o.max_absorbed_hole_area_m2 >= 0.0,
+          "max_absorbed_hole_area_m2 must be >= 0");
+}
+
+Pose2 ctrv_motion(double speed_mps, double yaw_rate_radps, double dt_s) {
+  const double dyaw = yaw_rate_radps * dt_s;
+  if (std::abs(yaw_rate_radps) < 1e-9) return {speed_mps * dt_s, 0.0, 0.0};
+  const double r = speed_mps / yaw_rate_radps;
+  return {r * std::sin(dyaw), r * (1.0 - std::cos(dyaw)), Pose2::wrap_angle(dyaw)};
+}
+
+struct Extractor::Impl {
+  ExtractorOptions opt;
+  ExtractionResult result;
+
+  // Sized per grid geometry.
+  int width = 0, height = 0;
+  double resolution_m = 0.0;
+  Disc disc;
+  BitGrid free_raw, free_f, eroded, segment, rejected, relevant, comp, outside, holes, work;
+  MorphScratch morph;
+  std::vector<Seed> stack;
+  std::vector<int> labels;  // hole label + 1 per cell (only hole cells are meaningful)
+  std::vector<HoleInfo> hole_info;
+  std::vector<int> row_min, row_max;
+  std::vector<P2> hull_in, hull_out;
+  std::vector<FitSample> samples;
+  SplineFitter fitter;
+  Eigen::MatrixXd cps_cell, prior_Y, prior_y, track_Y, track_x_m, tmp_x;
+  bool have_track = false;
+  double track_resolution_m = 0.0;
+  mutable cv::Mat relevant_mask;
+  mutable bool mask_valid = false;
+  int rel_x0 = 0, rel_x1 = -1, rel_y0 = 0, rel_y1 = -1;
+
+  explicit Impl(const ExtractorOptions& o) : opt(o) { validate(o); }
+
+  void prepare(const GridView& g);
+  void run(const GridView& g, const Pose2& ego, const Pose2* frame_motion);
+  bool select_segment(const GridView& g, const Pose2& ego);
+  void find_holes(const GridView& g, std::vector<Primitive>& prims);
+  long long trace(const GridView& g, int sx, int sy, int stride, bool emit);
+  void attribute(const GridView& g);
+};
+
+void Extractor::Impl::prepare(const GridView& g) {
+  if (g.width == width && g.height == height && g.resolution_m == resolution_m) return;
+  width = g.width;
+  height = g.height;
+  resolution_m = g.resolution_m;
+  disc.build(opt.vehicle_radius_m / resolution_m);
+  for (BitGrid* b : {&free_raw, &free_f, &eroded, &segment, &rejected, &relevant, &comp, &outside,
+                     &holes, &work}) {
+    b->resize(width, height);
+    b->clear();
+  }
+  morph.reserve(free_raw.words, height, disc.radius(), opt.median_kernel);
+  stack.reserve(flood_stack_capacity(width, height));
+  labels.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), 0);
+  // A hole has at least one cell and is separated from others by relevant cells.
+  hole_info.reserve(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) / 2 + 1);
+  row_min.assign(static_cast<std::size_t>(height), 0);
+  row_max.assign(static_cast<std::size_t>(height), 0);
+  hull_in.reserve(4 * static_cast<std::size_t>(height) + 8);
+  hull_out.reserve(8 * static_cast<std::size_t>(height) + 16);
+  samples.reserve(static_cast<std::size_t>(opt.max_fit_samples) + 8);
+  const int n = opt.control_points;
+  fitter.reserve(n, opt.degree, opt.max_fit_samples + 8);
+  cps_cell.setZero(n, 2);
+  prior_Y.setZero(n, n);
+  prior_y.setZero(n, 2);
+  track_Y.setZero(n, n);
+  track_x_m.setZero(n, 2);
+  tmp_x.setZero(n, 2);
+  relevant_mask.create(height, width, CV_8U);
+  result.map.control_points.reserve(static_cast<std::size_t>(n));
+  result.map.attributes.reserve(static_cast<std::size_t>(n));
+  result.map.primitives.reserve(static_cast<std::size_t>(opt.max_primitives));
+  result.message.reserve(128);
+  have_track = false;
+}
+
+// Threshold (exact, on floats) into bits. The median of the filtered free probabilities,
+// thresholded, equals the majority vote of the thresholded cells (a median commutes with any
+// monotone step function), so the median runs on bits after this.
+static void threshold_bits(const GridView& g, float thr, BitGrid& out) {
+  for (int y = 0; y < g.height; ++y) {
+    const float* src = g.free_probability + static_cast<std::ptrdiff_t>(y) * g.stride;
+    std::uint64_t* row = out.row(y);
+    for (int wi = 0; wi < out.words; ++wi) {
+      const int x0 = wi * 64;
+      const int x1 = std::min(g.width, x0 + 64);
+      std::uint64_t bits = 0;
+      for (int x = x0; x < x1; ++x) bits |= std::uint64_t{src[x] >= thr} << (x - x0);
+      row[wi] = bits;
+    }
+  }
+}
+
+bool Extractor::Impl::select_segment(const GridView& g, const Pose2& ego) {
+  const double res = g.resolution_m;
+  const double ex = (ego.x_m - g.origin_m.x()) / res, ey = (ego.y_m - g.origin_m.y()) / res;
+  const int nrays = opt.selection_ray_count;
+  const float occ = static_cast<float>(opt.occupied_threshold);
+  const long long min_area = static_cast<long long>(
+      std::ceil(opt.min_segment_area_m2 / (res * res) - 1e-9));
+  const double step = 0.5;
+  const double len = opt.selection_ray_length_m / res;
+  // Rays in order of their angle from the heading: straight ahead first.
+  const int centre = (nrays - 1) / 2;
+  for (int q = 0; q < nrays; ++q) {
+    // centre, centre+1, centre-1, centre+2, ... (straight ahead first)
+    const int i = centre + ((q % 2 == 1) ? (q + 1) / 2 : -(q / 2));
+    if (i < 0 || i >= nrays) continue;
+    const double off =
+        nrays == 1 ? 0.0 : opt.selection_ray_spread_rad * (double(i) / (nrays - 1) - 0.5);
+    const double a = ego.yaw_rad + off;
+    const double dx = std::cos(a), dy = std::sin(a);
+    for (double s = 0.0; s <= len; s += step) {
+      const int cx = static_cast<int>(std::floor(ex + s * dx));
+      const int cy = static_cast<int>(std::floor(ey + s * dy));
+      if (!g.contains_cell(cx, cy)) break;
+      if (g.at(cx, cy) <= occ) break;  // check 1: nothing occupied between the vehicle and it
+      if (!eroded.get(cx, cy) || rejected.get(cx, cy)) continue;
+      const FillStats st = flood_fill(eroded, cx, cy, true, segment, stack, [](int, int, int) {});
+      if (st.area >= min_area) {  // check 2: large enough to hold the vehicle for a while
+        rel_x0 = st.x_min;
+        rel_x1 = st.x_max;
+        rel_y0 = st.y_min;
+        rel_y1 = st.y_max;
+        return true;
+      }
+      for (int y = st.y_min; y <= st.y_max; ++y) {
+        std::uint64_t* r = rejected.row(y);
+        std::uint64_t* sg = segment.row(y);
+        for (int wi = 0; wi < segment.words; ++wi) {
+          r[wi] |= sg[wi];
+          sg[wi] = 0;
+        }
+      }
+    }
+  }
+  return false;
+}
+
+// Crack tracing of the outer boundary of `work` (8-connected inside, kept on the left: counter-
+// clockwise in the grid frame), from the bottom edge of cell (sx, sy). Counts the edges; with
+// emit, appends every stride-th edge as a fit sample (hard if any edge of its stride is backed
+// by an occupied cell).
+long long Extractor::Impl::trace(const GridView& g, int sx, int sy, int stride, bool emit) {
+  const float occ = static_cast<float>(opt.occupied_threshold);
+  auto in = [&](int x, int y) {
+    return x >= 0 && y >= 0 && x < width && y < height && work.get(x, y);
+  };
+  int vx = sx, vy = sy, d = 0;
+  long long count = 0;
+  bool hard = false;
+  do {
+    if (emit) {
+      // outside cell of the edge from (vx, vy) along d
+      int ox, oy;
+      switch (d) {
+        case 0: ox = vx; oy = vy - 1; break;
+        case 1: ox = vx; oy = vy; break;
+        case 2: ox = vx - 1; oy = vy; break;
+        default: ox = vx - 1; oy = vy - 1; break;
+      }
+      if (g.contains_cell(ox, oy) && g.at(ox, oy) <= occ) hard = true;
+      if (count % stride == 0) {
+        const int nd = (d + 3) % 4;  // right of the direction = outward
+        samples.push_back({vx + 0.5 * kDx[d], vy + 0.5 * kDy[d], static_cast<double>(kDx[nd]),
+                           static_cast<double>(kDy[nd]), false});
+      }
+      if (count % stride == stride - 1 || stride == 1) {
+        if (hard) samples.back().hard = true;
+        hard = false;
+      }
+    }
+    ++count;
+    vx += kDx[d];
+    vy += kDy[d];
+    int alx, aly, arx, ary;
+    switch (d) {
+      case 0: alx = vx; aly = vy; arx = vx; ary = vy - 1; break;
+      case 1: alx = vx - 1; aly = vy; arx = vx; ary = vy; break;
+      case 2: alx = vx - 1; aly = vy - 1; arx = vx - 1; ary = vy; break;
+      default: alx = vx; aly = vy - 1; arx = vx - 1; ary = vy - 1; break;
+    }
+    if (in(arx, ary)) {
+      d = (d + 3) % 4;
+    } else if (!in(alx, aly)) {
+      d = (d + 1) % 4;
+    }
+  } while (!(vx == sx && vy == sy && d == 0));
+  if (emit && hard && !samples.empty()) samples.back().hard = true;
+  return count;
+}
+
+void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prims) {
+  // Window: the relevant bounding box grown by one cell (clipped to the grid).
+  const int x0 = std::max(0, rel_x0 - 1), x1 = std::min(width - 1, rel_x1 + 1);
+  const int y0 = std::max(0, rel_y0 - 1), y1 = std::min(height - 1, rel_y1 + 1);
+  const int w0 = x0 >> 6, w1 = x1 >> 6;
+  auto window_mask = [&](int wi) {
+    std::uint64_t m = ~std::uint64_t{0};
+    if (wi == w0) m &= ~std::uint64_t{0} << (x0 & 63);
+    if (wi == w1 && (x1 & 63) != 63) m &= (std::uint64_t{1} << ((x1 & 63) + 1)) - 1;
+    return m;
+  };
+  comp.clear();
+  outside.clear();
+  holes.clear();
+  work.clear();
+  for (int y = y0; y <= y1; ++y) {
+    const std::uint64_t* r = relevant.row(y);
+    std::uint64_t* c = comp.row(y);
+    std::uint64_t* o = outside.row(y);
+    std::uint64_t* h = holes.row(y);
+    std::uint64_t* wk = work.row(y);
+    for (int wi = w0; wi <= w1; ++wi) {
+      c[wi] = ~r[wi] & window_mask(wi);
+      o[wi] = 0;
+      h[wi] = 0;
+      wk[wi] = r[wi];
+    }
+  }
+  // Outside: the complement reachable (4-connected) from the window's border.
+  auto seed_outside = [&](int x, int y) {
+    if (comp.get(x, y) && !outside.get(x, y)) {
+      flood_fill(comp, x, y, false, outside, stack, [](int, int, int) {});
+    }
+  };
+  for (int x = x0; x <= x1; ++x) {
+    seed_outside(x, y0);
+    seed_outside(x, y1);
+  }
+  for (int y = y0; y <= y1; ++y) {
+    seed_outside(x0, y);
+    seed_outside(x1, y);
+  }
+  for (int y = y0; y <= y1; ++y) {
+    const std::uint64_t* c = comp.row(y);
+    const std::uint64_t* o = outside.row(y);
+    std::uint64_t* h = holes.row(y);
+    for (int wi = w0; wi <= w1; ++wi) h[wi] = c[wi] & ~o[wi];
+  }
+  // Enumerate holes (raster order of their first cell) with a label per cell.
+  hole_info.clear();
+  for (int y = y0; y <= y1; ++y) {
+    for (int wi = w0; wi <= w1; ++wi) {
+      std::uint64_t v;
+      while ((v = holes.row(y)[wi] & comp.row(y)[wi]) != 0) {
+        const int x = wi * 64 + __builtin_ctzll(v);
+        const int label = static_cast<int>(hole_info.size()) + 1;
+        // Visited cells go into `outside` for the moment (undone below) and leave `comp`.
+        HoleInfo hi{x, y, 0, 0, 0, 0, 0, 0, false};
+        const FillStats st = flood_fill(holes, x, y, false, outside, stack,
+                                        [&](int ry, int rx0, int rx1) {
+                                          int* l = labels.data() +
+                                                   static_cast<std::ptrdiff_t>(ry) * width;
+                                          for (int q = rx0; q <= rx1; ++q) l[q] = label;
+                                          std::uint64_t* cr = comp.row(ry);
+                                          for (int q = rx0; q <= rx1; ++q)
+                                            cr[q >> 6] &= ~(std::uint64_t{1} << (q & 63));
+                                        });
+        hi.area = st.area;
+        hi.x_min = st.x_min;
+        hi.x_max = st.x_max;
+        hi.y_min = st.y_min;
+        hi.y_max = st.y_max;
+        hole_info.push_back(hi);
+      }
+    }
+  }
+  // Undo the temporary marking of holes in `outside`.
+  for (int y = y0; y <= y1; ++y) {
+    std::uint64_t* o = outside.row(y);
+    const std::uint64_t* h = holes.row(y);
+    for (int wi = w0; wi <= w1; ++wi) o[wi] &= ~h[wi];
+  }
+  const double res = g.resolution_m;
+  const long long absorb_cells =
+      static_cast<long long>(std::floor(opt.max_absorbed_hole_area_m2 / (res * res) + 1e-9));
+  // Primitives for the largest holes: folding a hole into the outer curve costs the most spline
+  // budget and free area for large holes, a primitive costs the least relative to its size.
+  const std::size_t k = std::min(hole_info.size(), static_cast<std::size_t>(opt.max_primitives));
+  // Select the k largest by repeated max (k is small).
+  for (std::size_t q = 0; q < k; ++q) {
+    std::size_t best = hole_info.size();
+    for (std::size_t i = 0; i < hole_info.size(); ++i) {
+      if (hole_info[i].kind != 0) continue;
+      if (best == hole_info.size() || hole_info[i].area > hole_info[best].area) best = i;
+    }
+    if (best == hole_info.size()) break;
+    hole_info[best].kind = 1;
+  }
+  for (HoleInfo& hi : hole_info) {
+    if (hi.kind == 0 && hi.area <= absorb_cells) hi.kind = 2;
+    if (hi.kind == 0) continue;
+    // Fill the hole into work (the curve need not go around it), collecting row extents.
+    for (int y = hi.y_min; y <= hi.y_max; ++y) {
+      row_min[static_cast<std::size_t>(y)] = width;
+      row_max[static_cast<std::size_t>(y)] = -1;
+    }
+    flood_fill(holes, hi.seed_x, hi.seed_y, false, work, stack, [&](int ry, int rx0, int rx1) {
+      int& mn = row_min[static_cast<std::size_t>(ry)];
+      int& mx = row_max[static_cast<std::size_t>(ry)];
+      mn = std::min(mn, rx0);
+      mx = std::max(mx, rx1);
+    });
+    if (hi.kind != 1) continue;
+    hull_in.clear();
+    for (int y = hi.y_min; y <= hi.y_max; ++y) {
+      const int mn = row_min[static_cast<std::size_t>(y)], mx = row_max[static_cast<std::size_t>(y)];
+      if (mx < mn) continue;
+      hull_in.push_back({double(mn), double(y)});
+      hull_in.push_back({double(mn), double(y + 1)});
+      hull_in.push_back({double(mx + 1), double(y)});
+      hull_in.push_back({double(mx + 1), double(y + 1)});
+    }
+    convex_hull(hull_in, hull_out);
+    const Rect rc = min_area_rect(hull_out);
+    const Circle ci = min_enclosing_circle(hull_out);
+    // Classification by fill ratio: roundness = area / circle area, rectangularity = area /
+    // rectangle area; the higher one wins (it is also the primitive that gives away less free
+    // space).
+    const double roundness = static_cast<double>(hi.area) / (M_PI * ci.r * ci.r);
+    const double rectangularity = static_cast<double>(hi.area) / std::max(rc.area, 1e-9);
+    if (roundness > rectangularity) {
+      prims.push_back(Primitive::circle(
+          g.origin_m + Vec2(ci.cx * res, ci.cy * res), ci.r * res));
+    } else {
+      prims.push_back(Primitive::rectangle(g.origin_m + Vec2(rc.cx * res, rc.cy * res),
+                                           rc.length * res, rc.width * res, rc.yaw));
+    }
+  }
+  // Keyholes: every folded hole is joined to the outside by a straight cut of cleared cells
+  // (4-connected, so the 8-connected free region cannot leak across it) along the shortest of
+  // the four axis directions to an already connected cell (outside, an earlier cut or a hole
+  // joined by one). Cuts form a forest rooted outside, so the free region stays one piece and
+  // its outer boundary runs around every folded hole.
+  auto connected_cell = [&](int x, int y) {
+    if (x < x0 || x > x1 || y < y0 || y > y1) return true;
+    if (outside.get(x, y)) return true;
+    if (holes.get(x, y)) {
+      const int l = labels[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
+                           static_cast<std::size_t>(x)];
+      const HoleInfo& h = hole_info[static_cast<std::size_t>(l - 1)];
+      return h.kind == 0 && h.connected;
+    }
+    return false;  // a relevant cell, or a filled primitive hole
+  };
+  for (HoleInfo& hi : hole_info) {
+    if (hi.kind != 0 || hi.connected) continue;
+    // Start cells: extreme cells of the hole's bounding box sides (seed is on the lowest row).
+    int best_len = 1 << 30, best_d = 0, best_sx = hi.seed_x, best_sy = hi.seed_y;
+    for (int d = 0; d < 4; ++d) {
+      int sx = hi.seed_x, sy = hi.seed_y;
+      if (d != 3) {
+        // find a hole cell on the side facing direction d: scan the bbox middle line
+        const int my = (hi.y_min + hi.y_max) / 2, mx = (hi.x_min + hi.x_max) / 2;
+        bool found = false;
+        if (d == 0) {
+          for (int x = hi.x_max; x >= hi.x_min && !found; --x)
+            if (holes.get(x, my) &&
+                labels[static_cast<std::size_t>(my) * width + x] ==
+                    labels[static_cast<std::size_t>(hi.seed_y) * width + hi.seed_x]) {
+              sx = x, sy = my, found = true;
+            }
+        } else if (d == 2) {
+          for (int x = hi.x_min; x <= hi.x_max && !found; ++x)
+            if (holes.get(x, my) &&
+                labels[static_cast<std::size_t>(my) * width + x] ==
+                    labels[static_cast<std::size_t>(hi.seed_y) * width + hi.seed_x]) {
+              sx = x, sy = my, found = true;
+            }
+        } else {
+          for (int y = hi.y_max; y >= hi.y_min && !found; --y)
+            if (holes.get(mx, y) &&
+                labels[static_cast<std::size_t>(y) * width + mx] ==
+                    labels[static_cast<std::size_t>(hi.seed_y) * width + hi.seed_x]) {
+              sx = mx, sy = y, found = true;
+            }
+        }
+        if (!found) continue;
+      }
+      int len = 0, x = sx + kDx[d], y = sy + kDy[d];
+      bool crosses_primitive = false;
+      while (!connected_cell(x, y)) {
+        if (holes.get(x, y)) {
+          const int l = labels[static_cast<std::size_t>(y) * width + x];
+          if (hole_info[static_cast<std::size_t>(l - 1)].kind == 1) crosses_primitive = true;
+        }
+        ++len;
+        x += kDx[d];
+        y += kDy[d];
+      }
+      if (crosses_primitive) len += 1 << 20;
+      if (len < best_len) best_len = len, best_d = d, best_sx = sx, best_sy = sy;
+    }
+    int x = best_sx + kDx[best_d], y = best_sy + kDy[best_d];
+    while (!connected_cell(x, y)) {
+      if (holes.get(x, y)) {
+        HoleInfo& other = hole_info[static_cast<std::size_t>(
+            labels[static_cast<std::size_t>(y) * width + x] - 1)];
+        if (other.kind == 0) other.connected = true;  // joined through this cut
+      }
+      work.reset(x, y);
+      outside.set(x, y);  // the cut itself is connected from now on
+      x += kDx[best_d];
+      y += kDy[best_d];
+    }
+    hi.connected = true;
+  }
+}
+
+void Extractor::Impl::attribute(const GridView& g) {
+  const int n = opt.control_points, p = opt.degree;
+  const double res = g.resolution_m;
+  const double len = opt.attribution_ray_length_m / res;
+  const float occ = static_cast<float>(opt.occupied_threshold);
+  auto& attr = result.map.attributes;
+  attr.assign(static_cast<std::size_t>(n), BoundaryAttribute::kUnknown);
+  constexpr int kPerSegment = 4;
+  for (int k = 0; k < n; ++k) {
+    for (int i = 0; i < kPerSegment; ++i) {
+      const double t = (i + 0.5) / kPerSegment;
+      const int owner = (k + dominant_basis_offset(p, t)) % n;
+      auto& a = attr[static_cast<std::size_t>(owner)];
+      if (a == BoundaryAttribute::kObstacle) continue;
+      double x, y, dx, dy;
+      fitter.evaluate(cps_cell, k + t, x, y, &dx, &dy);
+      const double gn = std::hypot(dx, dy);
+      if (gn < 1e-12) continue;
+      const double nx = dy / gn, ny = -dx / gn;  // right of a counter-clockwise curve: outward
+      for (double s = 0.0; s <= len + 1e-9; s += 0.5) {
+        const int cx = static_cast<int>(std::floor(x + s * nx));
+        const int cy = static_cast<int>(std::floor(y + s * ny));
+        if (!g.contains_cell(cx, cy)) break;
+        if (g.at(cx, cy) <= occ) {
+          a = BoundaryAttribute::kObstacle;
+          break;
+        }
+      }
+    }
+  }
+}
+
+void Extractor::Impl::run(const GridView& g, const Pose2& ego, const Pose2* frame_motion) {
+  if (g.free_probability == nullptr || g.width <= 0 || g.height <= 0 || g.stride < g.width ||
+      !std::isfinite(g.resolution_m) || g.resolution_m <= 0.0 || !std::isfinite(g.origin_m.x()) ||
+      !std::isfinite(g.origin_m.y())) {
+    throw std::invalid_argument("extract: invalid grid view (null data, size, stride or resolution)");
+  }
+  if (g.width > 32767 || g.height > 32767) {
+    throw std::invalid_argument("extract: grid larger than 32767 cells on a side");
+  }
+  if (!is_finite(ego)) throw std::invalid_argument("extract: ego pose is not finite");
+  const int ecx = static_cast<int>(std::floor((ego.x_m - g.origin_m.x()) / g.resolution_m));
+  const int ecy = static_cast<int>(std::floor((ego.y_m - g.origin_m.y()) / g.resolution_m));
+  if (!g.contains_cell(ecx, ecy)) throw std::invalid_argument("extract: ego pose outside the grid");
+  if (g.resolution_m != track_resolution_m) have_track = false;
+
+  const auto t_total = Clock::now();
+  prepare(g);
+  mask_valid = false;
+  ExtractionResult& r = result;
+  r.timing = ExtractionTiming{};
+  r.map.control_points.clear();
+  r.map.attributes.clear();
+  r.map.primitives.clear();
+  r.map.degree = opt.degree;
+  r.segment_found = false;
+  r.message.clear();
+  auto& st = r.timing.stage_us;
+
+  auto t0 = Clock::now();
+  threshold_bits(g, static_cast<float>(opt.free_threshold), free_raw);
+  st[ExtractionTiming::kThreshold] = us_since(t0);
+  t0 = Clock::now();
+  majority_filter(free_raw, opt.median_kernel, free_f, morph);
+  st[ExtractionTiming::kMedian] = us_since(t0);
+  t0 = Clock::now();
+  erode(free_f, disc, eroded, morph);
+  st[ExtractionTiming::kErosion] = us_since(t0);
+
+  // Components: only the segment(s) the rays hit are labelled (flood fill from the hit), which
+  // is the connected component containing the hit cell; the time is booked under selection.
+  t0 = Clock::now();
+  segment.clear();
+  rejected.clear();
+  const bool found = select_segment(g, ego);
+  st[ExtractionTiming::kSelection] = us_since(t0);
+  if (!found) {
+    r.message = "no free segment ahead of the vehicle";
+    have_track = false;
+    r.timing.total_us = us_since(t_total);
+    return;
+  }
+  t0 = Clock::now();
+  const int rad = disc.radius();
+  dilate(segment, disc, rel_y0 - rad, rel_y1 + rad + 1, relevant, morph);
+  for (int y = 0; y < height; ++y) {
+    std::uint64_t* rr = relevant.row(y);
+    const std::uint64_t* f = free_f.row(y);
+    for (int i = 0; i < relevant.words; ++i) rr[i] &= f[i];
+  }
+  rel_x0 = std::max(0, rel_x0 - rad);
+  rel_x1 = std::min(width - 1, rel_x1 + rad);
+  rel_y0 = std::max(0, rel_y0 - rad);
+  rel_y1 = std::min(height - 1, rel_y1 + rad);
+  st[ExtractionTiming::kDilation] = us_since(t0);
+
+  t0 = Clock::now();
+  find_holes(g, r.map.primitives);
+  st[ExtractionTiming::kPrimitives] = us_since(t0);
+
+  // Outer boundary: start below the segment's first cell (no holes are left in `work`, so the
+  // first boundary met going down is the outer one).
+  t0 = Clock::now();
+  int sx = -1, sy = -1;
+  for (int y = rel_y0; y <= rel_y1 && sx < 0; ++y) {
+    const std::uint64_t* wr = work.row(y);
+    for (int wi = 0; wi < work.words; ++wi) {
+      if (wr[wi]) {
+        sx = wi * 64 + __builtin_ctzll(wr[wi]);
+        sy = y;
+        break;
+      }
+    }
+  }
+  const long long edges = trace(g, sx, sy, 1, false);
+  const int stride = static_cast<int>((edges + opt.max_fit_samples - 1) / opt.max_fit_samples);
+  samples.clear();
+  trace(g, sx, sy, std::max(1, stride), true);
+  st[ExtractionTiming::kTracing] = us_since(t0);
+
+  // Spline: curvature-adaptive parameters from an anchor, LS fit with foot points and push,
+  // fused with the predicted track (information filter).
+  t0 = Clock::now();
+  const double res = g.resolution_m;
+  const int n = opt.control_points;
+  const bool use_track = opt.tracking && have_track;
+  int anchor = 0;
+  if (use_track) {
+    // Predict: move the estimate with the frame, express it in this frame's cells.
+    const Pose2 m = frame_motion ? *frame_motion : Pose2{};
+    for (int j = 0; j < n; ++j) {
+      const Vec2 pm = m.transform(Vec2(track_x_m(j, 0), track_x_m(j, 1)));
+      tmp_x(j, 0) = (pm.x() - g.origin_m.x()) / res;
+      tmp_x(j, 1) = (pm.y() - g.origin_m.y()) / res;
+    }
+    double cx, cy;
+    fitter.evaluate(tmp_x, 0.0, cx, cy, nullptr, nullptr);
+    double best = 1e300;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const double d2 = (samples[i].x - cx) * (samples[i].x - cx) +
+                        (samples[i].y - cy) * (samples[i].y - cy);
+      if (d2 < best) best = d2, anchor = static_cast<int>(i);
+    }
+    prior_Y.noalias() = opt.tracking_forgetting * track_Y;
+    prior_y.noalias() = prior_Y * tmp_x;
+  } else {
+    // Anchor index 0 where the boundary lies straight ahead of the vehicle.
+    const double ex = (ego.x_m - g.origin_m.x()) / res, ey = (ego.y_m - g.origin_m.y()) / res;
+    const double hx = std::cos(ego.yaw_rad), hy = std::sin(ego.yaw_rad);
+    double best = -2.0;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const double vx = samples[i].x - ex, vy = samples[i].y - ey;
+      const double c = (vx * hx + vy * hy) / std::max(std::hypot(vx, vy), 1e-9);
+      if (c > best) best = c, anchor = static_cast<int>(i);
+    }
+  }
+  fitter.initial_parameters(samples, anchor, opt.spline_curvature_share);
+  fitter.fit(samples, opt.spline_fit_iterations, use_track ? &prior_Y : nullptr,
+             use_track ? &prior_y : nullptr, cps_cell);
+  if (opt.tracking) {
+    track_Y = fitter.info_matrix();
+    for (int j = 0; j < n; ++j) {
+      track_x_m(j, 0) = g.origin_m.x() + cps_cell(j, 0) * res;
+      track_x_m(j, 1) = g.origin_m.y() + cps_cell(j, 1) * res;
+    }
+    have_track = true;
+    track_resolution_m = res;
+  }
+  for (int j = 0; j < n; ++j) {
+    r.map.control_points.emplace_back(g.origin_m.x() + cps_cell(j, 0) * res,
+                                      g.origin_m.y() + cps_cell(j, 1) * res);
+  }
+  st[ExtractionTiming::kSpline] = us_since(t0);
+
+  t0 = Clock::now();
+  attribute(g);
+  st[ExtractionTiming::kAttribution] = us_since(t0);
+  r.segment_found = true;
+  r.timing.total_us = us_since(t_total);
+}
+
+Extractor::Extractor(const ExtractorOptions& options) : impl_(std::make_unique<Impl>(options)) {}
+Extractor::~Extractor() = default;
+
+const ExtractionResult& Extractor::extract(const GridView& grid, const Pose2& ego_in_grid) {
+  impl_->run(grid, ego_in_grid, nullptr);
+  return impl_->result;
+}
+
+const ExtractionResult& Extractor::extract(const GridView& grid, const Pose2& ego_in_grid,
+                                           const Pose2& previous_frame_in_current) {
+  impl_->run(grid, ego_in_grid, &previous_frame_in_current);
+  return impl_->result;
+}
+
+void Extractor::reset() { impl_->have_track = false; }
+
+const ExtractorOptions& Extractor::options() const { return impl_->opt; }
+
+void Extractor::set_options(const ExtractorOptions& options) {
+  validate(options);
+  impl_->opt = options;
+  impl_->width = impl_->height = 0;  // re-size buffers for the new options on the next frame
+  impl_->resolution_m = 0.0;
+  impl_->have_track = false;
+}
+
+const cv::Mat& Extractor::relevant_free_mask() const {
+  Impl& m = *impl_;
+  if (!m.mask_valid && m.width > 0) {
+    for (int y = 0; y < m.height; ++y) {
+      std::uint8_t* dst = m.relevant_mask.ptr<std::uint8_t>(y);
+      for (int x = 0; x < m.width; ++x) dst[x] = (m.result.segment_found && m.relevant.get(x, y)) ? 255 : 0;
+    }
+    m.mask_valid = true;
+  }
+  return m.relevant_mask;
+}
+
+}  // namespace pfs

@@ -1,0 +1,197 @@
+#include "spline_fit.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace pfs::extract_detail {
+
+void bspline_basis(int p, double u, double* w, double* dw) {
+  if (p == 2) {  // the default, written out
+    w[0] = 0.5 * (1 - u) * (1 - u);
+    w[1] = 0.5 * (-2 * u * u + 2 * u + 1);
+    w[2] = 0.5 * u * u;
+    dw[0] = u - 1;
+    dw[1] = 1 - 2 * u;
+    dw[2] = u;
+    return;
+  }
+  // Cardinal B-spline B_d(x) on [0, d+1] at x = u + m: b[d][m]. Weight of P_{k+j} is
+  // B_p(u + p - j); its derivative is B_{p-1}(u + p - j) - B_{p-1}(u + p - j - 1).
+  double b[8][9] = {};
+  b[0][0] = 1.0;
+  for (int d = 1; d <= p; ++d) {
+    for (int m = 0; m <= d; ++m) {
+      const double x = u + m;
+      const double left = b[d - 1][m];
+      const double right = m >= 1 ? b[d - 1][m - 1] : 0.0;
+      b[d][m] = (x * left + (d + 1 - x) * right) / d;
+    }
+  }
+  for (int j = 0; j <= p; ++j) {
+    const int m = p - j;
+    w[j] = b[p][m];
+    const double a = m <= p - 1 ? b[p - 1][m] : 0.0;
+    const double c = m >= 1 ? b[p - 1][m - 1] : 0.0;
+    dw[j] = p >= 1 ? a - c : 0.0;
+  }
+}
+
+void SplineFitter::reserve(int control_points, int degree, int max_samples) {
+  n_ = control_points;
+  p_ = degree;
+  const auto m = static_cast<std::size_t>(max_samples);
+  t_.reserve(m);
+  offset_.reserve(m);
+  cum_.reserve(m + 1);
+  A_.setZero(n_, n_);
+  rhs_.setZero(n_, 2);
+  // Cyclic second differences: keeps spans without samples well defined and damps wiggles.
+  reg_.setZero(n_, n_);
+  for (int j = 0; j < n_; ++j) {
+    const int idx[3] = {(j + n_ - 1) % n_, j, (j + 1) % n_};
+    const double c[3] = {1.0, -2.0, 1.0};
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) reg_(idx[a], idx[b]) += c[a] * c[b];
+  }
+  llt_ = Eigen::LLT<Eigen::MatrixXd>(n_);
+}
+
+void SplineFitter::initial_parameters(const std::vector<FitSample>& s, int anchor,
+                                      double curvature_share) {
+  const int m = static_cast<int>(s.size());
+  t_.resize(static_cast<std::size_t>(m));
+  offset_.assign(static_cast<std::size_t>(m), 0.0);
+  cum_.resize(static_cast<std::size_t>(m) + 1);
+  // Tangent smoothed over +-k samples (about 3 cells) so crack staircases do not count as turns.
+  double mean_step = 0.0;
+  for (int i = 0; i < m; ++i) {
+    const FitSample& a = s[static_cast<std::size_t>(i)];
+    const FitSample& b = s[static_cast<std::size_t>((i + 1) % m)];
+    mean_step += std::hypot(b.x - a.x, b.y - a.y);
+  }
+  const double length = mean_step;
+  mean_step /= std::max(1, m);
+  const int k = std::max(1, static_cast<int>(std::lround(3.0 / std::max(mean_step, 1e-9))));
+  auto tangent_angle = [&](int i) {
+    const FitSample& a = s[static_cast<std::size_t>(((i - k) % m + m) % m)];
+    const FitSample& b = s[static_cast<std::size_t>((i + k) % m)];
+    return std::atan2(b.y - a.y, b.x - a.x);
+  };
+  double turn_total = 0.0;
+  double prev = tangent_angle(anchor);
+  // cum_ holds arc length in the first pass, then the turning in the second via offset_ (reused
+  // as scratch; reset below).
+  for (int q = 0; q < m; ++q) {
+    const int i = (anchor + q) % m;
+    const int i1 = (i + 1) % m;
+    const double cur = tangent_angle(i1);
+    double d = cur - prev;
+    while (d > M_PI) d -= 2 * M_PI;
+    while (d < -M_PI) d += 2 * M_PI;
+    prev = cur;
+    offset_[static_cast<std::size_t>(q)] = std::abs(d);
+    turn_total += std::abs(d);
+  }
+  const double share = turn_total > 1e-9 ? curvature_share : 0.0;
+  double acc = 0.0;
+  for (int q = 0; q < m; ++q) {
+    const int i = (anchor + q) % m;
+    cum_[static_cast<std::size_t>(q)] = acc;
+    const FitSample& a = s[static_cast<std::size_t>(i)];
+    const FitSample& b = s[static_cast<std::size_t>((i + 1) % m)];
+    const double ds = std::hypot(b.x - a.x, b.y - a.y);
+    // The turn between sample q and q+1 is split evenly around the step.
+    acc += (1.0 - share) * ds / std::max(length, 1e-9) +
+           (share > 0 ? share * offset_[static_cast<std::size_t>(q)] / turn_total : 0.0);
+  }
+  const double total = std::max(acc, 1e-12);
+  for (int q = 0; q < m; ++q) {
+    const int i = (anchor + q) % m;
+    t_[static_cast<std::size_t>(i)] = n_ * cum_[static_cast<std::size_t>(q)] / total;
+  }
+  std::fill(offset_.begin(), offset_.end(), 0.0);
+}
+
+void SplineFitter::evaluate(const Eigen::MatrixXd& cps, double t, double& x, double& y,
+                            double* dx, double* dy) const {
+  double fl = std::floor(t);
+  double u = t - fl;
+  int k = static_cast<int>(fl) % n_;
+  if (k < 0) k += n_;
+  double w[8], dw[8];
+  bspline_basis(p_, u, w, dw);
+  x = y = 0.0;
+  double gx = 0.0, gy = 0.0;
+  for (int j = 0; j <= p_; ++j) {
+    const int idx = (k + j) % n_;
+    x += w[j] * cps(idx, 0);
+    y += w[j] * cps(idx, 1);
+    gx += dw[j] * cps(idx, 0);
+    gy += dw[j] * cps(idx, 1);
+  }
+  if (dx) *dx = gx;
+  if (dy) *dy = gy;
+}
+
+void SplineFitter::solve(const std::vector<FitSample>& s, const Eigen::MatrixXd* prior_Y,
+                         const Eigen::MatrixXd* prior_y, Eigen::MatrixXd& cps) {
+  const int m = static_cast<int>(s.size());
+  A_.setZero();
+  rhs_.setZero();
+  double w[8], dw[8];
+  for (int i = 0; i < m; ++i) {
+    const double t = t_[static_cast<std::size_t>(i)];
+    const double fl = std::floor(t);
+    int k = static_cast<int>(fl) % n_;
+    if (k < 0) k += n_;
+    bspline_basis(p_, t - fl, w, dw);
+    const FitSample& q = s[static_cast<std::size_t>(i)];
+    const double o = offset_[static_cast<std::size_t>(i)];
+    const double qx = q.x - o * q.nx, qy = q.y - o * q.ny;
+    for (int a = 0; a <= p_; ++a) {
+      const int ia = (k + a) % n_;
+      rhs_(ia, 0) += w[a] * qx;
+      rhs_(ia, 1) += w[a] * qy;
+      for (int b = 0; b <= p_; ++b) A_((k + b) % n_, ia) += w[a] * w[b];
+    }
+  }
+  const double lambda = 1e-3 * std::max(1, m) / n_;
+  A_ += lambda * reg_;
+  if (prior_Y) A_ += *prior_Y;
+  if (prior_y) rhs_ += *prior_y;
+  llt_.compute(A_);
+  cps = rhs_;
+  llt_.solveInPlace(cps);
+}
+
+void SplineFitter::fit(const std::vector<FitSample>& s, int iterations,
+                       const Eigen::MatrixXd* prior_Y, const Eigen::MatrixXd* prior_y,
+                       Eigen::MatrixXd& cps) {
+  const int m = static_cast<int>(s.size());
+  for (int it = 0; it < iterations; ++it) {
+    solve(s, prior_Y, prior_y, cps);
+    if (it + 1 == iterations) break;
+    for (int i = 0; i < m; ++i) {
+      const FitSample& q = s[static_cast<std::size_t>(i)];
+      double& t = t_[static_cast<std::size_t>(i)];
+      double x, y, dx, dy;
+      for (int newton = 0; newton < 2; ++newton) {
+        evaluate(cps, t, x, y, &dx, &dy);
+        const double g = dx * dx + dy * dy;
+        if (g < 1e-12) break;
+        double step = ((x - q.x) * dx + (y - q.y) * dy) / g;
+        step = std::clamp(step, -0.5, 0.5);
+        t -= step;
+        if (t < 0) t += n_;
+        if (t >= n_) t -= n_;
+      }
+      if (q.hard) {
+        evaluate(cps, t, x, y, nullptr, nullptr);
+        const double e = (x - q.x) * q.nx + (y - q.y) * q.ny;  // > 0: beyond the crack
+        if (e > 0.0) offset_[static_cast<std::size_t>(i)] += e + 0.05;
+      }
+    }
+  }
+}
+
+}  // namespace pfs::extract_detail

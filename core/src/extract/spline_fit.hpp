@@ -1,0 +1,58 @@
+// Least-squares fit of a closed uniform B-spline to an ordered closed boundary, with
+// curvature-adaptive initial parameters, foot-point re-parameterisation and a conservative push
+// off occupied cells; optionally fused with a prior in information form (the tracker's).
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <vector>
+
+namespace pfs::extract_detail {
+
+/// One boundary sample: a point on the crack between the free region and the cell outside it,
+/// in cell units, with the outward unit normal and whether the outside cell is occupied.
+struct FitSample {
+  double x, y;
+  double nx, ny;
+  bool hard;
+};
+
+/// Uniform B-spline basis of degree p at local parameter u in [0, 1): w[j] weighs P_{k+j};
+/// dw[j] = d w[j] / du. p <= 7.
+void bspline_basis(int p, double u, double* w, double* dw);
+
+class SplineFitter {
+ public:
+  void reserve(int control_points, int degree, int max_samples);
+
+  /// Curvature-adaptive parameters: t in [0, n) grows along the samples from `anchor`; a share
+  /// `curvature_share` of the range is spread by turning angle, the rest by arc length.
+  void initial_parameters(const std::vector<FitSample>& samples, int anchor,
+                          double curvature_share);
+
+  /// Fits, `iterations` times: least squares (+ prior) -> foot points -> push. The prior is
+  /// (Y, y) in information form, already weighted; pass nullptr for none. The result is in
+  /// `control_points` (n x 2); `info_matrix()`/`info_vector()` hold the fused system of the
+  /// last solve (the posterior in information form).
+  void fit(const std::vector<FitSample>& samples, int iterations, const Eigen::MatrixXd* prior_Y,
+           const Eigen::MatrixXd* prior_y, Eigen::MatrixXd& control_points);
+
+  const Eigen::MatrixXd& info_matrix() const { return A_; }
+  const Eigen::MatrixXd& info_vector() const { return rhs_; }
+  const std::vector<double>& parameters() const { return t_; }
+
+  /// Curve point and derivative at global parameter t in [0, n).
+  void evaluate(const Eigen::MatrixXd& cps, double t, double& x, double& y, double* dx,
+                double* dy) const;
+
+ private:
+  void solve(const std::vector<FitSample>& samples, const Eigen::MatrixXd* prior_Y,
+             const Eigen::MatrixXd* prior_y, Eigen::MatrixXd& cps);
+
+  int n_ = 0, p_ = 2;
+  std::vector<double> t_, offset_, cum_;
+  Eigen::MatrixXd A_, rhs_, reg_;
+  Eigen::LLT<Eigen::MatrixXd> llt_;
+};
+
+}  // namespace pfs::extract_detail

@@ -1,0 +1,336 @@
+// Single-frame extraction on synthetic grids with known answers.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "extract_test_grids.hpp"
+#include "pfs/bspline.hpp"
+#include "pfs/extract/extractor.hpp"
+#include "pfs/metrics.hpp"
+#include <opencv2/core.hpp>
+
+namespace pfs {
+namespace {
+
+using testgrids::kFree;
+using testgrids::kOcc;
+using testgrids::kUnknown;
+using testgrids::TestGrid;
+
+ExtractorOptions single_frame() {
+  ExtractorOptions o;
+  o.tracking = false;
+  return o;
+}
+
+// 40 m x 40 m around the origin at 0.16 m.
+TestGrid small_grid(float fill = kUnknown) { return TestGrid(250, 250, 0.16, Vec2(-20, -20), fill); }
+
+bool pfs_free_at(const cv::Mat& pfs, const TestGrid& g, double x, double y) {
+  int c, r;
+  if (!g.cell_of(Vec2(x, y), c, r)) return false;
+  return pfs.at<std::uint8_t>(r, c) != 0;
+}
+
+bool relevant_at(const Extractor& ex, const TestGrid& g, double x, double y) {
+  int c, r;
+  if (!g.cell_of(Vec2(x, y), c, r)) return false;
+  return ex.relevant_free_mask().at<std::uint8_t>(r, c) != 0;
+}
+
+TestGrid straight_road() {
+  TestGrid g = small_grid();
+  g.rect(-20, -4, 20, 4, kFree);
+  g.rect(-20, 4, 20, 4.4, kOcc);
+  g.rect(-20, -4.4, 20, -4, kOcc);
+  return g;
+}
+
+TEST(ExtractPipeline, StraightRoadBetweenGuardrails) {
+  const TestGrid g = straight_road();
+  Extractor ex(single_frame());
+  const ExtractionResult& r = ex.extract(g.view(), Pose2{-15, 0, 0});
+  ASSERT_TRUE(r.segment_found) << r.message;
+  EXPECT_EQ(r.map.control_points.size(), 70u);
+  EXPECT_EQ(r.map.attributes.size(), 70u);
+  EXPECT_TRUE(r.map.primitives.empty());
+  const FidelityMetrics m = evaluate_fidelity(r.map, g.view(), ex.relevant_free_mask());
+  EXPECT_GT(m.iou, 0.97);
+  EXPECT_LT(m.occupied_fraction, 0.002);
+  EXPECT_LT(m.boundary_mean_m, 0.12);
+  // The whole road is relevant; nothing beyond the guardrails is.
+  EXPECT_TRUE(relevant_at(ex, g, 0, 0));
+  EXPECT_TRUE(relevant_at(ex, g, 19.9, 0));  // up to the grid's edge
+  EXPECT_TRUE(relevant_at(ex, g, 0, 3.9));   // up to the guardrail
+  EXPECT_FALSE(relevant_at(ex, g, 0, 5));
+  // The curve stays between the guardrails.
+  for (const Vec2& p : r.map.control_points) {
+    EXPECT_LT(std::abs(p.y()), 4.3) << p.transpose();
+  }
+  cv::Mat pfs;
+  rasterize_pfs_free(r.map, g.view(), pfs);
+  EXPECT_TRUE(pfs_free_at(pfs, g, 0, 0));
+  EXPECT_TRUE(pfs_free_at(pfs, g, 15, -3.5));
+  EXPECT_FALSE(pfs_free_at(pfs, g, 0, 4.2));
+}
+
+TEST(ExtractPipeline, TJunctionIncludesTheBranch) {
+  TestGrid g = straight_road();
+  g.rect(-4, 4, 4, 20, kFree);  // branch to +y, through the guardrail
+  g.rect(-4.4, 4, -4, 20, kOcc);
+  g.rect(4, 4, 4.4, 20, kOcc);
+  Extractor ex(single_frame());
+  const ExtractionResult& r = ex.extract(g.view(), Pose2{-15, 0, 0});
+  ASSERT_TRUE(r.segment_found);
+  cv::Mat pfs;
+  rasterize_pfs_free(r.map, g.view(), pfs);
+  EXPECT_TRUE(pfs_free_at(pfs, g, 0, 15));
+  EXPECT_TRUE(pfs_free_at(pfs, g, 15, 0));
+  const FidelityMetrics m = evaluate_fidelity(r.map, g.view(), ex.relevant_free_mask());
+  EXPECT_GT(m.iou, 0.95);
+  EXPECT_LT(m.occupied_fraction, 0.002);
+}
+
+TEST(ExtractPipeline, TurnBlockedByObstaclesIsNotRelevant) {
+  TestGrid g = straight_road();
+  g.rect(-4, 4, 4, 20, kFree);
+  g.rect(-4.4, 4, -4, 20, kOcc);
+  g.rect(4, 4, 4.4, 20, kOcc);
+  // Three posts across the branch entrance leave gaps of 1.6 m, narrower than the vehicle.
+  for (double x : {-3.2, 0.0, 3.2}) g.rect(x - 0.8, 5, x + 0.8, 6, kOcc);
+  Extractor ex(single_frame());
+  const ExtractionResult& r = ex.extract(g.view(), Pose2{-15, 0, 0});
+  ASSERT_TRUE(r.segment_found);
+  EXPECT_FALSE(relevant_at(ex, g, 0, 12));
+  cv::Mat pfs;
+  rasterize_pfs_free(r.map, g.view(), pfs);
+  EXPECT_FALSE(pfs_free_at(pfs, g, 0, 12));
+  EXPECT_TRUE(pfs_free_at(pfs, g, 10, 0));
+  EXPECT_TRUE(r.map.primitives.empty());  // the posts belong to the outer boundary
+}
+
+TEST(ExtractPipeline, ObstaclesSurroundedByFreeSpaceBecomePrimitives) {
+  TestGrid g = small_grid();
+  g.rect(-20, -9, 20, 9, kFree);
+  g.rect(-20, 9, 20, 9.4, kOcc);
+  g.rect(-20, -9.4, 20, -9, kOcc);
+  g.disc(0, 3, 1.0, kOcc);                                     // round: a tree, a pole
+  g.rotated_rect(8, -3, 3.0, 1.5, 30.0 * M_PI / 180.0, kOcc);  // a box at 30 degrees
+  Extractor ex(single_frame());
+  const ExtractionResult& r = ex.extract(g.view(), Pose2{-15, 0, 0});
+  ASSERT_TRUE(r.segment_found);
+  ASSERT_EQ(r.map.primitives.size(), 2u);
+  const Primitive* circle = nullptr;
+  const Primitive* rect = nullptr;
+  for (const Primitive& p : r.map.primitives) {
+    if (p.kind == Primitive::Kind::kCircle) circle = &p;
+    if (p.kind == Primitive::Kind::kRectangle) rect = &p;
+  }
+  ASSERT_NE(circle, nullptr);
+  ASSERT_NE(rect, nullptr);
+  EXPECT_NEAR(circle->center_m.x(), 0.0, 0.15);
+  EXPECT_NEAR(circle->center_m.y(), 3.0, 0.15);
+  EXPECT_GE(circle->radius_m, 0.98);
+  EXPECT_LE(circle->radius_m, 1.25);
+  EXPECT_NEAR(rect->center_m.x(), 8.0, 0.15);
+  EXPECT_NEAR(rect->center_m.y(), -3.0, 0.15);
+  EXPECT_NEAR(rect->length_m, 3.0, 0.3);
+  EXPECT_NEAR(rect->width_m, 1.5, 0.3);
+  double dyaw = std::fmod(rect->yaw_rad - 30.0 * M_PI / 180.0 + 2 * M_PI, M_PI);
+  if (dyaw > M_PI / 2) dyaw -= M_PI;
+  EXPECT_LT(std::abs(dyaw), 6.0 * M_PI / 180.0);
+  cv::Mat pfs;
+  rasterize_pfs_free(r.map, g.view(), pfs);
+  EXPECT_FALSE(pfs_free_at(pfs, g, 0, 3));
+  EXPECT_FALSE(pfs_free_at(pfs, g, 8, -3));
+  EXPECT_TRUE(pfs_free_at(pfs, g, 0, 6));  // free space around the obstacles stays free
+  const FidelityMetrics m = evaluate_fidelity(r.map, g.view(), ex.relevant_free_mask());
+  EXPECT_GT(m.iou, 0.96);
+  EXPECT_EQ(m.occupied_cells, 0);
+}
+
+TEST(ExtractPipeline, MorePrimitivesThanBudgetStayConservative) {
+  TestGrid g = small_grid();
+  g.rect(-20, -9, 20, 9, kFree);
+  for (int k = 0; k < 8; ++k) g.disc(-14 + 4.0 * k, (k % 2) ? 4 : -4, 0.3 + 0.1 * k, kOcc);
+  ExtractorOptions o = single_frame();
+  o.max_primitives = 3;
+  Extractor ex(o);
+  const ExtractionResult& r = ex.extract(g.view(), Pose2{-18, 0, 0});
+  ASSERT_TRUE(r.segment_found);
+  ASSERT_EQ(r.map.primitives.size(), 3u);
+  // The three largest objects get the primitives.
+  for (const Primitive& p : r.map.primitives) EXPECT_GT(p.center_m.x(), 5.0);
+  const FidelityMetrics m = evaluate_fidelity(r.map, g.view(), ex.relevant_free_mask());
+  EXPECT_LT(m.occupied_fraction, 0.002);
+  EXPECT_GT(m.iou, 0.9);
+}
+
+TEST(ExtractPipeline, AreasBehindAWallAreUnreachable) {
+  TestGrid g = straight_road();
+  g.rect(-20, 4.4, 20, 20, kFree);  // a big free area behind the left guardrail
+  Extractor ex(single_frame());
+  const ExtractionResult& r = ex.extract(g.view(), Pose2{-15, 0, 0});
+  ASSERT_TRUE(r.segment_found);
+  EXPECT_FALSE(relevant_at(ex, g, 0, 12));
+  cv::Mat pfs;
+  rasterize_pfs_free(r.map, g.view(), pfs);
+  EXPECT_FALSE(pfs_free_at(pfs, g, 0, 12));
+  EXPECT_TRUE(pfs_free_at(pfs, g, 0, 0));
+}
+
+TEST(ExtractPipeline, GapNarrowerThanTheVehicleBlocks) {
+  for (const double gap_m : {1.6, 3.2}) {
+    TestGrid g = straight_road();
+    g.rect(4.8, -4, 5.2, 4, kOcc);  // a wall across the road ...
+    g.rect(4.8, -0.5 * gap_m, 5.2, 0.5 * gap_m, kFree);  // ... with a gap
+    Extractor ex(single_frame());
+    const ExtractionResult& r = ex.extract(g.view(), Pose2{-15, 0, 0});
+    ASSERT_TRUE(r.segment_found);
+    cv::Mat pfs;
+    rasterize_pfs_free(r.map, g.view(), pfs);
+    const bool beyond = gap_m > 2.0 * ex.options().vehicle_radius_m;
+    EXPECT_EQ(relevant_at(ex, g, 12, 0), beyond) << gap_m;
+    EXPECT_EQ(pfs_free_at(pfs, g, 12, 0), beyond) << gap_m;
+    EXPECT_TRUE(pfs_free_at(pfs, g, -5, 0));
+  }
+}
+
+TEST(ExtractPipeline, RoundaboutIslandIsACircle) {
+  TestGrid g = small_grid();
+  g.disc(0, 0, 16, kFree);
+  g.disc(0, 0, 8, kOcc);
+  g.rect(-3.5, -20, 3.5, -12, kFree);  // entry from below
+  Extractor ex(single_frame());
+  const ExtractionResult& r = ex.extract(g.view(), Pose2{0, -17, M_PI / 2});
+  ASSERT_TRUE(r.segment_found);
+  ASSERT_EQ(r.map.primitives.size(), 1u);
+  const Primitive& p = r.map.primitives[0];
+  EXPECT_EQ(p.kind, Primitive::Kind::kCircle);
+  EXPECT_NEAR(p.center_m.norm(), 0.0, 0.2);
+  EXPECT_GE(p.radius_m, 7.95);
+  EXPECT_LE(p.radius_m, 8.4);
+  const FidelityMetrics m = evaluate_fidelity(r.map, g.view(), ex.relevant_free_mask());
+  EXPECT_GT(m.iou, 0.95);
+  EXPECT_LT(m.occupied_fraction, 0.002);
+}
+
+TEST(ExtractPipeline, UnobservedSideIsUnknown) {
+  TestGrid g = small_grid();
+  g.rect(-20, -4, 20, 4, kFree);
+  g.rect(-20, 4, 20, 4.4, kOcc);  // guardrail on the left only; the right side is unobserved
+  ExtractorOptions o = single_frame();
+  Extractor ex(o);
+  const ExtractionResult& r = ex.extract(g.view(), Pose2{-15, 0, 0});
+  ASSERT_TRUE(r.segment_found);
+  int left = 0, left_obstacle = 0, right = 0, right_unknown = 0;
+  const int n = static_cast<int>(r.map.control_points.size());
+  for (int k = 0; k < n; ++k) {
+    // the stretch of control point k is around the curve point of its dominant segment
+    const Vec2 c = evaluate_closed_bspline(r.map.control_points, r.map.degree, (k + n - 1) % n, 0.5);
+    if (std::abs(c.x()) > 17.0) continue;
+    if (c.y() > 3.0) {
+      ++left;
+      left_obstacle += r.map.attributes[static_cast<std::size_t>(k)] == BoundaryAttribute::kObstacle;
+    } else if (c.y() < -3.0) {
+      ++right;
+      right_unknown += r.map.attributes[static_cast<std::size_t>(k)] == BoundaryAttribute::kUnknown;
+    }
+  }
+  ASSERT_GT(left, 5);
+  ASSERT_GT(right, 5);
+  EXPECT_EQ(left_obstacle, left);
+  EXPECT_EQ(right_unknown, right);
+}
+
+TEST(ExtractPipeline, NoFreeSegmentAheadGivesAnEmptyMap) {
+  TestGrid g = small_grid(kOcc);
+  g.rect(-1, -1, 1, 1, kFree);  // too small for the vehicle
+  Extractor ex(single_frame());
+  const ExtractionResult& r = ex.extract(g.view(), Pose2{0, 0, 0});
+  EXPECT_FALSE(r.segment_found);
+  EXPECT_TRUE(r.map.empty());
+  EXPECT_TRUE(r.map.primitives.empty());
+  EXPECT_FALSE(r.message.empty());
+  EXPECT_EQ(cv::countNonZero(ex.relevant_free_mask()), 0);
+}
+
+TEST(ExtractPipeline, FreeSpaceBehindTheVehicleIsNotSelected) {
+  TestGrid g = straight_road();
+  g.rect(-14, -4, -13.6, 4, kOcc);  // a wall right in front of the vehicle
+  Extractor ex(single_frame());
+  const ExtractionResult& r = ex.extract(g.view(), Pose2{-15, 0, 0});
+  EXPECT_FALSE(r.segment_found);  // the space behind the wall is not ahead of us
+}
+
+TEST(ExtractPipeline, TinyGridsAndBadInput) {
+  TestGrid tiny(3, 2, 0.16, Vec2(0, 0), kFree);
+  Extractor ex(single_frame());
+  const ExtractionResult& r = ex.extract(tiny.view(), Pose2{0.1, 0.1, 0});
+  EXPECT_FALSE(r.segment_found);
+  EXPECT_THROW(ex.extract(tiny.view(), Pose2{5, 5, 0}), std::invalid_argument);
+  EXPECT_THROW(ex.extract(tiny.view(), Pose2{-0.1, 0.1, 0}), std::invalid_argument);
+  EXPECT_THROW(ex.extract(tiny.view(), Pose2{std::nan(""), 0.1, 0}), std::invalid_argument);
+  GridView bad = tiny.view();
+  bad.stride = 1;
+  EXPECT_THROW(ex.extract(bad, Pose2{0.1, 0.1, 0}), std::invalid_argument);
+  bad = tiny.view();
+  bad.free_probability = nullptr;
+  EXPECT_THROW(ex.extract(bad, Pose2{0.1, 0.1, 0}), std::invalid_argument);
+  bad = tiny.view();
+  bad.resolution_m = 0.0;
+  EXPECT_THROW(ex.extract(bad, Pose2{0.1, 0.1, 0}), std::invalid_argument);
+}
+
+TEST(ExtractPipeline, OptionsAreValidated) {
+  auto bad = [](auto mutate) {
+    ExtractorOptions o;
+    mutate(o);
+    return o;
+  };
+  EXPECT_NO_THROW(validate(ExtractorOptions{}));
+  EXPECT_THROW(Extractor(bad([](ExtractorOptions& o) { o.median_kernel = 4; })), std::invalid_argument);
+  EXPECT_THROW(Extractor(bad([](ExtractorOptions& o) { o.free_threshold = 1.5; })), std::invalid_argument);
+  EXPECT_THROW(Extractor(bad([](ExtractorOptions& o) { o.vehicle_radius_m = 0; })), std::invalid_argument);
+  EXPECT_THROW(Extractor(bad([](ExtractorOptions& o) { o.control_points = 2; })), std::invalid_argument);
+  EXPECT_THROW(Extractor(bad([](ExtractorOptions& o) { o.degree = 0; })), std::invalid_argument);
+  EXPECT_THROW(Extractor(bad([](ExtractorOptions& o) { o.max_primitives = -1; })), std::invalid_argument);
+  EXPECT_THROW(Extractor(bad([](ExtractorOptions& o) { o.selection_ray_count = 0; })), std::invalid_argument);
+  EXPECT_THROW(Extractor(bad([](ExtractorOptions& o) { o.occupied_threshold = 0.8; })), std::invalid_argument);
+  EXPECT_THROW(Extractor(bad([](ExtractorOptions& o) { o.tracking_forgetting = 0; })), std::invalid_argument);
+  Extractor ex{ExtractorOptions{}};
+  EXPECT_THROW(ex.set_options(bad([](ExtractorOptions& o) { o.attribution_ray_length_m = -1; })),
+               std::invalid_argument);
+}
+
+TEST(ExtractPipeline, MedianRemovesSaltNoise) {
+  TestGrid g = straight_road();
+  // isolated occupied cells on the road
+  for (int k = 0; k < 40; ++k) g.at(20 + 5 * k, 125 + (k % 7) - 3) = kOcc;
+  Extractor ex(single_frame());
+  const ExtractionResult& r = ex.extract(g.view(), Pose2{-15, 0, 0});
+  ASSERT_TRUE(r.segment_found);
+  EXPECT_TRUE(r.map.primitives.empty());
+  const FidelityMetrics m = evaluate_fidelity(r.map, g.view(), ex.relevant_free_mask());
+  EXPECT_GT(m.iou, 0.97);
+}
+
+TEST(ExtractPipeline, OtherDegreesAndCounts) {
+  const TestGrid g = straight_road();
+  for (const int degree : {1, 3}) {
+    ExtractorOptions o = single_frame();
+    o.degree = degree;
+    o.control_points = 40;
+    Extractor ex(o);
+    const ExtractionResult& r = ex.extract(g.view(), Pose2{-15, 0, 0});
+    ASSERT_TRUE(r.segment_found);
+    EXPECT_EQ(r.map.degree, degree);
+    EXPECT_EQ(r.map.control_points.size(), 40u);
+    const FidelityMetrics m = evaluate_fidelity(r.map, g.view(), ex.relevant_free_mask());
+    EXPECT_GT(m.iou, 0.95) << degree;
+  }
+}
+
+}  // namespace
+}  // namespace pfs

@@ -1,0 +1,147 @@
+// Synthetic occupancy grids with known answers for the extraction tests and benchmark.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "pfs/grid_view.hpp"
+
+namespace pfs::testgrids {
+
+inline constexpr float kFree = 1.0f, kOcc = 0.0f, kUnknown = 0.5f;
+
+struct TestGrid {
+  int width = 0, height = 0;
+  double res = 0.16;
+  Vec2 origin = Vec2::Zero();
+  std::vector<float> p;
+
+  TestGrid(int w, int h, double resolution, Vec2 o, float fill = kUnknown)
+      : width(w), height(h), res(resolution), origin(o),
+        p(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), fill) {}
+
+  GridView view() const {
+    GridView g;
+    g.free_probability = p.data();
+    g.width = width;
+    g.height = height;
+    g.stride = width;
+    g.resolution_m = res;
+    g.origin_m = origin;
+    return g;
+  }
+  float& at(int c, int r) { return p[static_cast<std::size_t>(r) * width + c]; }
+  Vec2 center(int c, int r) const { return origin + Vec2((c + 0.5) * res, (r + 0.5) * res); }
+  bool cell_of(const Vec2& q, int& c, int& r) const {
+    c = static_cast<int>(std::floor((q.x() - origin.x()) / res));
+    r = static_cast<int>(std::floor((q.y() - origin.y()) / res));
+    return c >= 0 && r >= 0 && c < width && r < height;
+  }
+  template <class Pred>
+  void paint(float v, Pred&& inside) {
+    for (int r = 0; r < height; ++r)
+      for (int c = 0; c < width; ++c)
+        if (inside(center(c, r))) at(c, r) = v;
+  }
+  void rect(double x0, double y0, double x1, double y1, float v) {
+    paint(v, [&](const Vec2& q) { return q.x() >= x0 && q.x() < x1 && q.y() >= y0 && q.y() < y1; });
+  }
+  void disc(double cx, double cy, double radius, float v) {
+    paint(v, [&](const Vec2& q) { return std::hypot(q.x() - cx, q.y() - cy) <= radius; });
+  }
+  void rotated_rect(double cx, double cy, double length, double width_m, double yaw, float v) {
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    paint(v, [&](const Vec2& q) {
+      const double dx = q.x() - cx, dy = q.y() - cy;
+      return std::abs(c * dx + s * dy) <= 0.5 * length && std::abs(-s * dx + c * dy) <= 0.5 * width_m;
+    });
+  }
+  /// Flips a fraction of cells to random probabilities (sensor noise), seeded.
+  void noise(double fraction, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (float& v : p)
+      if (u(rng) < fraction) v = static_cast<float>(u(rng));
+  }
+};
+
+/// A city: an 80 m x 80 m grid (0.16 m) of rectangular blocks (occupied, with a rim of unknown
+/// cells as building interiors are never observed) separated by free streets, some blocks
+/// slightly rotated, plus parked cars along the kerbs and a few posts, all seen from the street.
+/// Blocks of `block_m` with streets of `street_m`; `shift_m` moves the block pattern.
+inline TestGrid city_grid(double block_m = 24.0, double street_m = 10.0, double shift_m = 0.0,
+                          unsigned seed = 1, double res = 0.16, int cells = 500) {
+  TestGrid g(cells, cells, res, Vec2(-0.5 * cells * res, -0.5 * cells * res), kFree);
+  const double pitch = block_m + street_m;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double half = 0.5 * cells * res;
+  for (int i = -3; i <= 3; ++i) {
+    for (int j = -3; j <= 3; ++j) {
+      const double cx = i * pitch + 0.5 * pitch + shift_m, cy = j * pitch + 0.5 * pitch;
+      if (std::abs(cx) > half + pitch || std::abs(cy) > half + pitch) continue;
+      const double yaw = 0.06 * u(rng);
+      const double bl = block_m * (1.0 + 0.08 * u(rng)), bw = block_m * (1.0 + 0.08 * u(rng));
+      g.rotated_rect(cx, cy, bl, bw, yaw, kOcc);
+      g.rotated_rect(cx, cy, bl - 2.0, bw - 2.0, yaw, kUnknown);
+      // parked cars along one side of the block
+      const double c = std::cos(yaw), s = std::sin(yaw);
+      for (int k = -2; k <= 2; k += 2) {
+        if (u(rng) < -0.3) continue;
+        const double along = k * 0.2 * bl, off = 0.5 * bw + 1.2;
+        g.rotated_rect(cx + c * along - s * off, cy + s * along + c * off, 4.2, 1.8, yaw, kOcc);
+      }
+    }
+  }
+  // a few posts in the streets (objects surrounded by free space)
+  for (int k = 0; k < 4; ++k) {
+    const double px = (k - 1.5) * pitch + shift_m, py = 0.5 * street_m * u(rng) * 0.3;
+    g.disc(px, py, 0.35, kOcc);
+  }
+  return g;
+}
+
+/// Reads a binary PGM (P5, 8 bit) and converts it as ROS map_server's trinary mode does, with
+/// the image's top row becoming the grid's last row.
+inline TestGrid load_trinary_pgm(const std::string& path, double res, Vec2 origin,
+                                 double occupied_thresh, double free_thresh) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open " + path);
+  std::string magic;
+  in >> magic;
+  if (magic != "P5") throw std::runtime_error("not a binary PGM: " + path);
+  auto next_int = [&]() {
+    int v = 0;
+    while (true) {
+      in >> std::ws;
+      if (in.peek() == '#') {
+        std::string line;
+        std::getline(in, line);
+        continue;
+      }
+      in >> v;
+      return v;
+    }
+  };
+  const int w = next_int(), h = next_int(), maxv = next_int();
+  in.get();
+  if (w <= 0 || h <= 0 || maxv != 255) throw std::runtime_error("unsupported PGM: " + path);
+  std::vector<unsigned char> px(static_cast<std::size_t>(w) * h);
+  in.read(reinterpret_cast<char*>(px.data()), static_cast<std::streamsize>(px.size()));
+  TestGrid g(w, h, res, origin);
+  for (int r = 0; r < h; ++r) {
+    for (int c = 0; c < w; ++c) {
+      const double occ = (255.0 - px[static_cast<std::size_t>(h - 1 - r) * w + c]) / 255.0;
+      g.at(c, r) = occ > occupied_thresh ? kOcc : (occ < free_thresh ? kFree : kUnknown);
+    }
+  }
+  return g;
+}
+
+}  // namespace pfs::testgrids
