@@ -1,0 +1,97 @@
+// Ego-motion integration: speed and yaw-rate samples -> vehicle pose in the world (odometry)
+// frame with the constant-turn-rate-and-velocity (CTRV) model, integrated on exact arcs.
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <vector>
+
+#include "pfs/mapping/sample_validation.hpp"
+#include "pfs/sensor_data.hpp"
+#include "pfs/types.hpp"
+
+namespace pfs {
+
+/// Which rates drive the arc between two consecutive samples k-1 and k.
+enum class EgoIntervalRule : std::uint8_t {
+  kMean = 0,   ///< mean of both samples' speed and yaw rate (second order for smooth signals)
+  kHoldNewer,  ///< sample k's rates over (t_{k-1}, t_k] (odometry that reports the last period)
+};
+
+struct EgoMotionOptions {
+  std::size_t history_size_samples = 1024;  ///< bounded history (1024 = ~10 s at 100 Hz)
+  double max_gap_s = 0.5;        ///< a larger gap is reported and not integrated
+  double max_future_s = 0.05;    ///< tolerance for stamps ahead of the caller's clock
+  EgoIntervalRule interval_rule = EgoIntervalRule::kMean;
+  double max_speed_mps = 100.0;      ///< |speed| above: sample rejected
+  double max_yaw_rate_radps = 10.0;  ///< |yaw rate| above: sample rejected
+
+  /// Throws std::invalid_argument naming the field.
+  void validate() const;
+};
+
+/// Speed and yaw rate in effect at a stamp (for Doppler compensation).
+struct EgoRates {
+  double speed_mps = 0.0;
+  double yaw_rate_radps = 0.0;
+};
+
+/// A pose query's answer.
+struct EgoPoseResult {
+  SampleError error = SampleError::kNone;  ///< kNone, kNoEgoMotion, kStampBeforeHistory,
+                                           ///< kStampAfterEgoMotion
+  Pose2 pose_in_world;
+  EgoRates rates;
+  bool ok() const { return error == SampleError::kNone; }
+};
+
+/// Exact CTRV arc: the pose reached from `start` after `dt_s` at constant speed and yaw rate.
+/// Uses the sinc form, so it is exact and stable for yaw rates down to zero.
+Pose2 integrate_ctrv(const Pose2& start, double speed_mps, double yaw_rate_radps, double dt_s);
+
+/// Ring buffer of integrated poses. Samples must arrive in stamp order; a sample that goes
+/// backwards, comes from the future or follows a gap is reported, not integrated. After a gap the
+/// integration restarts from the last pose (no motion is invented across the gap) and the
+/// history before the gap is dropped, so no query interpolates across it.
+/// Allocates only in the constructor. Thread-compatible.
+class EgoMotionBuffer {
+ public:
+  explicit EgoMotionBuffer(const EgoMotionOptions& options, const Pose2& start_pose = {});
+
+  /// Adds one sample. `now_ns` is the caller's clock for the future check (none: no check).
+  /// Returns kNone when integrated, else the reason it was not (the state is unchanged, except
+  /// for kStampGap: the sample becomes the new start of the history).
+  SampleError add(const EgoMotion& sample, std::optional<StampNs> now_ns = std::nullopt);
+
+  /// The pose at any stamp within the history, interpolated on the CTRV arc.
+  EgoPoseResult pose_at(StampNs stamp_ns) const;
+
+  bool empty() const { return count_ == 0; }
+  std::size_t size() const { return count_; }
+  StampNs oldest_stamp_ns() const;
+  StampNs latest_stamp_ns() const;
+  Pose2 latest_pose() const;
+  const EgoMotionOptions& options() const { return options_; }
+
+  /// Forgets the history, keeps the latest pose as the start of the next sample.
+  void reset();
+
+ private:
+  struct Entry {
+    StampNs stamp_ns = 0;
+    Pose2 pose;
+    double speed_mps = 0.0;
+    double yaw_rate_radps = 0.0;
+  };
+  const Entry& at(std::size_t i) const;  ///< i = 0 oldest
+  EgoRates interval_rates(const Entry& older, const Entry& newer) const;
+  void push(const Entry& e);
+
+  EgoMotionOptions options_;
+  std::vector<Entry> ring_;
+  std::size_t head_ = 0;  ///< index of the oldest entry
+  std::size_t count_ = 0;
+  Pose2 restart_pose_;
+};
+
+}  // namespace pfs

@@ -1,0 +1,74 @@
+// The mapping front end: ego-motion buffer + occupancy grid + radar and stereo inverse models.
+// Every measurement is validated, placed with the ego pose at its own stamp, and fused into the
+// same log-odds grid (independent evidence adds up: agreement strengthens, conflict cancels).
+#pragma once
+
+#include <optional>
+
+#include "pfs/mapping/ego_motion.hpp"
+#include "pfs/mapping/occupancy_grid.hpp"
+#include "pfs/mapping/radar_model.hpp"
+#include "pfs/mapping/sample_validation.hpp"
+#include "pfs/mapping/stereo_model.hpp"
+
+namespace pfs {
+
+struct GridMapperOptions {
+  OccupancyGridOptions grid;
+  EgoMotionOptions ego_motion;
+  RadarModelOptions radar;
+  StereoModelOptions stereo;
+  SampleLimits limits;
+
+  /// Throws std::invalid_argument naming the field (prefixed with the section, e.g.
+  /// "grid.resolution_m").
+  void validate() const;
+};
+
+/// Result of one measurement update.
+struct MapperUpdate {
+  SampleError error = SampleError::kNone;  ///< kNone = inserted
+  int cells_changed = 0;
+  int detections_moving = 0;  ///< radar only
+  bool ok() const { return error == SampleError::kNone; }
+};
+
+/// Owns the grid and everything that writes to it. Call in stamp order (the daemon's
+/// time-ordered queue); a measurement must not be newer than the latest ego-motion sample.
+/// The grid recentres on the ego pose of each measurement not older than the last one.
+/// Allocation-free once warmed up (after the first image of the largest size).
+/// Thread-compatible: one pipeline thread owns it.
+class GridMapper {
+ public:
+  explicit GridMapper(const GridMapperOptions& options, const Pose2& start_pose = {});
+
+  SampleError add_ego_motion(const EgoMotion& sample,
+                             std::optional<StampNs> now_ns = std::nullopt);
+  MapperUpdate insert_radar(const RadarScan& scan);
+  MapperUpdate insert_disparity(const DisparityImage& image);
+
+  /// Per-reason counts of rejected samples (ego-motion, radar and stereo together; the caller
+  /// can count per topic from the return values).
+  const SampleErrorCounts& rejected() const { return rejected_; }
+
+  const OccupancyGrid& grid() const { return grid_; }
+  OccupancyGrid& grid() { return grid_; }
+  const EgoMotionBuffer& ego_motion() const { return ego_; }
+  const GridMapperOptions& options() const { return options_; }
+
+ private:
+  /// Pose at the stamp, then recentring and decay; error when no pose.
+  SampleError prepare(StampNs stamp_ns, EgoPoseResult& pose);
+  SampleError reject(SampleError e);
+
+  GridMapperOptions options_;
+  EgoMotionBuffer ego_;
+  OccupancyGrid grid_;
+  RadarInverseModel radar_;
+  StereoInverseModel stereo_;
+  SampleErrorCounts rejected_{};
+  std::optional<StampNs> last_stamp_ns_;
+  std::optional<StampNs> last_decay_stamp_ns_;
+};
+
+}  // namespace pfs

@@ -1,0 +1,73 @@
+// Inverse sensor model of a radar (or any range/bearing detection list, e.g. a laser scan):
+// occupied evidence around each detection, free evidence along the beam up to it, nothing beyond.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "pfs/mapping/ego_motion.hpp"
+#include "pfs/mapping/occupancy_grid.hpp"
+#include "pfs/sensor_data.hpp"
+
+namespace pfs {
+
+struct RadarModelOptions {
+  double hit_probability = 0.7;    ///< occupancy probability at a detection's centre, (0.5, 1)
+  double miss_probability = 0.4;   ///< occupancy probability of a cell a beam crossed, (0, 0.5)
+  /// Occupied evidence spreads as a Gaussian over range and azimuth, cut at this many sigma.
+  double occupied_extent_sigma = 2.5;
+  /// Free evidence stops this many range sigma before a detection.
+  double free_margin_sigma = 2.0;
+  /// Lower bounds for the scan's accuracies, so a sensor reporting 0 still gets a footprint.
+  double min_range_sigma_m = 0.05;
+  double min_azimuth_sigma_rad = 0.002;
+  /// Beams in the FOV that saw nothing are free up to the maximum range. Off by default: a
+  /// radar's detection list is sparse, a missing detection is not proof of free space.
+  bool free_when_no_detection = false;
+  /// Range limit of that free space [m]; 0 = the scan's range_max_m.
+  double no_detection_free_range_m = 0.0;
+  /// Drop detections whose ego-compensated range rate exceeds this [m/s]; 0 = keep all.
+  double moving_range_rate_threshold_mps = 0.5;
+
+  /// Throws std::invalid_argument naming the field.
+  void validate() const;
+};
+
+/// What one scan did.
+struct RadarUpdateStats {
+  int detections_used = 0;
+  int detections_moving = 0;   ///< removed as moving targets
+  int beams = 0;               ///< angular bins cast
+  int cells_changed = 0;
+};
+
+/// Expected raw range rate [m/s] of a static target seen at (azimuth, elevation) by a sensor at
+/// `mounting`, when the vehicle moves with `rates` (rigid body, CTRV). Positive = receding.
+double static_range_rate_mps(const MountingPose& mounting, const EgoRates& rates,
+                             double azimuth_rad, double elevation_rad);
+
+/// Radar inverse sensor model. The FOV is split into angular bins fine enough that neighbouring
+/// beams are at most one cell apart at the longest range; each detection claims the bins within
+/// its azimuth sigma and limits their free range. Buffers are sized in the constructor for the
+/// widest FOV the grid can need (2 pi at the grid's half diagonal). Thread-compatible.
+class RadarInverseModel {
+ public:
+  RadarInverseModel(const RadarModelOptions& options, const OccupancyGrid& grid);
+
+  /// Inserts a scan that passed validate_radar_scan(), seen from `ego_pose_in_world` at the
+  /// scan's stamp while moving with `rates`. Allocation-free.
+  RadarUpdateStats insert(const RadarScan& scan, const Pose2& ego_pose_in_world,
+                          const EgoRates& rates, OccupancyGrid& grid);
+
+  const RadarModelOptions& options() const { return options_; }
+
+ private:
+  RadarModelOptions options_;
+  LogOdds miss_delta_ = 0;
+  double max_ray_length_m_ = 0.0;
+  std::vector<LogOdds> hit_lut_;   ///< occupied log-odds by squared Mahalanobis distance bucket
+  double hit_lut_scale_ = 0.0;     ///< buckets per unit of squared distance
+  std::vector<float> bin_free_range_m_;  ///< per angular bin; < 0 = no detection
+};
+
+}  // namespace pfs

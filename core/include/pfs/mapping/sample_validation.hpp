@@ -1,0 +1,73 @@
+// Checks of outside input (radar scans, disparity images, ego-motion samples) before it may reach
+// the grid. Every check returns a reason the caller can count per topic; none throws or aborts.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "pfs/sensor_data.hpp"
+
+namespace pfs {
+
+/// Why a sample was rejected (or kNone when it was accepted). Stable order: it indexes counters.
+enum class SampleError : std::uint8_t {
+  kNone = 0,
+  kNonFiniteValue,          ///< NaN or infinity in a value (range, azimuth, speed, intrinsics...)
+  kNonFiniteMounting,       ///< NaN or infinity in the mounting pose
+  kNegativeRange,           ///< a detection with range < 0
+  kRangeOutOfLimits,        ///< a detection outside [range_min_m, range_max_m]
+  kDetectionOutsideFov,     ///< a detection's azimuth / elevation outside the field of view
+  kInvalidFieldOfView,      ///< FOV <= 0 or > 2 pi
+  kInvalidRangeLimits,      ///< range_min_m < 0, range_max_m <= range_min_m or above the limit
+  kInvalidAccuracy,         ///< negative range or azimuth accuracy
+  kTooManyDetections,       ///< more detections than SampleLimits::max_detections
+  kEmptyImage,              ///< width or height is 0
+  kImageTooLarge,           ///< width * height above SampleLimits::max_image_pixels
+  kBufferSizeMismatch,      ///< data.size() != width * height
+  kZeroBaseline,            ///< stereo baseline <= 0
+  kInvalidIntrinsics,       ///< fx or fy <= 0
+  kInvalidDisparityScale,   ///< disparity_scale <= 0
+  kSpeedOutOfLimits,        ///< |speed| above EgoMotionOptions::max_speed_mps
+  kYawRateOutOfLimits,      ///< |yaw rate| above EgoMotionOptions::max_yaw_rate_radps
+  kStampBackwards,          ///< ego-motion stamp not after the previous one
+  kStampGap,                ///< ego-motion gap above EgoMotionOptions::max_gap_s (not integrated)
+  kStampInFuture,           ///< stamp later than the caller's clock + tolerance
+  kStampBeforeHistory,      ///< measurement older than the ego-motion history
+  kStampAfterEgoMotion,     ///< measurement newer than the latest ego-motion sample
+  kNoEgoMotion,             ///< no ego-motion sample yet
+  kCount
+};
+
+inline constexpr std::size_t kSampleErrorCount = static_cast<std::size_t>(SampleError::kCount);
+
+/// Stable snake_case name, e.g. "buffer_size_mismatch" (for status messages and logs).
+const char* to_string(SampleError error);
+
+/// Counters indexed by SampleError.
+using SampleErrorCounts = std::array<std::uint64_t, kSampleErrorCount>;
+
+/// Sanity limits that bound the work one sample can cause.
+struct SampleLimits {
+  std::size_t max_detections = 4096;          ///< detections per radar scan
+  std::size_t max_image_pixels = 4'000'000;   ///< width * height of a disparity image
+  double max_range_m = 1000.0;                ///< upper bound for a scan's range_max_m
+  double fov_tolerance_rad = 1e-6;            ///< slack at the FOV edge (float rounding)
+
+  /// Throws std::invalid_argument naming the field.
+  void validate() const;
+};
+
+/// Value checks of a radar scan: finiteness, FOV, range limits, each detection inside the FOV
+/// and the range limits. Stamps are checked against the ego-motion history by the mapper.
+SampleError validate_radar_scan(const RadarScan& scan, const SampleLimits& limits);
+
+/// Value checks of a disparity image: size, buffer size, intrinsics, baseline, scale, mounting.
+SampleError validate_disparity_image(const DisparityImage& image, const SampleLimits& limits);
+
+/// Value checks of an ego-motion sample: finiteness and |values| <= the limits. Stamps are the
+/// ego-motion buffer's job (EgoMotionBuffer::add).
+SampleError validate_ego_motion(const EgoMotion& sample, double max_speed_mps,
+                                double max_yaw_rate_radps);
+
+}  // namespace pfs

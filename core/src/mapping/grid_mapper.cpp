@@ -1,0 +1,103 @@
+#include "pfs/mapping/grid_mapper.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace pfs {
+
+namespace {
+template <class Options>
+void validate_section(const Options& o, const char* section) {
+  try {
+    o.validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string(section) + "." + e.what());
+  }
+}
+/// Decay is applied in steps of at least this much measurement time, so a burst of samples does
+/// not sweep the whole grid each time.
+constexpr double kDecayStepS = 0.1;
+}  // namespace
+
+void GridMapperOptions::validate() const {
+  validate_section(grid, "grid");
+  validate_section(ego_motion, "ego_motion");
+  validate_section(radar, "radar");
+  validate_section(stereo, "stereo");
+  validate_section(limits, "limits");
+}
+
+GridMapper::GridMapper(const GridMapperOptions& options, const Pose2& start_pose)
+    : options_((options.validate(), options)),
+      ego_(options_.ego_motion, start_pose),
+      grid_(options_.grid),
+      radar_(options_.radar, grid_),
+      stereo_(options_.stereo, grid_) {
+  grid_.recenter(start_pose.position());
+}
+
+SampleError GridMapper::reject(SampleError e) {
+  ++rejected_[static_cast<std::size_t>(e)];
+  return e;
+}
+
+SampleError GridMapper::add_ego_motion(const EgoMotion& sample, std::optional<StampNs> now_ns) {
+  const SampleError e = ego_.add(sample, now_ns);
+  if (e != SampleError::kNone) reject(e);
+  return e;
+}
+
+SampleError GridMapper::prepare(StampNs stamp_ns, EgoPoseResult& pose) {
+  pose = ego_.pose_at(stamp_ns);
+  if (!pose.ok()) return pose.error;
+  // Recentre only forward in time, so a slightly late measurement does not scroll the grid back.
+  if (!last_stamp_ns_ || stamp_ns >= *last_stamp_ns_) {
+    grid_.recenter(pose.pose_in_world.position());
+    last_stamp_ns_ = stamp_ns;
+  }
+  const double tau = options_.grid.decay_time_constant_s;
+  if (tau > 0.0) {
+    if (!last_decay_stamp_ns_) {
+      last_decay_stamp_ns_ = stamp_ns;
+    } else {
+      const double dt_s = static_cast<double>(stamp_ns - *last_decay_stamp_ns_) * 1e-9;
+      if (dt_s >= kDecayStepS) {
+        grid_.decay(std::exp(-dt_s / tau));
+        last_decay_stamp_ns_ = stamp_ns;
+      }
+    }
+  }
+  return SampleError::kNone;
+}
+
+MapperUpdate GridMapper::insert_radar(const RadarScan& scan) {
+  MapperUpdate out;
+  out.error = validate_radar_scan(scan, options_.limits);
+  EgoPoseResult pose;
+  if (out.error == SampleError::kNone) out.error = prepare(scan.stamp_ns, pose);
+  if (out.error != SampleError::kNone) {
+    reject(out.error);
+    return out;
+  }
+  const RadarUpdateStats s = radar_.insert(scan, pose.pose_in_world, pose.rates, grid_);
+  out.cells_changed = s.cells_changed;
+  out.detections_moving = s.detections_moving;
+  return out;
+}
+
+MapperUpdate GridMapper::insert_disparity(const DisparityImage& image) {
+  MapperUpdate out;
+  out.error = validate_disparity_image(image, options_.limits);
+  EgoPoseResult pose;
+  if (out.error == SampleError::kNone) out.error = prepare(image.stamp_ns, pose);
+  if (out.error != SampleError::kNone) {
+    reject(out.error);
+    return out;
+  }
+  const StereoUpdateStats s = stereo_.insert(image, pose.pose_in_world, grid_);
+  out.cells_changed = s.cells_changed;
+  return out;
+}
+
+}  // namespace pfs

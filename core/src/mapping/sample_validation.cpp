@@ -1,0 +1,126 @@
+#include "pfs/mapping/sample_validation.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace pfs {
+
+const char* to_string(SampleError error) {
+  switch (error) {
+    case SampleError::kNone: return "none";
+    case SampleError::kNonFiniteValue: return "non_finite_value";
+    case SampleError::kNonFiniteMounting: return "non_finite_mounting";
+    case SampleError::kNegativeRange: return "negative_range";
+    case SampleError::kRangeOutOfLimits: return "range_out_of_limits";
+    case SampleError::kDetectionOutsideFov: return "detection_outside_fov";
+    case SampleError::kInvalidFieldOfView: return "invalid_field_of_view";
+    case SampleError::kInvalidRangeLimits: return "invalid_range_limits";
+    case SampleError::kInvalidAccuracy: return "invalid_accuracy";
+    case SampleError::kTooManyDetections: return "too_many_detections";
+    case SampleError::kEmptyImage: return "empty_image";
+    case SampleError::kImageTooLarge: return "image_too_large";
+    case SampleError::kBufferSizeMismatch: return "buffer_size_mismatch";
+    case SampleError::kZeroBaseline: return "zero_baseline";
+    case SampleError::kInvalidIntrinsics: return "invalid_intrinsics";
+    case SampleError::kInvalidDisparityScale: return "invalid_disparity_scale";
+    case SampleError::kSpeedOutOfLimits: return "speed_out_of_limits";
+    case SampleError::kYawRateOutOfLimits: return "yaw_rate_out_of_limits";
+    case SampleError::kStampBackwards: return "stamp_backwards";
+    case SampleError::kStampGap: return "stamp_gap";
+    case SampleError::kStampInFuture: return "stamp_in_future";
+    case SampleError::kStampBeforeHistory: return "stamp_before_history";
+    case SampleError::kStampAfterEgoMotion: return "stamp_after_ego_motion";
+    case SampleError::kNoEgoMotion: return "no_ego_motion";
+    case SampleError::kCount: break;
+  }
+  return "unknown";
+}
+
+namespace {
+void require(bool ok, const char* field, const char* what) {
+  if (!ok) throw std::invalid_argument(std::string(field) + ": " + what);
+}
+}  // namespace
+
+void SampleLimits::validate() const {
+  require(max_detections > 0, "max_detections", "must be > 0");
+  require(max_image_pixels > 0, "max_image_pixels", "must be > 0");
+  require(std::isfinite(max_range_m) && max_range_m > 0.0, "max_range_m", "must be > 0");
+  require(std::isfinite(fov_tolerance_rad) && fov_tolerance_rad >= 0.0, "fov_tolerance_rad",
+          "must be >= 0");
+}
+
+SampleError validate_radar_scan(const RadarScan& scan, const SampleLimits& limits) {
+  if (!is_finite(scan.mounting)) return SampleError::kNonFiniteMounting;
+  if (!std::isfinite(scan.fov_azimuth_rad) || !std::isfinite(scan.fov_elevation_rad) ||
+      !std::isfinite(scan.range_min_m) || !std::isfinite(scan.range_max_m) ||
+      !std::isfinite(scan.range_accuracy_m) || !std::isfinite(scan.azimuth_accuracy_rad)) {
+    return SampleError::kNonFiniteValue;
+  }
+  if (scan.fov_azimuth_rad <= 0.0 || scan.fov_azimuth_rad > 2.0 * M_PI + limits.fov_tolerance_rad ||
+      scan.fov_elevation_rad < 0.0 || scan.fov_elevation_rad > M_PI) {
+    return SampleError::kInvalidFieldOfView;
+  }
+  if (scan.range_min_m < 0.0 || scan.range_max_m <= scan.range_min_m ||
+      scan.range_max_m > limits.max_range_m) {
+    return SampleError::kInvalidRangeLimits;
+  }
+  if (scan.range_accuracy_m < 0.0 || scan.azimuth_accuracy_rad < 0.0) {
+    return SampleError::kInvalidAccuracy;
+  }
+  if (scan.detections.size() > limits.max_detections) return SampleError::kTooManyDetections;
+  const double half_az = 0.5 * scan.fov_azimuth_rad + limits.fov_tolerance_rad;
+  // fov_elevation_rad == 0: the sensor reports no elevation, any elevation field is ignored
+  // except for finiteness.
+  const double half_el = 0.5 * scan.fov_elevation_rad + limits.fov_tolerance_rad;
+  for (const RadarDetection& d : scan.detections) {
+    if (!std::isfinite(d.range_m) || !std::isfinite(d.azimuth_rad) ||
+        !std::isfinite(d.elevation_rad) || !std::isfinite(d.range_rate_mps) ||
+        !std::isfinite(d.rcs_dbsm)) {
+      return SampleError::kNonFiniteValue;
+    }
+    if (d.range_m < 0.0) return SampleError::kNegativeRange;
+    if (d.range_m < scan.range_min_m || d.range_m > scan.range_max_m) {
+      return SampleError::kRangeOutOfLimits;
+    }
+    if (std::abs(d.azimuth_rad) > half_az) return SampleError::kDetectionOutsideFov;
+    if (scan.fov_elevation_rad > 0.0 && std::abs(d.elevation_rad) > half_el) {
+      return SampleError::kDetectionOutsideFov;
+    }
+  }
+  return SampleError::kNone;
+}
+
+SampleError validate_disparity_image(const DisparityImage& image, const SampleLimits& limits) {
+  if (image.width == 0 || image.height == 0) return SampleError::kEmptyImage;
+  const std::uint64_t pixels =
+      static_cast<std::uint64_t>(image.width) * static_cast<std::uint64_t>(image.height);
+  if (pixels > limits.max_image_pixels) return SampleError::kImageTooLarge;
+  if (image.data.size() != pixels) return SampleError::kBufferSizeMismatch;
+  if (!std::isfinite(image.fx_px) || !std::isfinite(image.fy_px) || !std::isfinite(image.cx_px) ||
+      !std::isfinite(image.cy_px) || !std::isfinite(image.baseline_m) ||
+      !std::isfinite(image.disparity_scale)) {
+    return SampleError::kNonFiniteValue;
+  }
+  if (!is_finite(image.mounting)) return SampleError::kNonFiniteMounting;
+  if (image.fx_px <= 0.0 || image.fy_px <= 0.0) return SampleError::kInvalidIntrinsics;
+  if (image.baseline_m <= 0.0) return SampleError::kZeroBaseline;
+  if (image.disparity_scale <= 0.0) return SampleError::kInvalidDisparityScale;
+  return SampleError::kNone;
+}
+
+SampleError validate_ego_motion(const EgoMotion& sample, double max_speed_mps,
+                                double max_yaw_rate_radps) {
+  if (!std::isfinite(sample.speed_mps) || !std::isfinite(sample.yaw_rate_radps) ||
+      (sample.has_acceleration && !std::isfinite(sample.acceleration_mps2))) {
+    return SampleError::kNonFiniteValue;
+  }
+  if (std::abs(sample.speed_mps) > max_speed_mps) return SampleError::kSpeedOutOfLimits;
+  if (std::abs(sample.yaw_rate_radps) > max_yaw_rate_radps) {
+    return SampleError::kYawRateOutOfLimits;
+  }
+  return SampleError::kNone;
+}
+
+}  // namespace pfs
