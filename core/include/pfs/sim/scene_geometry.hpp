@@ -1,0 +1,80 @@
+// Ray casting against the world: the world's objects flattened into vertical wall segments and
+// cylinders, with moving boxes re-posed at each instant. Shared by the radar, the stereo camera
+// and the coverage bookkeeping.
+#pragma once
+
+#include <cstddef>
+#include <limits>
+#include <vector>
+
+#include "pfs/sim/world.hpp"
+#include "pfs/types.hpp"
+
+namespace pfs::sim {
+
+/// A vertical wall piece from a to b, from the ground up to height_m.
+struct WallSegment {
+  Vec2 a_m = Vec2::Zero();
+  Vec2 b_m = Vec2::Zero();
+  double height_m = 0.0;
+  double rcs_dbsm = 0.0;
+  int mover = -1;  ///< index into World::movers, -1 for static objects
+};
+
+/// A vertical cylinder from the ground up to height_m.
+struct WallCircle {
+  Vec2 center_m = Vec2::Zero();
+  double radius_m = 0.0;
+  double height_m = 0.0;
+  double rcs_dbsm = 0.0;
+  int mover = -1;
+};
+
+/// The nearest hit of a horizontal ray.
+struct RayHit {
+  double range_m = std::numeric_limits<double>::infinity();  ///< infinity: no hit
+  double rcs_dbsm = 0.0;
+  int mover = -1;
+  bool hit() const { return range_m < std::numeric_limits<double>::infinity(); }
+};
+
+/// Thread-compatible. After construction, set_time() allocates nothing.
+class SceneGeometry {
+ public:
+  explicit SceneGeometry(const World& world);
+
+  /// Moves the moving boxes to scenario time t_s.
+  void set_time(double t_s);
+  double time_s() const { return time_s_; }
+
+  /// Nearest hit along origin + t * unit_dir, t in (0, max_range_m], among objects at least
+  /// min_height_m tall.
+  RayHit cast(const Vec2& origin_m, const Vec2& unit_dir, double max_range_m,
+              double min_height_m) const;
+
+  /// Velocity of the object a hit belongs to (zero for static objects).
+  Vec2 velocity_of(int mover) const {
+    return mover < 0 ? Vec2(Vec2::Zero()) : mover_states_[static_cast<std::size_t>(mover)].velocity_mps;
+  }
+
+  const std::vector<WallSegment>& segments() const { return segments_; }
+  const std::vector<WallCircle>& circles() const { return circles_; }
+  const World& world() const { return world_; }
+  const std::vector<MovingState>& mover_states() const { return mover_states_; }
+
+ private:
+  World world_;
+  std::vector<WallSegment> segments_;  // static first, then 4 per mover
+  std::vector<WallCircle> circles_;
+  std::size_t first_mover_segment_ = 0;
+  std::vector<MovingState> mover_states_;
+  double time_s_ = 0.0;
+};
+
+/// Smallest t >= 0 with origin + t * dir on segment ab (dir need not be unit); infinity if none.
+double intersect_segment(const Vec2& origin, const Vec2& dir, const Vec2& a, const Vec2& b);
+/// Smallest t >= 0 with |origin + t * dir - center| = radius; infinity if none. A ray starting
+/// inside the circle hits its boundary on the way out.
+double intersect_circle(const Vec2& origin, const Vec2& dir, const Vec2& center, double radius);
+
+}  // namespace pfs::sim

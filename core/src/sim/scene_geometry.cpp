@@ -1,0 +1,98 @@
+#include "pfs/sim/scene_geometry.hpp"
+
+#include <cmath>
+
+namespace pfs::sim {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+}  // namespace
+
+double intersect_segment(const Vec2& origin, const Vec2& dir, const Vec2& a, const Vec2& b) {
+  const Vec2 e = b - a;
+  const double denom = cross(dir, e);
+  if (denom == 0.0) return kInf;  // parallel: grazing rays do not produce echoes
+  const Vec2 ao = a - origin;
+  const double t = cross(ao, e) / denom;
+  const double s = cross(ao, dir) / denom;
+  if (t < 0.0 || s < 0.0 || s > 1.0) return kInf;
+  return t;
+}
+
+double intersect_circle(const Vec2& origin, const Vec2& dir, const Vec2& center, double radius) {
+  const Vec2 oc = origin - center;
+  const double a = dir.squaredNorm();
+  const double half_b = dir.dot(oc);
+  const double c = oc.squaredNorm() - radius * radius;
+  const double disc = half_b * half_b - a * c;
+  if (a == 0.0 || disc < 0.0) return kInf;
+  const double sq = std::sqrt(disc);
+  const double t0 = (-half_b - sq) / a;
+  if (t0 >= 0.0) return t0;
+  const double t1 = (-half_b + sq) / a;
+  return t1 >= 0.0 ? t1 : kInf;
+}
+
+SceneGeometry::SceneGeometry(const World& world) : world_(world) {
+  for (const auto& p : world.polylines) {
+    const std::size_t n = p.points_m.size();
+    const std::size_t count = p.closed ? n : (n == 0 ? 0 : n - 1);
+    for (std::size_t i = 0; i < count; ++i)
+      segments_.push_back({p.points_m[i], p.points_m[(i + 1) % n], p.height_m, p.rcs_dbsm, -1});
+  }
+  for (const auto& p : world.polygons) {
+    const std::size_t n = p.vertices_m.size();
+    for (std::size_t i = 0; i < n; ++i)
+      segments_.push_back({p.vertices_m[i], p.vertices_m[(i + 1) % n], p.height_m, p.rcs_dbsm, -1});
+  }
+  for (const auto& b : world.boxes) {
+    Vec2 c[4];
+    box_corners(b.center_m, b.length_m, b.width_m, b.yaw_rad, c);
+    for (int i = 0; i < 4; ++i) segments_.push_back({c[i], c[(i + 1) % 4], b.height_m, b.rcs_dbsm, -1});
+  }
+  for (const auto& c : world.circles)
+    circles_.push_back({c.center_m, c.radius_m, c.height_m, c.rcs_dbsm, -1});
+  first_mover_segment_ = segments_.size();
+  for (std::size_t m = 0; m < world.movers.size(); ++m)
+    for (int i = 0; i < 4; ++i)
+      segments_.push_back({Vec2::Zero(), Vec2::Zero(), world.movers[m].height_m,
+                           world.movers[m].rcs_dbsm, static_cast<int>(m)});
+  mover_states_.resize(world.movers.size());
+  set_time(0.0);
+}
+
+void SceneGeometry::set_time(double t_s) {
+  time_s_ = t_s;
+  for (std::size_t m = 0; m < world_.movers.size(); ++m) {
+    const MovingObject& o = world_.movers[m];
+    mover_states_[m] = moving_state_at(o, t_s);
+    const Pose2& p = mover_states_[m].pose;
+    Vec2 c[4];
+    box_corners(p.position(), o.length_m, o.width_m, p.yaw_rad, c);
+    for (std::size_t i = 0; i < 4; ++i) {
+      WallSegment& s = segments_[first_mover_segment_ + 4 * m + i];
+      s.a_m = c[i];
+      s.b_m = c[(i + 1) % 4];
+    }
+  }
+}
+
+RayHit SceneGeometry::cast(const Vec2& origin_m, const Vec2& unit_dir, double max_range_m,
+                           double min_height_m) const {
+  RayHit best;
+  best.range_m = kInf;
+  for (const auto& s : segments_) {
+    if (s.height_m < min_height_m) continue;
+    const double t = intersect_segment(origin_m, unit_dir, s.a_m, s.b_m);
+    if (t > 0.0 && t <= max_range_m && t < best.range_m) best = {t, s.rcs_dbsm, s.mover};
+  }
+  for (const auto& c : circles_) {
+    if (c.height_m < min_height_m) continue;
+    const double t = intersect_circle(origin_m, unit_dir, c.center_m, c.radius_m);
+    if (t > 0.0 && t <= max_range_m && t < best.range_m) best = {t, c.rcs_dbsm, c.mover};
+  }
+  return best;
+}
+
+}  // namespace pfs::sim
