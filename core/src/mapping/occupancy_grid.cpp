@@ -60,6 +60,8 @@ OccupancyGrid::OccupancyGrid(const OccupancyGridOptions& options) : options_(opt
   options_.validate();
   width_ = options_.width_cells();
   height_ = options_.height_cells();
+  fwidth_ = static_cast<float>(width_);
+  fheight_ = static_cast<float>(height_);
   resolution_m_ = options_.resolution_m;
   inv_resolution_ = 1.0 / resolution_m_;
   min_log_odds_ = log_odds_from_probability(options_.min_occupancy_probability);

@@ -111,6 +111,13 @@ StereoUpdateStats StereoInverseModel::insert(const DisparityImage& image,
   const int step = options_.pixel_step;
   const LogOdds miss = miss_delta_;
   const double cam_x = cam.x(), cam_y = cam.y();
+  // Camera in continuous grid cell coordinates: per pixel, the cell is cam + point / res in
+  // float (the grid spans at most 16384 cells, far inside float's exact range).
+  const Vec2 origin = grid.origin_in_world_m();
+  const auto inv_res = static_cast<float>(1.0 / res);
+  const auto cam_gx = static_cast<float>((cam_x - origin.x()) / res);
+  const auto cam_gy = static_cast<float>((cam_y - origin.y()) / res);
+  std::int32_t last_ground_idx = -1;
 
   for (int v = 0; v < h; v += step) {
     const std::uint16_t* row = image.data.data() + static_cast<std::ptrdiff_t>(v) * w;
@@ -128,10 +135,13 @@ StereoUpdateStats StereoInverseModel::insert(const DisparityImage& image,
       const float px = depth * (rx + cd[0]), py = depth * (ry + cd[1]);  // camera-relative
       const float dist2 = px * px + py * py;
       ColumnState& col = columns_[static_cast<std::size_t>(u)];
-      const std::int32_t idx = grid.storage_index(cam_x + px, cam_y + py);
+      const std::int32_t idx =
+          grid.storage_index_from_cells(cam_gx + px * inv_res, cam_gy + py * inv_res);
       if (ground) {
         ++stats.points_ground;
-        if (idx >= 0) grid.stage(idx, miss);
+        // Neighbouring ground pixels often share a cell: skip the repeated stage.
+        if (idx >= 0 && idx != last_ground_idx) grid.stage(idx, miss);
+        last_ground_idx = idx;
         if (col.ground_near_dist2 == 0.0f || dist2 < col.ground_near_dist2) {
           col.ground_near_dist2 = dist2;
           col.ground_near_x = px;

@@ -100,6 +100,16 @@ class OccupancyGrid {
     if (r >= height_) r -= height_;
     return r * width_ + c;
   }
+  /// Storage index from continuous logical cell coordinates (x / res, y / res relative to the
+  /// origin), -1 when outside. The float variant of storage_index() for per-pixel loops.
+  std::int32_t storage_index_from_cells(float gx, float gy) const {
+    if (!(gx >= 0.0f && gy >= 0.0f && gx < fwidth_ && gy < fheight_)) return -1;
+    int c = static_cast<int>(gx) + col0_;
+    int r = static_cast<int>(gy) + row0_;
+    if (c >= width_) c -= width_;
+    if (r >= height_) r -= height_;
+    return r * width_ + c;
+  }
   /// Storage index of a logical cell (no bounds check).
   std::int32_t storage_index_of_cell(int col, int row) const {
     int c = col + col0_, r = row + row0_;
@@ -134,6 +144,8 @@ class OccupancyGrid {
   OccupancyGridOptions options_;
   int width_ = 0;
   int height_ = 0;
+  float fwidth_ = 0.0f;
+  float fheight_ = 0.0f;
   double resolution_m_ = 0.0;
   double inv_resolution_ = 0.0;
   std::int64_t origin_col_world_ = 0;  ///< world cell index of logical column 0
