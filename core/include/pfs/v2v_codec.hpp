@@ -1,0 +1,121 @@
+// V2V codec: a compact, self-contained byte string for one PFS map, small enough for CAN and
+// vehicle-to-vehicle links (worst case 70 control points + 5 primitives in at most 200 bytes
+// with a position error of at most 1.77 cm). The exact layout, the quantisation and the measured sizes are in docs/v2v-format.md.
+//
+// A sample needs no earlier sample to be decoded (no temporal prediction), so a lost or
+// reordered datagram costs one map, never a chain of them.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "pfs/pfs_map.hpp"
+#include "pfs/types.hpp"
+
+namespace pfs {
+
+/// First byte of every sample: magic in the high nibble, format version in the low one.
+inline constexpr std::uint8_t kV2vMagic = 0xB;
+inline constexpr std::uint8_t kV2vVersion = 1;  ///< the only version this decoder knows
+inline constexpr std::uint8_t kV2vFormatByte = (kV2vMagic << 4) | kV2vVersion;  ///< 0xB1
+inline constexpr std::size_t kV2vMaxControlPoints = 255;  ///< 8-bit count field
+inline constexpr std::size_t kV2vMaxPrimitives = 255;     ///< 8-bit count field
+inline constexpr int kV2vMinDegree = 1;
+inline constexpr int kV2vMaxDegree = 7;  ///< 3-bit field
+/// Position steps are carried in whole millimetres in one byte (1..255 mm).
+inline constexpr double kV2vStepUnit_m = 1e-3;
+inline constexpr double kV2vMinStep_m = kV2vStepUnit_m;
+inline constexpr double kV2vMaxStep_m = 255 * kV2vStepUnit_m;
+/// Largest map-frame coordinate or primitive size (after quantisation) a sample can carry.
+inline constexpr double kV2vMaxLocalCoordinate_m = 100000.0;
+/// The reference pose position is carried in millimetres as int32.
+inline constexpr double kV2vPoseUnit_m = 1e-3;
+/// Fixed part: format byte, vehicle id, stamp, pose x, y, yaw, step (25 bytes) + CRC-16.
+inline constexpr std::size_t kV2vFixedBytes = 25;
+inline constexpr std::size_t kV2vCrcBytes = 2;
+/// Smallest valid sample: an empty map (19 bits of counts -> 3 bytes): 30 bytes.
+inline constexpr std::size_t kV2vMinBytes = kV2vFixedBytes + 3 + kV2vCrcBytes;
+/// Rectangle yaw is carried in 10 bits over [-pi, pi): |error| <= pi / 1024. The reference
+/// pose's yaw in 24 bits: |error| <= pi / 2^24.
+inline constexpr int kV2vYawBits = 10;
+
+struct V2vEncodeOptions {
+  /// Grid step of control points, primitive centres and sizes in the map frame. The decoded
+  /// position error is at most sqrt(2) * step / 2 (1.77 cm at the default; sizes step / 2).
+  /// Rounded to 1 mm; must be within [kV2vMinStep_m, kV2vMaxStep_m].
+  double position_step_m = 0.025;
+  /// Upper bound on the whole byte string. The encoder never writes more.
+  std::size_t max_bytes = 200;
+  /// When the map does not fit into max_bytes at position_step_m: true = coarsen the step
+  /// (x1.25 per try, up to max_position_step_m; the step used is in the sample), false = throw.
+  bool allow_coarsening = true;
+  double max_position_step_m = kV2vMaxStep_m;
+};
+
+/// What one encode did (optional output of encode_v2v).
+struct V2vEncodeReport {
+  std::size_t bytes = 0;
+  double position_step_m = 0.0;       ///< step actually used (>= the requested one)
+  double max_position_error_m = 0.0;  ///< sqrt(2) * step / 2, in the map frame
+  bool coarsened = false;             ///< true when the requested step did not fit
+  int prediction_mode = 0;            ///< control-point predictor chosen (docs/v2v-format.md)
+};
+
+/// The self-contained header of a sample.
+struct V2vHeader {
+  std::uint8_t version = kV2vVersion;
+  std::uint32_t vehicle_id = 0;
+  StampNs stamp_ns = 0;
+  Pose2 reference_pose_in_world;  ///< the map frame's pose (= PfsMap::map_pose_in_world)
+  double position_step_m = 0.0;
+};
+
+/// Encodes `map` for `vehicle_id` into `out` (resized to the sample; its capacity is reused, so
+/// once warmed up nothing is allocated). Returns the number of bytes (= out.size()).
+/// Throws std::invalid_argument for a map the format cannot represent (more than 255 control
+/// points or primitives, degree outside 1..7, attributes not one per control point, non-finite
+/// or negative sizes, |coordinate| > 100 km, |pose position| > 2147 km) or bad options, and
+/// std::length_error when the sample cannot be made to fit into options.max_bytes (coarsening
+/// off, or still too large at max_position_step_m). `out` is empty after a throw.
+std::size_t encode_v2v(const PfsMap& map, std::uint32_t vehicle_id,
+                       const V2vEncodeOptions& options, std::vector<std::uint8_t>& out,
+                       V2vEncodeReport* report = nullptr);
+
+enum class V2vDecodeError : std::uint8_t {
+  kOk = 0,
+  kTooShort,            ///< fewer bytes than the smallest sample
+  kBadMagic,            ///< high nibble of the first byte is not kV2vMagic
+  kUnsupportedVersion,  ///< a version this decoder does not know
+  kCrcMismatch,         ///< CRC-16 over the sample does not match: corrupted bytes
+  kTruncated,           ///< the bit stream ends before the fields it announces
+  kInvalidField,        ///< a field holds a value no encoder writes (degree 0, step 0, ...)
+  kOutOfRange,          ///< a decoded coordinate or size beyond the representable range
+  kTrailingData,        ///< bytes or non-zero padding bits after the last field
+};
+
+std::string_view to_string(V2vDecodeError e);
+
+struct V2vDecodeResult {
+  V2vDecodeError error = V2vDecodeError::kOk;
+  std::string_view message = "ok";  ///< static text naming the failed check
+  bool ok() const { return error == V2vDecodeError::kOk; }
+  explicit operator bool() const { return ok(); }
+};
+
+/// Decodes any byte string. On success `out` holds the map (map frame coordinates, stamp,
+/// map_pose_in_world = the reference pose) and `header` the header; on failure `out` is an empty
+/// map and the result names the reason. Never reads outside `bytes`; vectors of `out` reuse
+/// their capacity (at most 255 elements each).
+V2vDecodeResult decode_v2v(std::span<const std::uint8_t> bytes, PfsMap& out, V2vHeader& header);
+V2vDecodeResult decode_v2v(std::span<const std::uint8_t> bytes, PfsMap& out,
+                           std::uint32_t& vehicle_id);
+
+/// sqrt(2) * step / 2: the largest map-frame position error of a decoded point.
+inline double v2v_max_position_error_m(double position_step_m) {
+  return 0.70710678118654752 * position_step_m;
+}
+
+}  // namespace pfs

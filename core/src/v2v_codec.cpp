@@ -1,0 +1,696 @@
+// V2V codec (docs/v2v-format.md). The encoder quantises every coordinate onto one absolute grid
+// of the map frame (so errors never accumulate along the curve), then codes the integer control
+// points predictively with adaptive Rice codes; the predictor and code parameters are chosen per
+// sample by exact bit counting, so the smallest of the candidates is written.
+#include "pfs/v2v_codec.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "v2v_bits.hpp"
+
+namespace pfs {
+namespace {
+
+using v2v_detail::AdaptiveK;
+using v2v_detail::BitCounter;
+using v2v_detail::BitReader;
+using v2v_detail::BitWriter;
+
+constexpr std::int64_t kMaxAbsSteps = std::int64_t{1} << 30;
+constexpr int kParamBits = 5;  // k0, k_pos, k_size fields
+constexpr int kMaxParamK = (1 << kParamBits) - 1;
+constexpr double kTwoPi = 2.0 * M_PI;
+constexpr int kPoseYawBits = 24;
+constexpr double kMaxPoseAbs_m = 2.2e6;  // coarse pre-check before the int32 millimetre check
+
+// Integer form of a map on the grid of one step. Fixed-size: the encoder allocates nothing.
+struct Quantised {
+  std::size_t n = 0;
+  std::size_t m = 0;
+  std::array<std::int64_t, kV2vMaxControlPoints> x{};
+  std::array<std::int64_t, kV2vMaxControlPoints> y{};
+  std::array<std::uint8_t, kV2vMaxControlPoints> attr{};
+  std::array<std::uint8_t, kV2vMaxPrimitives> kind{};
+  std::array<std::int64_t, kV2vMaxPrimitives> cx{};
+  std::array<std::int64_t, kV2vMaxPrimitives> cy{};
+  std::array<std::int64_t, kV2vMaxPrimitives> s1{};  // radius (circle) or length (rectangle)
+  std::array<std::int64_t, kV2vMaxPrimitives> s2{};  // width (rectangle)
+  std::array<std::uint32_t, kV2vMaxPrimitives> yaw{};
+};
+
+struct Params {
+  int mode = 0;
+  bool couple = false;
+  int k0 = 0;
+  int reset_code = 0;  // n_max = 4 << reset_code
+  int k_pos = 0;
+  int k_size = 0;
+  bool attr_rle = false;
+  int k_run = 0;
+};
+
+std::uint32_t n_max_of(int reset_code) { return 4u << reset_code; }
+
+// Predictors of control point i from the three before it (a, b, c = P[i-1], P[i-2], P[i-3]):
+// P = a + (alpha * v + beta * w) / 4 with velocity v = a - b and acceleration w = v - (b - c).
+// Mode = 4 * alpha index + beta index: (0, 0) is first order, (4, 0) second order (constant
+// velocity), (4, 4) third order (constant acceleration, smooth curves), the others damped forms
+// for curves whose spacing varies or that are noisy. The shift is a floor division (C++20).
+// With |a|, |b|, |c| <= 2^30 the prediction stays within 2^34.
+constexpr std::array<std::int64_t, 4> kAlpha4 = {0, 2, 3, 4};
+constexpr std::array<std::int64_t, 4> kBeta4 = {0, 1, 2, 4};
+constexpr int kModeBits = 4;
+constexpr int kModeCount = 1 << kModeBits;
+
+// i = number of points before this one (1, 2 or more): the first predictions use what exists.
+std::int64_t predict(int mode, std::size_t i, std::int64_t a, std::int64_t b, std::int64_t c) {
+  if (i < 2) return a;
+  const std::int64_t v = a - b;
+  const std::int64_t w = i < 3 ? 0 : v - (b - c);
+  return a + ((kAlpha4[static_cast<std::size_t>(mode >> 2)] * v +
+               kBeta4[static_cast<std::size_t>(mode & 3)] * w) >> 2);
+}
+
+std::int64_t predicted(int mode, const std::array<std::int64_t, kV2vMaxControlPoints>& v,
+                       std::size_t i) {
+  return predict(mode, i, v[i - 1], i >= 2 ? v[i - 2] : 0, i >= 3 ? v[i - 3] : 0);
+}
+
+// Axis coupling: a residual of a boundary point lies mostly along the direction of travel d
+// (the spacing of control points changes far more than the curve's direction does). The axis
+// along which d is longer is coded first; the other one is then predicted as r1 * num / den
+// (the same direction), which leaves mostly the residual across the curve. All integer, so
+// encoder and decoder agree bit for bit on every platform.
+struct Coupling {
+  bool y_first = false;
+  std::int64_t num = 0;
+  std::int64_t den = 1;
+};
+
+Coupling coupling_of(bool on, std::int64_t dx, std::int64_t dy) {
+  Coupling c;
+  if (!on) return c;
+  constexpr std::int64_t kLimit = std::int64_t{1} << 20;  // keeps r1 * num below 2^55
+  while (dx > kLimit || dx < -kLimit || dy > kLimit || dy < -kLimit) dx /= 2, dy /= 2;
+  if (dx == 0 && dy == 0) return c;
+  c.y_first = (dy < 0 ? -dy : dy) > (dx < 0 ? -dx : dx);
+  c.num = c.y_first ? dx : dy;
+  c.den = c.y_first ? dy : dx;
+  return c;
+}
+
+double quantised_abs_m(std::int64_t q, double step_m) {
+  return static_cast<double>(q < 0 ? -q : q) * step_m;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Encoder
+
+void require(bool ok, const char* what) {
+  if (!ok) throw std::invalid_argument(std::string("encode_v2v: ") + what);
+}
+
+bool finite_local(double v) { return std::isfinite(v) && std::abs(v) <= kV2vMaxLocalCoordinate_m; }
+
+void validate_map(const PfsMap& map) {
+  require(map.control_points.size() <= kV2vMaxControlPoints, "more than 255 control points");
+  require(map.primitives.size() <= kV2vMaxPrimitives, "more than 255 primitives");
+  require(map.degree >= kV2vMinDegree && map.degree <= kV2vMaxDegree, "degree outside 1..7");
+  require(map.attributes.size() == map.control_points.size(),
+          "attributes must have one entry per control point");
+  require(is_finite(map.map_pose_in_world), "non-finite map_pose_in_world");
+  require(std::abs(map.map_pose_in_world.x_m) <= kMaxPoseAbs_m &&
+              std::abs(map.map_pose_in_world.y_m) <= kMaxPoseAbs_m,
+          "map_pose_in_world position beyond 2147 km");
+  for (const double v : {map.map_pose_in_world.x_m, map.map_pose_in_world.y_m}) {
+    const long long mm = std::llround(v / kV2vPoseUnit_m);
+    require(mm >= std::numeric_limits<std::int32_t>::min() &&
+                mm <= std::numeric_limits<std::int32_t>::max(),
+            "map_pose_in_world position beyond 2147 km");
+  }
+  for (const Vec2& p : map.control_points)
+    require(finite_local(p.x()) && finite_local(p.y()),
+            "control point non-finite or beyond 100 km");
+  for (const BoundaryAttribute a : map.attributes)
+    require(a == BoundaryAttribute::kObstacle || a == BoundaryAttribute::kUnknown,
+            "unknown boundary attribute value");
+  for (const Primitive& p : map.primitives) {
+    require(p.kind == Primitive::Kind::kCircle || p.kind == Primitive::Kind::kRectangle,
+            "unknown primitive kind");
+    require(finite_local(p.center_m.x()) && finite_local(p.center_m.y()),
+            "primitive centre non-finite or beyond 100 km");
+    if (p.kind == Primitive::Kind::kCircle) {
+      require(finite_local(p.radius_m) && p.radius_m >= 0.0, "circle radius negative or non-finite");
+    } else {
+      require(finite_local(p.length_m) && p.length_m >= 0.0 && finite_local(p.width_m) &&
+                  p.width_m >= 0.0,
+              "rectangle size negative or non-finite");
+      require(std::isfinite(p.yaw_rad), "rectangle yaw non-finite");
+    }
+  }
+}
+
+std::uint32_t angle_code(double yaw_rad, int bits) {
+  const double levels = std::ldexp(1.0, bits);
+  const double u = (Pose2::wrap_angle(yaw_rad) + M_PI) / kTwoPi * levels;  // [0, levels]
+  const auto code = static_cast<std::uint64_t>(std::llround(u));
+  return static_cast<std::uint32_t>(code & ((std::uint64_t{1} << bits) - 1u));
+}
+
+double angle_of_code(std::uint64_t code, int bits) {
+  return static_cast<double>(code) * (kTwoPi / std::ldexp(1.0, bits)) - M_PI;
+}
+
+std::int64_t quantise(double v, double step_m) {
+  const std::int64_t q = std::llround(v / step_m);  // |v / step| <= 1e9 by validate_map
+  require(quantised_abs_m(q, step_m) <= kV2vMaxLocalCoordinate_m,
+          "coordinate beyond 100 km after quantisation");
+  return q;
+}
+
+void quantise_map(const PfsMap& map, double step_m, Quantised& q) {
+  q.n = map.control_points.size();
+  q.m = map.primitives.size();
+  for (std::size_t i = 0; i < q.n; ++i) {
+    q.x[i] = quantise(map.control_points[i].x(), step_m);
+    q.y[i] = quantise(map.control_points[i].y(), step_m);
+    q.attr[i] = static_cast<std::uint8_t>(map.attributes[i]);
+  }
+  for (std::size_t j = 0; j < q.m; ++j) {
+    const Primitive& p = map.primitives[j];
+    const bool rect = p.kind == Primitive::Kind::kRectangle;
+    q.kind[j] = rect ? 1 : 0;
+    q.cx[j] = quantise(p.center_m.x(), step_m);
+    q.cy[j] = quantise(p.center_m.y(), step_m);
+    q.s1[j] = quantise(rect ? p.length_m : p.radius_m, step_m);
+    q.s2[j] = rect ? quantise(p.width_m, step_m) : 0;
+    q.yaw[j] = rect ? angle_code(p.yaw_rad, kV2vYawBits) : 0;
+  }
+}
+
+// Rice parameters of the two code values of a control point: adaptive per value role, and the
+// second one at least what the first one's size suggests (a corner shows in both values).
+constexpr int kSecondFromFirst = 3;  // k2 >= bit_len(u1) - 3; tuned on the test maps
+class PointCoder {
+ public:
+  PointCoder(int k0, int reset_code) : k1_(k0, n_max_of(reset_code)), k2_(k0, n_max_of(reset_code)) {}
+  int k_first() const { return k1_.k(); }
+  int k_second(std::uint64_t u1) const {
+    return std::min(v2v_detail::kMaxRiceK, std::max(k2_.k(), v2v_detail::bit_len(u1) - kSecondFromFirst));
+  }
+  void update(std::uint64_t u1, std::uint64_t u2) {
+    k1_.update(u1);
+    k2_.update(u2);
+  }
+
+ private:
+  AdaptiveK k1_, k2_;
+};
+
+// The two code values of control point i >= 1 (first coded axis, then the other).
+void residuals(const Quantised& q, int mode, bool couple, std::size_t i, std::uint64_t& u1,
+               std::uint64_t& u2) {
+  using v2v_detail::zigzag;
+  const std::int64_t rx = q.x[i] - predicted(mode, q.x, i);
+  const std::int64_t ry = q.y[i] - predicted(mode, q.y, i);
+  const Coupling c = i >= 2 ? coupling_of(couple, q.x[i - 1] - q.x[i - 2], q.y[i - 1] - q.y[i - 2])
+                            : Coupling{};
+  const std::int64_t r1 = c.y_first ? ry : rx;
+  const std::int64_t r2 = c.y_first ? rx : ry;
+  u1 = zigzag(r1);
+  u2 = zigzag(r2 - r1 * c.num / c.den);
+}
+
+// Writes (or counts) the bit stream after the fixed header: the one place that defines it.
+template <class Sink>
+void put_body(Sink& s, const Quantised& q, int degree, const Params& p) {
+  using v2v_detail::put_rice;
+  using v2v_detail::zigzag;
+  s.put(static_cast<std::uint64_t>(degree), 3);
+  s.put(q.n, 8);
+  s.put(q.m, 8);
+  if (q.n > 0) {
+    s.put(static_cast<std::uint64_t>(p.mode), kModeBits);
+    s.put(p.couple ? 1u : 0u, 1);
+    s.put(static_cast<std::uint64_t>(p.k0), kParamBits);
+    s.put(static_cast<std::uint64_t>(p.reset_code), 2);
+  }
+  if (q.n > 0 || q.m > 0) s.put(static_cast<std::uint64_t>(p.k_pos), kParamBits);
+  if (q.m > 0) s.put(static_cast<std::uint64_t>(p.k_size), kParamBits);
+  if (q.n > 0) {
+    put_rice(s, zigzag(q.x[0]), p.k_pos);
+    put_rice(s, zigzag(q.y[0]), p.k_pos);
+    PointCoder coder(p.k0, p.reset_code);
+    for (std::size_t i = 1; i < q.n; ++i) {
+      std::uint64_t u1 = 0, u2 = 0;
+      residuals(q, p.mode, p.couple, i, u1, u2);
+      put_rice(s, u1, coder.k_first());
+      put_rice(s, u2, coder.k_second(u1));
+      coder.update(u1, u2);
+    }
+    // Attributes: raw bitmap, or runs (they come in long runs along the curve).
+    s.put(p.attr_rle ? 1u : 0u, 1);
+    if (!p.attr_rle) {
+      for (std::size_t i = 0; i < q.n; ++i) s.put(q.attr[i], 1);
+    } else {
+      s.put(q.attr[0], 1);
+      s.put(static_cast<std::uint64_t>(p.k_run), 3);
+      std::size_t runs = 1;
+      for (std::size_t i = 1; i < q.n; ++i) runs += q.attr[i] != q.attr[i - 1] ? 1 : 0;
+      put_rice(s, runs - 1, 1);
+      std::size_t len = 1;
+      for (std::size_t i = 1; i < q.n; ++i) {  // all runs but the last (implied by n)
+        if (q.attr[i] != q.attr[i - 1]) {
+          put_rice(s, len - 1, p.k_run);
+          len = 1;
+        } else {
+          ++len;
+        }
+      }
+    }
+  }
+  for (std::size_t j = 0; j < q.m; ++j) {
+    s.put(q.kind[j], 1);
+    put_rice(s, zigzag(q.cx[j]), p.k_pos);
+    put_rice(s, zigzag(q.cy[j]), p.k_pos);
+    put_rice(s, static_cast<std::uint64_t>(q.s1[j]), p.k_size);
+    if (q.kind[j] == 1) {
+      put_rice(s, static_cast<std::uint64_t>(q.s2[j]), p.k_size);
+      s.put(q.yaw[j], kV2vYawBits);
+    }
+  }
+}
+
+// Parameter search by exact bit cost. Each part is independent, so each is minimised alone.
+Params choose_params(const Quantised& q) {
+  using v2v_detail::rice_bits;
+  using v2v_detail::zigzag;
+  Params best;
+  // Absolute positions (first control point, primitive centres) and sizes: one fixed k each.
+  std::size_t best_pos = std::numeric_limits<std::size_t>::max();
+  std::size_t best_size = best_pos;
+  for (int k = 0; k <= kMaxParamK; ++k) {
+    std::size_t pos = 0, size = 0;
+    if (q.n > 0) pos += rice_bits(zigzag(q.x[0]), k) + rice_bits(zigzag(q.y[0]), k);
+    for (std::size_t j = 0; j < q.m; ++j) {
+      pos += rice_bits(zigzag(q.cx[j]), k) + rice_bits(zigzag(q.cy[j]), k);
+      size += rice_bits(static_cast<std::uint64_t>(q.s1[j]), k);
+      if (q.kind[j] == 1) size += rice_bits(static_cast<std::uint64_t>(q.s2[j]), k);
+    }
+    if (pos < best_pos) best_pos = pos, best.k_pos = k;
+    if (size < best_size) best_size = size, best.k_size = k;
+  }
+  if (q.n == 0) return best;
+
+  // Control points: predictor x coupling, ranked by a cheap proxy (sum of bit lengths, about
+  // what an ideally adapted Rice code spends); the best few then get the exact search over
+  // initial k x adaptation speed. Keeps the encoder near 50 us without losing a byte on average.
+  constexpr int kCombos = 2 * kModeCount;
+  constexpr int kFinalists = 3;
+  std::array<std::size_t, kCombos> proxy{};
+  for (int combo = 0; combo < kCombos; ++combo) {
+    std::size_t sum = 0;
+    for (std::size_t i = 1; i < q.n; ++i) {
+      std::uint64_t u1 = 0, u2 = 0;
+      residuals(q, combo / 2, (combo & 1) != 0, i, u1, u2);
+      sum += static_cast<std::size_t>(v2v_detail::bit_len(u1) + v2v_detail::bit_len(u2));
+    }
+    proxy[static_cast<std::size_t>(combo)] = sum;
+  }
+  std::array<int, kCombos> order{};
+  for (int c = 0; c < kCombos; ++c) order[static_cast<std::size_t>(c)] = c;
+  std::partial_sort(order.begin(), order.begin() + kFinalists, order.end(), [&](int l, int r) {
+    const auto pl = proxy[static_cast<std::size_t>(l)], pr = proxy[static_cast<std::size_t>(r)];
+    return pl != pr ? pl < pr : l < r;
+  });
+
+  std::array<std::uint64_t, kV2vMaxControlPoints> ux{}, uy{};
+  std::size_t best_cp = std::numeric_limits<std::size_t>::max();
+  for (int f = 0; f < kFinalists; ++f) {
+    const int combo = order[static_cast<std::size_t>(f)];
+    const int mode = combo / 2;
+    const bool couple = (combo & 1) != 0;
+    std::uint64_t head_sum = 0;
+    std::size_t head_count = 0;
+    for (std::size_t i = 1; i < q.n; ++i) {
+      residuals(q, mode, couple, i, ux[i], uy[i]);
+      if (i <= 8) head_sum += ux[i] + uy[i], head_count += 2;
+    }
+    const int k_est = head_count > 0 ? v2v_detail::bit_len(head_sum / head_count) : 0;
+    for (int k0 = std::max(0, k_est - 2); k0 <= std::min(kMaxParamK, k_est + 1); ++k0) {
+      for (int reset = 0; reset < 4; ++reset) {
+        PointCoder coder(k0, reset);
+        std::size_t bits = 0;
+        for (std::size_t i = 1; i < q.n && bits < best_cp; ++i) {
+          bits += rice_bits(ux[i], coder.k_first()) + rice_bits(uy[i], coder.k_second(ux[i]));
+          coder.update(ux[i], uy[i]);
+        }
+        if (bits < best_cp) {
+          best_cp = bits;
+          best.mode = mode;
+          best.couple = couple;
+          best.k0 = k0;
+          best.reset_code = reset;
+        }
+      }
+    }
+  }
+
+  // Attributes: runs with the best k, or the raw bitmap when that is smaller.
+  std::size_t runs = 1;
+  for (std::size_t i = 1; i < q.n; ++i) runs += q.attr[i] != q.attr[i - 1] ? 1 : 0;
+  std::size_t best_rle = std::numeric_limits<std::size_t>::max();
+  for (int k = 0; k < 8; ++k) {
+    std::size_t bits = 1 + 3 + rice_bits(runs - 1, 1), len = 1;
+    for (std::size_t i = 1; i < q.n; ++i) {
+      if (q.attr[i] != q.attr[i - 1]) {
+        bits += rice_bits(len - 1, k);
+        len = 1;
+      } else {
+        ++len;
+      }
+    }
+    if (bits < best_rle) best_rle = bits, best.k_run = k;
+  }
+  best.attr_rle = best_rle < q.n;
+  return best;
+}
+
+void put_le(std::uint8_t* p, std::uint64_t v, int bytes) {
+  for (int i = 0; i < bytes; ++i) p[i] = static_cast<std::uint8_t>((v >> (8 * i)) & 0xFFu);
+}
+
+std::uint64_t get_le(const std::uint8_t* p, int bytes) {
+  std::uint64_t v = 0;
+  for (int i = bytes - 1; i >= 0; --i) v = (v << 8) | p[i];
+  return v;
+}
+
+std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
+                        const V2vEncodeOptions& options, std::vector<std::uint8_t>& out,
+                        V2vEncodeReport* report) {
+  require(std::isfinite(options.position_step_m) && options.position_step_m >= kV2vMinStep_m &&
+              options.position_step_m <= kV2vMaxStep_m,
+          "position_step_m outside [0.001, 0.255] m");
+  require(std::isfinite(options.max_position_step_m) &&
+              options.max_position_step_m >= options.position_step_m &&
+              options.max_position_step_m <= kV2vMaxStep_m,
+          "max_position_step_m outside [position_step_m, 0.255] m");
+  validate_map(map);
+
+  const auto first_code = static_cast<std::int64_t>(
+      std::max(1LL, std::llround(options.position_step_m / kV2vStepUnit_m)));
+  const auto last_code = options.allow_coarsening
+                             ? std::max(first_code, static_cast<std::int64_t>(std::llround(
+                                                        options.max_position_step_m / kV2vStepUnit_m)))
+                             : first_code;
+
+  Quantised q;
+  Params params;
+  std::size_t total = 0;
+  std::int64_t code = first_code;
+  for (;;) {
+    const double step_m = static_cast<double>(code) * kV2vStepUnit_m;
+    quantise_map(map, step_m, q);
+    params = choose_params(q);
+    BitCounter counter;
+    put_body(counter, q, map.degree, params);
+    total = kV2vFixedBytes + (counter.bits() + 7) / 8 + kV2vCrcBytes;
+    if (total <= options.max_bytes) break;
+    if (code >= last_code) {
+      throw std::length_error("encode_v2v: map needs " + std::to_string(total) +
+                              " bytes at step " + std::to_string(step_m) + " m, more than max_bytes " +
+                              std::to_string(options.max_bytes) +
+                              (options.allow_coarsening ? " even at max_position_step_m"
+                                                        : " (coarsening disabled)"));
+    }
+    const auto grown = static_cast<std::int64_t>(std::llround(static_cast<double>(code) * 1.25));
+    code = std::min(last_code, std::max(code + 1, grown));
+  }
+
+  const double step_m = static_cast<double>(code) * kV2vStepUnit_m;
+  out.assign(total, 0);  // within capacity once warmed up: no allocation
+  std::uint8_t* b = out.data();
+  b[0] = kV2vFormatByte;
+  put_le(b + 1, vehicle_id, 4);
+  put_le(b + 5, static_cast<std::uint64_t>(map.stamp_ns), 8);
+  const Pose2& pose = map.map_pose_in_world;
+  put_le(b + 13, static_cast<std::uint64_t>(std::llround(pose.x_m / kV2vPoseUnit_m)), 4);
+  put_le(b + 17, static_cast<std::uint64_t>(std::llround(pose.y_m / kV2vPoseUnit_m)), 4);
+  put_le(b + 21, angle_code(pose.yaw_rad, kPoseYawBits), 3);
+  b[24] = static_cast<std::uint8_t>(code);
+  BitWriter writer(std::span<std::uint8_t>(b + kV2vFixedBytes, total - kV2vFixedBytes - kV2vCrcBytes));
+  put_body(writer, q, map.degree, params);
+  const std::uint16_t crc =
+      v2v_detail::crc16(std::span<const std::uint8_t>(b, total - kV2vCrcBytes));
+  b[total - 2] = static_cast<std::uint8_t>(crc >> 8);
+  b[total - 1] = static_cast<std::uint8_t>(crc & 0xFFu);
+
+  if (report != nullptr) {
+    report->bytes = total;
+    report->position_step_m = step_m;
+    report->max_position_error_m = v2v_max_position_error_m(step_m);
+    report->coarsened = code != first_code;
+    report->prediction_mode = params.mode;
+  }
+  return total;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Decoder
+
+V2vDecodeResult fail(V2vDecodeError e, std::string_view message) { return {e, message}; }
+
+void clear_map(PfsMap& m) {
+  m.stamp_ns = 0;
+  m.map_pose_in_world = Pose2{};
+  m.degree = 2;
+  m.control_points.clear();
+  m.attributes.clear();
+  m.primitives.clear();
+}
+
+// A failed read is truncation when the reader ran out of bits, otherwise a malformed code word.
+V2vDecodeResult read_failure(const BitReader& r, std::string_view what) {
+  return r.failed() ? fail(V2vDecodeError::kTruncated, what)
+                    : fail(V2vDecodeError::kInvalidField, what);
+}
+
+V2vDecodeResult decode_body(BitReader& r, double step_m, PfsMap& out) {
+  using v2v_detail::get_rice;
+  using v2v_detail::unzigzag;
+  std::uint64_t degree = 0, n64 = 0, m64 = 0;
+  if (!r.get(3, degree) || !r.get(8, n64) || !r.get(8, m64))
+    return fail(V2vDecodeError::kTruncated, "bit stream ends in the counts");
+  if (degree < static_cast<std::uint64_t>(kV2vMinDegree))
+    return fail(V2vDecodeError::kInvalidField, "degree 0");
+  const auto n = static_cast<std::size_t>(n64);
+  const auto m = static_cast<std::size_t>(m64);
+  std::uint64_t mode = 0, couple = 0, k0 = 0, reset = 0, k_pos = 0, k_size = 0;
+  if (n > 0 && (!r.get(kModeBits, mode) || !r.get(1, couple) || !r.get(kParamBits, k0) || !r.get(2, reset)))
+    return fail(V2vDecodeError::kTruncated, "bit stream ends in the predictor parameters");
+  if ((n > 0 || m > 0) && !r.get(kParamBits, k_pos))
+    return fail(V2vDecodeError::kTruncated, "bit stream ends in the position parameter");
+  if (m > 0 && !r.get(kParamBits, k_size))
+    return fail(V2vDecodeError::kTruncated, "bit stream ends in the size parameter");
+
+  out.degree = static_cast<int>(degree);
+  out.control_points.resize(n);
+  out.attributes.resize(n);
+  out.primitives.resize(m);
+
+  // Keeps every integer within 2^30 steps, so predictions (below 2^33) and residuals never
+  // overflow, and every coordinate within the range an encoder accepts.
+  const auto in_range = [step_m](std::int64_t v) {
+    return v >= -kMaxAbsSteps && v <= kMaxAbsSteps &&
+           quantised_abs_m(v, step_m) <= kV2vMaxLocalCoordinate_m;
+  };
+  const auto get_signed = [&](int k, std::int64_t& v) {
+    std::uint64_t u = 0;
+    if (!get_rice(r, k, u)) return false;
+    v = unzigzag(u);
+    return true;
+  };
+
+  if (n > 0) {
+    std::int64_t x0 = 0, y0 = 0;
+    if (!get_signed(static_cast<int>(k_pos), x0) || !get_signed(static_cast<int>(k_pos), y0))
+      return read_failure(r, "first control point");
+    if (!in_range(x0) || !in_range(y0))
+      return fail(V2vDecodeError::kOutOfRange, "first control point beyond 100 km");
+    std::int64_t ax = x0, ay = y0, bx = 0, by = 0, cx = 0, cy = 0;  // P[i-1], P[i-2], P[i-3]
+    out.control_points[0] = Vec2(static_cast<double>(x0) * step_m, static_cast<double>(y0) * step_m);
+    PointCoder coder(static_cast<int>(k0), static_cast<int>(reset));
+    for (std::size_t i = 1; i < n; ++i) {
+      const std::int64_t px = predict(static_cast<int>(mode), i, ax, bx, cx);
+      const std::int64_t py = predict(static_cast<int>(mode), i, ay, by, cy);
+      const Coupling c = i >= 2 ? coupling_of(couple != 0, ax - bx, ay - by) : Coupling{};
+      std::uint64_t u1 = 0, u2 = 0;
+      if (!get_rice(r, coder.k_first(), u1)) return read_failure(r, "control point residual");
+      const std::int64_t r1 = unzigzag(u1);  // |r1| < 2^61: no overflow with |prediction| < 2^33
+      const std::int64_t first = (c.y_first ? py : px) + r1;
+      if (!in_range(first)) return fail(V2vDecodeError::kOutOfRange, "control point beyond 100 km");
+      // In range, so |r1| < 2^34 and r1 * num stays below 2^55.
+      if (!get_rice(r, coder.k_second(u1), u2)) return read_failure(r, "control point residual");
+      coder.update(u1, u2);
+      const std::int64_t second = (c.y_first ? px : py) + unzigzag(u2) + r1 * c.num / c.den;
+      if (!in_range(second)) return fail(V2vDecodeError::kOutOfRange, "control point beyond 100 km");
+      const std::int64_t x = c.y_first ? second : first;
+      const std::int64_t y = c.y_first ? first : second;
+      cx = bx, cy = by, bx = ax, by = ay, ax = x, ay = y;
+      out.control_points[i] = Vec2(static_cast<double>(x) * step_m, static_cast<double>(y) * step_m);
+    }
+
+    unsigned rle = 0;
+    if (!r.get_bit(rle)) return fail(V2vDecodeError::kTruncated, "bit stream ends in attributes");
+    if (rle == 0) {
+      for (std::size_t i = 0; i < n; ++i) {
+        unsigned bit = 0;
+        if (!r.get_bit(bit)) return fail(V2vDecodeError::kTruncated, "bit stream ends in attributes");
+        out.attributes[i] = static_cast<BoundaryAttribute>(bit);
+      }
+    } else {
+      unsigned value = 0;
+      std::uint64_t k_run = 0, extra_runs = 0;
+      if (!r.get_bit(value) || !r.get(3, k_run))
+        return fail(V2vDecodeError::kTruncated, "bit stream ends in attributes");
+      if (!get_rice(r, 1, extra_runs)) return read_failure(r, "attribute run count");
+      if (extra_runs >= n) return fail(V2vDecodeError::kInvalidField, "more attribute runs than points");
+      std::size_t pos = 0;
+      for (std::uint64_t j = 0; j < extra_runs; ++j) {
+        std::uint64_t len_minus_1 = 0;
+        if (!get_rice(r, static_cast<int>(k_run), len_minus_1))
+          return read_failure(r, "attribute run length");
+        // The last run must keep at least one point: pos + len <= n - 1.
+        if (len_minus_1 >= n - 1 - pos)
+          return fail(V2vDecodeError::kInvalidField, "attribute runs longer than the curve");
+        const std::size_t end = pos + static_cast<std::size_t>(len_minus_1) + 1;
+        for (; pos < end; ++pos) out.attributes[pos] = static_cast<BoundaryAttribute>(value);
+        value ^= 1u;
+      }
+      for (; pos < n; ++pos) out.attributes[pos] = static_cast<BoundaryAttribute>(value);
+    }
+  }
+
+  for (std::size_t j = 0; j < m; ++j) {
+    unsigned rect = 0;
+    std::int64_t cx = 0, cy = 0;
+    std::uint64_t s1 = 0, s2 = 0, yaw = 0;
+    if (!r.get_bit(rect)) return fail(V2vDecodeError::kTruncated, "bit stream ends in a primitive");
+    if (!get_signed(static_cast<int>(k_pos), cx) || !get_signed(static_cast<int>(k_pos), cy))
+      return read_failure(r, "primitive centre");
+    if (!get_rice(r, static_cast<int>(k_size), s1)) return read_failure(r, "primitive size");
+    if (rect != 0) {
+      if (!get_rice(r, static_cast<int>(k_size), s2)) return read_failure(r, "primitive size");
+      if (!r.get(kV2vYawBits, yaw)) return fail(V2vDecodeError::kTruncated, "bit stream ends in a yaw");
+    }
+    const auto is1 = static_cast<std::int64_t>(s1);  // s1, s2 < 2^48
+    const auto is2 = static_cast<std::int64_t>(s2);
+    if (!in_range(cx) || !in_range(cy) || !in_range(is1) || !in_range(is2))
+      return fail(V2vDecodeError::kOutOfRange, "primitive beyond 100 km");
+    const Vec2 c(static_cast<double>(cx) * step_m, static_cast<double>(cy) * step_m);
+    out.primitives[j] =
+        rect != 0 ? Primitive::rectangle(c, static_cast<double>(is1) * step_m,
+                                         static_cast<double>(is2) * step_m,
+                                         angle_of_code(yaw, kV2vYawBits))
+                  : Primitive::circle(c, static_cast<double>(is1) * step_m);
+  }
+
+  // The encoder pads with fewer than 8 zero bits; anything else is not a sample it wrote.
+  const std::size_t rest = r.remaining();
+  std::uint64_t padding = 0;
+  if (rest >= 8) return fail(V2vDecodeError::kTrailingData, "bytes after the last field");
+  if (!r.get(static_cast<int>(rest), padding) || padding != 0)
+    return fail(V2vDecodeError::kTrailingData, "non-zero padding bits");
+  return {};
+}
+
+}  // namespace
+
+std::string_view to_string(V2vDecodeError e) {
+  switch (e) {
+    case V2vDecodeError::kOk:
+      return "ok";
+    case V2vDecodeError::kTooShort:
+      return "too_short";
+    case V2vDecodeError::kBadMagic:
+      return "bad_magic";
+    case V2vDecodeError::kUnsupportedVersion:
+      return "unsupported_version";
+    case V2vDecodeError::kCrcMismatch:
+      return "crc_mismatch";
+    case V2vDecodeError::kTruncated:
+      return "truncated";
+    case V2vDecodeError::kInvalidField:
+      return "invalid_field";
+    case V2vDecodeError::kOutOfRange:
+      return "out_of_range";
+    case V2vDecodeError::kTrailingData:
+      return "trailing_data";
+  }
+  return "unknown";
+}
+
+std::size_t encode_v2v(const PfsMap& map, std::uint32_t vehicle_id,
+                       const V2vEncodeOptions& options, std::vector<std::uint8_t>& out,
+                       V2vEncodeReport* report) {
+  try {
+    return encode_impl(map, vehicle_id, options, out, report);
+  } catch (...) {
+    out.clear();
+    throw;
+  }
+}
+
+V2vDecodeResult decode_v2v(std::span<const std::uint8_t> bytes, PfsMap& out, V2vHeader& header) {
+  clear_map(out);
+  header = V2vHeader{};
+  if (bytes.size() < kV2vMinBytes) return fail(V2vDecodeError::kTooShort, "shorter than 32 bytes");
+  if ((bytes[0] >> 4) != kV2vMagic) return fail(V2vDecodeError::kBadMagic, "first byte is not 0xB_");
+  if ((bytes[0] & 0x0Fu) != kV2vVersion)
+    return fail(V2vDecodeError::kUnsupportedVersion, "format version is not 1");
+  const std::size_t size = bytes.size();
+  const std::uint16_t crc = v2v_detail::crc16(bytes.first(size - kV2vCrcBytes));
+  const auto stored = static_cast<std::uint16_t>((bytes[size - 2] << 8) | bytes[size - 1]);
+  if (crc != stored) return fail(V2vDecodeError::kCrcMismatch, "CRC-16 mismatch");
+
+  const std::uint8_t* b = bytes.data();
+  const std::uint64_t step_code = b[24];
+  if (step_code == 0) return fail(V2vDecodeError::kInvalidField, "position step 0");
+  const double step_m = static_cast<double>(step_code) * kV2vStepUnit_m;
+
+  BitReader reader(bytes.subspan(kV2vFixedBytes, size - kV2vFixedBytes - kV2vCrcBytes));
+  const V2vDecodeResult body = decode_body(reader, step_m, out);
+  if (!body.ok()) {
+    clear_map(out);
+    return body;
+  }
+  header.version = static_cast<std::uint8_t>(b[0] & 0x0Fu);
+  header.vehicle_id = static_cast<std::uint32_t>(get_le(b + 1, 4));
+  header.stamp_ns = static_cast<StampNs>(get_le(b + 5, 8));
+  header.reference_pose_in_world.x_m =
+      static_cast<double>(static_cast<std::int32_t>(get_le(b + 13, 4))) * kV2vPoseUnit_m;
+  header.reference_pose_in_world.y_m =
+      static_cast<double>(static_cast<std::int32_t>(get_le(b + 17, 4))) * kV2vPoseUnit_m;
+  header.reference_pose_in_world.yaw_rad = angle_of_code(get_le(b + 21, 3), kPoseYawBits);
+  header.position_step_m = step_m;
+  out.stamp_ns = header.stamp_ns;
+  out.map_pose_in_world = header.reference_pose_in_world;
+  return {};
+}
+
+V2vDecodeResult decode_v2v(std::span<const std::uint8_t> bytes, PfsMap& out,
+                           std::uint32_t& vehicle_id) {
+  V2vHeader header;
+  const V2vDecodeResult r = decode_v2v(bytes, out, header);
+  vehicle_id = header.vehicle_id;
+  return r;
+}
+
+}  // namespace pfs

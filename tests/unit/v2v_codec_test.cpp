@@ -1,0 +1,604 @@
+// V2V codec: size bound and fidelity on many realistic random maps, exact header fields,
+// documented behaviour on pathological and invalid maps, and robustness of the decoder against
+// corrupted, truncated, random and mutated byte strings (deterministic seeds).
+#include "pfs/v2v_codec.hpp"
+
+#include "v2v_test_maps.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
+#include <limits>
+#include <new>
+#include <numeric>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+// Counts heap allocations while armed, to show encode/decode allocate nothing once warmed up.
+namespace {
+std::atomic<bool> g_count_allocations{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+// GCC pairs the inlined malloc/free with new/delete at call sites and warns; the pairing is
+// right here (both sides of the replacement use malloc/free).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(std::size_t size) {
+  if (g_count_allocations.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
+
+namespace pfs {
+namespace {
+
+using v2v_test::random_attributes;
+using v2v_test::random_header;
+using v2v_test::random_primitives;
+using v2v_test::road_map;
+using v2v_test::star_map;
+
+constexpr double kStep = 0.025;
+constexpr double kTol = 1e-9;
+
+double angle_diff(double a, double b) { return std::abs(Pose2::wrap_angle(a - b)); }
+
+struct Errors {
+  double point_m = 0, center_m = 0, size_m = 0, yaw_rad = 0, world_m = 0;
+};
+
+// Decodes and checks everything against the original; returns the worst errors.
+Errors check_round_trip(const PfsMap& map, std::uint32_t id, const std::vector<std::uint8_t>& bytes) {
+  PfsMap out;
+  V2vHeader header;
+  const V2vDecodeResult r = decode_v2v(bytes, out, header);
+  EXPECT_TRUE(r.ok()) << r.message;
+  Errors e;
+  if (!r.ok()) return e;
+  EXPECT_EQ(header.vehicle_id, id);
+  EXPECT_EQ(out.stamp_ns, map.stamp_ns);
+  EXPECT_EQ(header.stamp_ns, map.stamp_ns);
+  EXPECT_EQ(out.degree, map.degree);
+  EXPECT_EQ(out.attributes, map.attributes);
+  EXPECT_NEAR(out.map_pose_in_world.x_m, map.map_pose_in_world.x_m, 0.0005 + kTol);
+  EXPECT_NEAR(out.map_pose_in_world.y_m, map.map_pose_in_world.y_m, 0.0005 + kTol);
+  EXPECT_LE(angle_diff(out.map_pose_in_world.yaw_rad, map.map_pose_in_world.yaw_rad),
+            M_PI / 16777216 + kTol);
+  EXPECT_EQ(out.control_points.size(), map.control_points.size());
+  EXPECT_EQ(out.primitives.size(), map.primitives.size());
+  if (out.control_points.size() != map.control_points.size() ||
+      out.primitives.size() != map.primitives.size())
+    return e;
+  for (std::size_t i = 0; i < map.control_points.size(); ++i) {
+    e.point_m = std::max(e.point_m, (out.control_points[i] - map.control_points[i]).norm());
+    const Vec2 world_out = out.map_pose_in_world.transform(out.control_points[i]);
+    const Vec2 world_in = map.map_pose_in_world.transform(map.control_points[i]);
+    e.world_m = std::max(e.world_m, (world_out - world_in).norm());
+  }
+  for (std::size_t j = 0; j < map.primitives.size(); ++j) {
+    const Primitive& a = map.primitives[j];
+    const Primitive& b = out.primitives[j];
+    EXPECT_EQ(a.kind, b.kind);
+    e.center_m = std::max(e.center_m, (a.center_m - b.center_m).norm());
+    if (a.kind == Primitive::Kind::kCircle) {
+      e.size_m = std::max(e.size_m, std::abs(a.radius_m - b.radius_m));
+    } else {
+      e.size_m = std::max({e.size_m, std::abs(a.length_m - b.length_m), std::abs(a.width_m - b.width_m)});
+      e.yaw_rad = std::max(e.yaw_rad, angle_diff(a.yaw_rad, b.yaw_rad));
+    }
+  }
+  return e;
+}
+
+struct SizeStats {
+  std::vector<std::size_t> sizes;
+  void print(const char* name) const {
+    std::vector<std::size_t> s = sizes;
+    std::sort(s.begin(), s.end());
+    const double mean = std::accumulate(s.begin(), s.end(), 0.0) / static_cast<double>(s.size());
+    std::printf("[ v2v size ] %-28s n=%zu mean=%.1f p50=%zu p99=%zu max=%zu bytes\n", name, s.size(),
+                mean, s[s.size() / 2], s[s.size() * 99 / 100], s.back());
+  }
+};
+
+using v2v_test::Spacing;
+
+// Encodes `count` maps from `make` with the default options, decodes each and checks it. With
+// `must_fit_at_default_step`, every map must fit at the default step (no coarsening); otherwise
+// (stress sets) coarsened maps are counted and checked against the bound of the step they used.
+void run_maps(const char* name, const std::function<PfsMap(std::mt19937_64&)>& make,
+              std::uint64_t seed, int count, bool must_fit_at_default_step) {
+  std::mt19937_64 rng(seed);
+  const V2vEncodeOptions opt;  // defaults: 2.5 cm, 200 bytes
+  std::vector<std::uint8_t> bytes;
+  SizeStats stats;
+  Errors worst;
+  int coarsened = 0;
+  for (int i = 0; i < count; ++i) {
+    const PfsMap map = make(rng);
+    const auto id = static_cast<std::uint32_t>(rng());
+    V2vEncodeReport report;
+    const std::size_t n = encode_v2v(map, id, opt, bytes, &report);
+    ASSERT_EQ(n, bytes.size());
+    ASSERT_LE(n, 200u) << name << " map " << i;
+    if (must_fit_at_default_step) {
+      ASSERT_FALSE(report.coarsened) << name << " map " << i << " needed coarsening";
+    }
+    if (report.coarsened) {
+      ++coarsened;
+      continue;  // checked against its own step below
+    }
+    ASSERT_DOUBLE_EQ(report.position_step_m, kStep);
+    stats.sizes.push_back(n);
+    const Errors e = check_round_trip(map, id, bytes);
+    worst.point_m = std::max(worst.point_m, e.point_m);
+    worst.center_m = std::max(worst.center_m, e.center_m);
+    worst.size_m = std::max(worst.size_m, e.size_m);
+    worst.yaw_rad = std::max(worst.yaw_rad, e.yaw_rad);
+    worst.world_m = std::max(worst.world_m, e.world_m);
+  }
+  stats.print(name);
+  std::printf("[ v2v error] %-30s point=%.4f centre=%.4f size=%.4f m yaw=%.5f rad world=%.4f m"
+              " coarsened=%d/%d\n",
+              name, worst.point_m, worst.center_m, worst.size_m, worst.yaw_rad, worst.world_m,
+              coarsened, count);
+  const double bound = v2v_max_position_error_m(kStep) + kTol;  // 1.77 cm
+  EXPECT_LE(worst.point_m, bound);
+  EXPECT_LE(worst.center_m, bound);
+  EXPECT_LE(worst.size_m, kStep / 2 + kTol);
+  EXPECT_LE(worst.yaw_rad, M_PI / 1024 + kTol);
+  // World frame, with the reference pose's own quantisation (1 mm, 2^-24 turn), points within
+  // ~60 m of the map origin.
+  EXPECT_LE(worst.world_m, 0.02);
+}
+
+constexpr std::array<Spacing, 4> kSpacings = {Spacing::kParameter, Spacing::kArcLength,
+                                              Spacing::kVarying, Spacing::kCurvature};
+constexpr std::array<const char*, 4> kSpacingNames = {"parameter", "arc length", "varying 1:9",
+                                                      "curvature"};
+
+// 2 cm noise on the control points: about what a least-squares fit to a 10-20 cm grid boundary
+// leaves. Every map must fit at the default step.
+TEST(V2vCodec, StarShapedMapsFitWithin200BytesAtDefaultStep) {
+  for (std::size_t s = 0; s < kSpacings.size(); ++s) {
+    const std::string name = std::string("star, ") + kSpacingNames[s];
+    run_maps(name.c_str(), [s](std::mt19937_64& rng) { return star_map(rng, kSpacings[s], 0.02); },
+             100 + s, 200, true);
+  }
+}
+
+TEST(V2vCodec, RoadLikeMapsFitWithin200BytesAtDefaultStep) {
+  for (std::size_t s = 0; s < kSpacings.size(); ++s) {
+    const std::string name = std::string("road, ") + kSpacingNames[s];
+    run_maps(name.c_str(), [s](std::mt19937_64& rng) { return road_map(rng, kSpacings[s], 0.02); },
+             200 + s, 200, true);
+  }
+}
+
+// Stress: 5 cm noise. Still within 200 bytes by construction; a few of the hardest road maps
+// may need a coarser step, which is counted and reported.
+TEST(V2vCodec, NoisyMapsStayWithinTheBound) {
+  run_maps("star, arc length, 5 cm noise",
+           [](std::mt19937_64& rng) { return star_map(rng, Spacing::kArcLength, 0.05); }, 7, 300, true);
+  run_maps("road, curvature, 5 cm noise",
+           [](std::mt19937_64& rng) { return road_map(rng, Spacing::kCurvature, 0.05); }, 8, 300, false);
+}
+
+TEST(V2vCodec, EmptyMapIsSmallestSample) {
+  PfsMap map;
+  map.stamp_ns = -5;
+  map.map_pose_in_world = Pose2{-12345.678, 9876.543, 3.0};
+  std::vector<std::uint8_t> bytes;
+  ASSERT_EQ(encode_v2v(map, 42, {}, bytes), kV2vMinBytes);
+  PfsMap out;
+  std::uint32_t id = 0;
+  ASSERT_TRUE(decode_v2v(bytes, out, id).ok());
+  EXPECT_EQ(id, 42u);
+  EXPECT_TRUE(out.empty());
+  EXPECT_TRUE(out.primitives.empty());
+  EXPECT_EQ(out.stamp_ns, -5);
+  EXPECT_NEAR(out.map_pose_in_world.x_m, -12345.678, 1e-9);
+  EXPECT_NEAR(out.map_pose_in_world.y_m, 9876.543, 1e-9);
+}
+
+TEST(V2vCodec, FixedHeaderLayout) {
+  PfsMap map;
+  map.stamp_ns = 0x0102030405060708LL;
+  map.map_pose_in_world = Pose2{1.0, -0.002, 0.0};
+  map.degree = 3;
+  map.control_points = {Vec2(1.0, 2.0), Vec2(3.0, 2.0), Vec2(3.0, 4.0), Vec2(1.0, 4.0)};
+  map.attributes.assign(4, BoundaryAttribute::kUnknown);
+  std::vector<std::uint8_t> b;
+  encode_v2v(map, 0xA1B2C3D4u, {}, b);
+  ASSERT_GE(b.size(), kV2vMinBytes);
+  EXPECT_EQ(b[0], 0xB1);  // magic nibble 0xB, version 1
+  EXPECT_EQ(b[1], 0xD4);  // little-endian vehicle id
+  EXPECT_EQ(b[4], 0xA1);
+  EXPECT_EQ(b[5], 0x08);  // little-endian stamp
+  EXPECT_EQ(b[12], 0x01);
+  EXPECT_EQ(b[13], 0xE8);  // x = 1000 mm = 0x3E8
+  EXPECT_EQ(b[14], 0x03);
+  EXPECT_EQ(b[17], 0xFE);  // y = -2 mm
+  EXPECT_EQ(b[20], 0xFF);
+  EXPECT_EQ(b[21], 0x00);  // yaw 0 -> code 2^23 (24 bits over [-pi, pi))
+  EXPECT_EQ(b[22], 0x00);
+  EXPECT_EQ(b[23], 0x80);
+  EXPECT_EQ(b[24], 25);  // step 0.025 m = 25 mm
+  EXPECT_EQ(b[25] >> 5, 3);  // degree: first 3 bits of the bit stream
+  PfsMap out;
+  std::uint32_t id = 0;
+  ASSERT_TRUE(decode_v2v(b, out, id).ok());
+  EXPECT_EQ(out.degree, 3);
+  ASSERT_EQ(out.control_points.size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR((out.control_points[i] - map.control_points[i]).norm(), 0.0, 1e-9);
+}
+
+TEST(V2vCodec, ExtremeValuesRoundTripExactly) {
+  PfsMap map;
+  map.stamp_ns = std::numeric_limits<StampNs>::min();
+  map.map_pose_in_world = Pose2{-2147483.0, 2147483.0, -M_PI};
+  map.degree = 7;
+  // Far jumps exercise the Rice escape; values land on the grid, so they come back exactly.
+  map.control_points = {Vec2(0, 0), Vec2(99999.975, -99999.975), Vec2(-50000.0, 0.025), Vec2(0.0, 0.0),
+                        Vec2(0.05, -0.075), Vec2(1.0, 1.0), Vec2(-99999.975, 99999.975), Vec2(0, 0)};
+  map.attributes = {BoundaryAttribute::kUnknown, BoundaryAttribute::kObstacle, BoundaryAttribute::kUnknown,
+                    BoundaryAttribute::kObstacle, BoundaryAttribute::kUnknown, BoundaryAttribute::kObstacle,
+                    BoundaryAttribute::kUnknown, BoundaryAttribute::kObstacle};
+  map.primitives = {Primitive::rectangle(Vec2(-99999.975, 99999.975), 99999.975, 0.0, M_PI - 1e-9),
+                    Primitive::circle(Vec2(0, 0), 0.0)};
+  V2vEncodeOptions opt;
+  opt.max_bytes = 1000;
+  std::vector<std::uint8_t> b;
+  encode_v2v(map, std::numeric_limits<std::uint32_t>::max(), opt, b);
+  PfsMap out;
+  V2vHeader h;
+  const V2vDecodeResult r = decode_v2v(b, out, h);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_EQ(h.vehicle_id, std::numeric_limits<std::uint32_t>::max());
+  EXPECT_EQ(out.stamp_ns, std::numeric_limits<StampNs>::min());
+  EXPECT_EQ(out.degree, 7);
+  EXPECT_EQ(out.attributes, map.attributes);
+  EXPECT_NEAR(out.map_pose_in_world.x_m, -2147483.0, 1e-6);
+  EXPECT_NEAR(out.map_pose_in_world.y_m, 2147483.0, 1e-6);
+  for (std::size_t i = 0; i < map.control_points.size(); ++i)
+    EXPECT_NEAR((out.control_points[i] - map.control_points[i]).norm(), 0.0, 1e-6) << i;
+  EXPECT_NEAR(out.primitives[0].length_m, 99999.975, 1e-6);
+  EXPECT_LE(angle_diff(out.primitives[0].yaw_rad, M_PI), M_PI / 1024 + kTol);
+}
+
+// Maps the format cannot represent are refused with std::invalid_argument, whatever the size.
+TEST(V2vCodec, UnrepresentableMapsThrowInvalidArgument) {
+  std::mt19937_64 rng(3);
+  const PfsMap good = star_map(rng, Spacing::kParameter, 0.02);
+  std::vector<std::uint8_t> b(10, 7);
+  const auto throws = [&](PfsMap m, V2vEncodeOptions opt = {}) {
+    EXPECT_THROW(encode_v2v(m, 1, opt, b), std::invalid_argument);
+    EXPECT_TRUE(b.empty());
+  };
+  PfsMap m = good;
+  m.control_points.resize(256, Vec2(1, 1));
+  m.attributes.resize(256, BoundaryAttribute::kObstacle);
+  throws(m);
+  m = good;
+  m.attributes.pop_back();
+  throws(m);
+  m = good;
+  m.degree = 0;
+  throws(m);
+  m.degree = 8;
+  throws(m);
+  m = good;
+  m.control_points[3].x() = std::nan("");
+  throws(m);
+  m = good;
+  m.control_points[3].y() = 100001.0;
+  throws(m);
+  m = good;
+  m.primitives[0] = Primitive::circle(Vec2(0, 0), -1.0);
+  throws(m);
+  m = good;
+  m.primitives[0] = Primitive::rectangle(Vec2(0, 0), 1.0, 1.0, std::numeric_limits<double>::infinity());
+  throws(m);
+  m = good;
+  m.map_pose_in_world.x_m = 2200000.0;
+  throws(m);
+  m = good;
+  m.attributes[0] = static_cast<BoundaryAttribute>(2);
+  throws(m);
+  m = good;
+  m.primitives.resize(256, Primitive::circle(Vec2(0, 0), 1.0));
+  throws(m);
+  V2vEncodeOptions opt;
+  opt.position_step_m = 0.0;
+  throws(good, opt);
+  opt.position_step_m = 0.05;
+  opt.max_position_step_m = 0.04;
+  throws(good, opt);
+}
+
+// Pathological maps. Documented behaviour: when a map does not fit at the requested step, the
+// step is coarsened (x1.25 per try, carried in the sample) up to max_position_step_m (default
+// 255 mm); when even that does not fit, or coarsening is off, encode throws std::length_error
+// and leaves `out` empty. The bound is never exceeded.
+TEST(V2vCodec, PathologicalMapsCoarsenOrThrowButNeverExceedTheBound) {
+  std::mt19937_64 rng(11);
+  std::vector<std::uint8_t> b;
+  // A boundary with 1 m noise on every control point: coarsened, still decodes within the
+  // bound of the step it used.
+  double worst_step = 0;
+  for (int t = 0; t < 30; ++t) {
+    const PfsMap map = road_map(rng, Spacing::kCurvature, 1.0);
+    V2vEncodeReport rep;
+    const std::size_t n = encode_v2v(map, 9, {}, b, &rep);
+    ASSERT_LE(n, 200u);
+    EXPECT_TRUE(rep.coarsened);
+    EXPECT_GT(rep.position_step_m, kStep);
+    worst_step = std::max(worst_step, rep.position_step_m);
+    PfsMap out;
+    V2vHeader h;
+    ASSERT_TRUE(decode_v2v(b, out, h).ok());
+    EXPECT_DOUBLE_EQ(h.position_step_m, rep.position_step_m);
+    for (std::size_t i = 0; i < map.control_points.size(); ++i)
+      EXPECT_LE((out.control_points[i] - map.control_points[i]).norm(),
+                v2v_max_position_error_m(rep.position_step_m) + kTol);
+    V2vEncodeOptions strict;
+    strict.allow_coarsening = false;
+    EXPECT_THROW(encode_v2v(map, 9, strict, b), std::length_error);
+    EXPECT_TRUE(b.empty());
+  }
+  std::printf("[ v2v patho] 1 m noise: all coarsened, worst step %.3f m\n", worst_step);
+
+  // 255 random points in an 80 m box: no curve to predict; too large even at 255 mm.
+  std::uniform_real_distribution<double> box(-40.0, 40.0);
+  PfsMap noise;
+  for (int i = 0; i < 255; ++i) noise.control_points.emplace_back(box(rng), box(rng));
+  noise.attributes.assign(255, BoundaryAttribute::kUnknown);
+  EXPECT_THROW(encode_v2v(noise, 9, {}, b), std::length_error);
+  EXPECT_TRUE(b.empty());
+
+  // Whatever the bound, the sample is within it or the encoder throws length_error.
+  const PfsMap real = road_map(rng, Spacing::kCurvature, 0.02);
+  // Tighter bounds coarsen more; once a bound succeeds every larger one does.
+  bool succeeded_before = false;
+  for (std::size_t max_bytes = 0; max_bytes <= 260; ++max_bytes) {
+    V2vEncodeOptions opt;
+    opt.max_bytes = max_bytes;
+    V2vEncodeReport rep;
+    try {
+      EXPECT_LE(encode_v2v(real, 1, opt, b, &rep), max_bytes);
+      succeeded_before = true;
+      if (max_bytes >= 200) {
+        EXPECT_FALSE(rep.coarsened);
+      }
+    } catch (const std::length_error&) {
+      EXPECT_FALSE(succeeded_before) << max_bytes;
+      EXPECT_TRUE(b.empty());
+    }
+  }
+  EXPECT_TRUE(succeeded_before);
+}
+
+bool decoded_map_is_valid(const PfsMap& m) {
+  if (m.degree < 1 || m.degree > 7) return false;
+  if (m.control_points.size() > 255 || m.primitives.size() > 255) return false;
+  if (m.attributes.size() != m.control_points.size()) return false;
+  for (const Vec2& p : m.control_points)
+    if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || p.cwiseAbs().maxCoeff() > 1e5) return false;
+  for (const Primitive& p : m.primitives)
+    if (!p.center_m.allFinite() || p.radius_m < 0 || p.length_m < 0 || p.width_m < 0) return false;
+  return is_finite(m.map_pose_in_world);
+}
+
+// Re-encoding an accepted sample at its own step gives back the same map: what the decoder
+// accepts is exactly what an encoder can write.
+void expect_reencodes(const PfsMap& m, const V2vHeader& h) {
+  V2vEncodeOptions opt;
+  opt.position_step_m = h.position_step_m;
+  opt.max_position_step_m = h.position_step_m;
+  opt.max_bytes = 100000;
+  opt.allow_coarsening = false;
+  std::vector<std::uint8_t> b;
+  encode_v2v(m, h.vehicle_id, opt, b);
+  PfsMap again;
+  V2vHeader h2;
+  ASSERT_TRUE(decode_v2v(b, again, h2).ok());
+  EXPECT_EQ(h2.vehicle_id, h.vehicle_id);
+  EXPECT_EQ(again.stamp_ns, m.stamp_ns);
+  EXPECT_EQ(again.control_points, m.control_points);
+  EXPECT_EQ(again.attributes, m.attributes);
+  ASSERT_EQ(again.primitives.size(), m.primitives.size());
+  for (std::size_t j = 0; j < m.primitives.size(); ++j) {
+    EXPECT_EQ(again.primitives[j].center_m, m.primitives[j].center_m);
+    EXPECT_EQ(again.primitives[j].yaw_rad, m.primitives[j].yaw_rad);
+  }
+}
+
+void fix_crc(std::vector<std::uint8_t>& b);
+
+TEST(V2vCodec, EveryBitFlipAndTruncationIsRejected) {
+  std::mt19937_64 rng(21);
+  std::vector<std::uint8_t> b;
+  PfsMap out;
+  V2vHeader h;
+  for (int t = 0; t < 6; ++t) {
+    const PfsMap map = t % 2 == 0 ? star_map(rng, kSpacings[static_cast<std::size_t>(t % 4)], 0.02) : road_map(rng, Spacing::kCurvature, 0.02);
+    encode_v2v(map, 5, {}, b);
+    for (std::size_t bit = 0; bit < b.size() * 8; ++bit) {
+      std::vector<std::uint8_t> c = b;
+      c[bit / 8] ^= static_cast<std::uint8_t>(0x80u >> (bit % 8));
+      const V2vDecodeResult r = decode_v2v(c, out, h);
+      ASSERT_FALSE(r.ok()) << "bit " << bit;
+      EXPECT_TRUE(out.empty());
+    }
+    for (std::size_t len = 0; len < b.size(); ++len) {
+      const V2vDecodeResult r = decode_v2v(std::span<const std::uint8_t>(b.data(), len), out, h);
+      ASSERT_FALSE(r.ok()) << "length " << len;
+      // Even with a matching CRC, a truncated body is rejected by its structure.
+      std::vector<std::uint8_t> c(b.begin(), b.begin() + static_cast<std::ptrdiff_t>(len));
+      if (len >= kV2vMinBytes) {
+        fix_crc(c);
+        EXPECT_FALSE(decode_v2v(c, out, h).ok()) << "length " << len << " with CRC fixed";
+      }
+    }
+  }
+}
+
+TEST(V2vCodec, ReasonsNameTheFailedCheck) {
+  std::mt19937_64 rng(5);
+  std::vector<std::uint8_t> b;
+  encode_v2v(road_map(rng, Spacing::kCurvature, 0.02), 5, {}, b);
+  PfsMap out;
+  std::uint32_t id = 0;
+  EXPECT_EQ(decode_v2v(std::span<const std::uint8_t>(b.data(), 10), out, id).error, V2vDecodeError::kTooShort);
+  std::vector<std::uint8_t> c = b;
+  c[0] = 0x51;
+  EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kBadMagic);
+  c = b;
+  c[0] = 0xB2;
+  EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kUnsupportedVersion);
+  c = b;
+  c[31] ^= 0x10;
+  EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kCrcMismatch);
+  c = b;
+  c[24] = 0;
+  fix_crc(c);
+  EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kInvalidField);
+  c = b;
+  c.insert(c.end() - 2, std::uint8_t{0});
+  fix_crc(c);
+  EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kTrailingData);
+  c = b;
+  c.erase(c.end() - 3);
+  fix_crc(c);
+  EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kTruncated);
+  EXPECT_EQ(to_string(V2vDecodeError::kCrcMismatch), "crc_mismatch");
+  // Degree 0 in the first three bits of the body.
+  c = b;
+  c[25] &= 0x1F;
+  fix_crc(c);
+  const V2vDecodeResult r = decode_v2v(c, out, id);
+  EXPECT_EQ(r.error, V2vDecodeError::kInvalidField);
+  EXPECT_EQ(r.message, "degree 0");
+}
+
+void fix_crc(std::vector<std::uint8_t>& b) {
+  // CRC-16/CCITT-FALSE, computed independently of the codec's table.
+  unsigned crc = 0xFFFF;
+  for (std::size_t i = 0; i + 2 < b.size(); ++i) {
+    crc ^= static_cast<unsigned>(b[i]) << 8;
+    for (int k = 0; k < 8; ++k) crc = (crc & 0x8000u) ? ((crc << 1) ^ 0x1021u) & 0xFFFFu : (crc << 1) & 0xFFFFu;
+  }
+  b[b.size() - 2] = static_cast<std::uint8_t>(crc >> 8);
+  b[b.size() - 1] = static_cast<std::uint8_t>(crc & 0xFF);
+}
+
+TEST(V2vCodec, CrcIsCcittFalse) {
+  // Check value of CRC-16/CCITT-FALSE for "123456789" is 0x29B1; the empty map's sample ends in
+  // the CRC the independent implementation computes.
+  std::vector<std::uint8_t> v = {'1', '2', '3', '4', '5', '6', '7', '8', '9', 0, 0};
+  fix_crc(v);
+  EXPECT_EQ(v[9], 0x29);
+  EXPECT_EQ(v[10], 0xB1);
+  std::vector<std::uint8_t> b;
+  encode_v2v(PfsMap{}, 1, {}, b);
+  std::vector<std::uint8_t> c = b;
+  fix_crc(c);
+  EXPECT_EQ(b, c);
+}
+
+// Fuzz-style: random strings (with and without a valid frame) and mutations of valid samples
+// with the CRC repaired, so the body parser itself is attacked. Nothing may crash; whatever is
+// accepted must be a valid map that re-encodes to itself.
+TEST(V2vCodec, RandomAndMutatedInputsNeverCrash) {
+  std::mt19937_64 rng(1234);
+  std::vector<std::vector<std::uint8_t>> seeds;
+  std::vector<std::uint8_t> b;
+  for (int t = 0; t < 8; ++t) {
+    encode_v2v(t % 2 ? star_map(rng, kSpacings[static_cast<std::size_t>(t % 4)], 0.02) : road_map(rng, Spacing::kCurvature, 0.02), 77, {}, b);
+    seeds.push_back(b);
+  }
+  encode_v2v(PfsMap{}, 1, {}, b);
+  seeds.push_back(b);
+  PfsMap out;
+  V2vHeader h;
+  long accepted = 0, rejected_raw = 0;
+  std::array<long, 9> reasons{};
+#if defined(__SANITIZE_ADDRESS__)
+  constexpr int kIterations = 50000;  // sanitizer builds run ~10x slower
+#else
+  constexpr int kIterations = 200000;
+#endif
+  std::vector<std::uint8_t> c;
+  for (int it = 0; it < kIterations; ++it) {
+    const int kind = it % 4;
+    if (kind == 0) {  // random bytes, random length
+      c.resize(rng() % 260);
+      for (auto& x : c) x = static_cast<std::uint8_t>(rng());
+    } else {
+      c = seeds[rng() % seeds.size()];
+      const int mutations = 1 + static_cast<int>(rng() % 4);
+      for (int k = 0; k < mutations; ++k) {
+        const std::size_t pos = kV2vFixedBytes + rng() % (c.size() - kV2vFixedBytes);
+        switch (rng() % 4) {
+          case 0: c[pos] ^= static_cast<std::uint8_t>(1u << (rng() % 8)); break;
+          case 1: c[pos] = static_cast<std::uint8_t>(rng()); break;
+          case 2: if (c.size() > kV2vMinBytes) c.erase(c.begin() + static_cast<std::ptrdiff_t>(pos)); break;
+          default: c.insert(c.begin() + static_cast<std::ptrdiff_t>(pos), static_cast<std::uint8_t>(rng())); break;
+        }
+      }
+      if (kind == 3 && !c.empty()) c[0] = kV2vFormatByte;
+      if (kind >= 2 && c.size() >= 2) fix_crc(c);
+    }
+    const V2vDecodeResult r = decode_v2v(c, out, h);
+    ++reasons[static_cast<std::size_t>(r.error)];
+    if (r.ok()) {
+      ++accepted;
+      ASSERT_TRUE(decoded_map_is_valid(out));
+      if (accepted <= 500) expect_reencodes(out, h);
+    } else {
+      ASSERT_FALSE(r.message.empty());
+      ASSERT_TRUE(out.empty());
+      if (kind == 0) ++rejected_raw;
+    }
+  }
+  EXPECT_EQ(rejected_raw, kIterations / 4);  // random bytes never pass magic + CRC
+  EXPECT_GT(accepted, 0);  // the mutations reach deep into the body
+  std::printf("[ v2v fuzz ] %d inputs, accepted %ld;", kIterations, accepted);
+  for (std::size_t i = 1; i < reasons.size(); ++i)
+    std::printf(" %s=%ld", std::string(to_string(static_cast<V2vDecodeError>(i))).c_str(), reasons[i]);
+  std::printf("\n");
+}
+
+TEST(V2vCodec, NoAllocationOnceWarmedUp) {
+  std::mt19937_64 rng(8);
+  const PfsMap map = road_map(rng, Spacing::kCurvature, 0.02);
+  std::vector<std::uint8_t> b;
+  PfsMap out;
+  std::uint32_t id = 0;
+  encode_v2v(map, 1, {}, b);
+  ASSERT_TRUE(decode_v2v(b, out, id).ok());
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (int i = 0; i < 20; ++i) {
+    encode_v2v(map, 1, {}, b);
+    (void)decode_v2v(b, out, id);
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+}
+
+}  // namespace
+}  // namespace pfs
