@@ -75,8 +75,14 @@ void RadarModel::simulate(const SceneGeometry& geometry, const EgoState& ego, St
   const Vec2 v_sensor = point_velocity(ego, sensor);
   fan_ends_.clear();
 
+  // The whole fan is shifted by a random fraction of the ray spacing each scan, so objects
+  // narrower than the spacing (posts, delineators) are hit in some scans, as a real radar's
+  // point targets are, instead of never or always.
+  const double step = o.fov_azimuth_rad / static_cast<double>(ray_dir_vehicle_.size());
+  const double jitter = random_.uniform(-0.5, 0.5) * step;
+  const double cj = std::cos(jitter), sj = std::sin(jitter);
   for (std::size_t i = 0; i < ray_dir_vehicle_.size(); ++i) {
-    const Vec2 dir = rotate(ray_dir_vehicle_[i], c, s);
+    const Vec2 dir = rotate(rotate(ray_dir_vehicle_[i], cj, sj), c, s);
     const RayHit hit = geometry.cast(sensor, dir, o.range_max_m, o.min_object_height_m);
     fan_ends_.push_back(sensor + dir * (hit.hit() ? hit.range_m : o.range_max_m));
     if (!hit.hit() || hit.range_m < o.range_min_m) continue;
@@ -84,7 +90,7 @@ void RadarModel::simulate(const SceneGeometry& geometry, const EgoState& ego, St
     const Vec2 v_target = geometry.velocity_of(hit.mover);
     RadarDetection d;
     d.range_m = std::max(0.0, random_.normal(hit.range_m, o.range_sigma_m));
-    d.azimuth_rad = random_.normal(ray_azimuth_rad_[i], o.azimuth_sigma_rad);
+    d.azimuth_rad = random_.normal(ray_azimuth_rad_[i] + jitter, o.azimuth_sigma_rad);
     d.elevation_rad = random_.normal(0.0, o.azimuth_sigma_rad);
     d.range_rate_mps = random_.normal((v_target - v_sensor).dot(dir), o.range_rate_sigma_mps);
     d.rcs_dbsm = random_.normal(hit.rcs_dbsm, o.rcs_sigma_dbsm);

@@ -19,8 +19,8 @@ namespace pfs::sim {
 /// Rotation of a mounting pose: R = Rz(yaw) * Ry(pitch) * Rx(roll) (sensor frame -> vehicle).
 Eigen::Matrix3d rotation_of(const MountingPose& m);
 
-/// Radar by ray casting: one ray every ray_spacing_rad across the opening angle, in the
-/// horizontal plane through the sensor. A ray that hits an object (at least
+/// Radar by ray casting: one ray every ray_spacing_rad across the opening angle (the fan shifted
+/// by a random part of a spacing each scan), in the horizontal plane through the sensor. A ray that hits an object (at least
 /// min_object_height_m tall) within [range_min, range_max] gives a detection with probability
 /// detection_probability, with Gaussian range/azimuth/Doppler/RCS noise; clutter (stationary
 /// false targets, uniform in range and azimuth) is added per scan. range_rate is the raw
