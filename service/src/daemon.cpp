@@ -1,0 +1,598 @@
+#include "pfsd/daemon.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "nav_msgs/msg/OccupancyGridPubSubTypes.h"
+#include "pfs/extract/extractor.hpp"
+#include "pfs/mapping/grid_mapper.hpp"
+#include "pfs/v2v_codec.hpp"
+#include "pfs_msgs/msg/DisparityImagePubSubTypes.h"
+#include "pfs_msgs/msg/EgoMotionPubSubTypes.h"
+#include "pfs_msgs/msg/PfsMapPubSubTypes.h"
+#include "pfs_msgs/msg/PfsMapV2VPubSubTypes.h"
+#include "pfs_msgs/msg/RadarScanPubSubTypes.h"
+#include "pfs_msgs/msg/StatusPubSubTypes.h"
+#include "pfsd/conversions.hpp"
+#include "pfsd/dds.hpp"
+#include "pfsd/health.hpp"
+#include "pfsd/msg_bounds.hpp"
+#include "pfsd/slot_queue.hpp"
+#include "pfsd/topics.hpp"
+
+namespace pfsd {
+namespace {
+
+using Clock = std::chrono::system_clock;
+
+std::int64_t wall_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
+      .count();
+}
+std::int64_t mono_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+std::int64_t to_ns(const eprosima::fastrtps::rtps::Time_t& t) {
+  return static_cast<std::int64_t>(t.seconds()) * 1'000'000'000 + t.nanosec();
+}
+
+template <class T>
+struct Slot {
+  T sample;
+  std::int64_t source_ns = 0;   ///< publication time at the writer (DDS source timestamp)
+  std::int64_t arrival_ns = 0;  ///< wall time of arrival
+};
+
+/// Rate-limited warning per input: the first rejection, then at most one per period.
+class RejectLog {
+ public:
+  void warn(const std::string& topic, std::string_view reason, const std::string& detail) {
+    const std::int64_t now = mono_ns();
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (now - last_ns_ < 5'000'000'000 && last_ns_ != 0) {
+      ++suppressed_;
+      return;
+    }
+    spdlog::warn("{}: rejected a sample ({}): {}{}", topic, reason, detail,
+                 suppressed_ > 0 ? fmt::format(" ({} more since the last report)", suppressed_)
+                                 : std::string());
+    suppressed_ = 0;
+    last_ns_ = now;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::int64_t last_ns_ = 0;
+  std::uint64_t suppressed_ = 0;
+};
+
+pfs::Primitive to_frame(const pfs::Primitive& p, const pfs::Pose2& frame) {
+  pfs::Primitive q = p;
+  q.center_m = frame.inverse_transform(p.center_m);
+  q.yaw_rad = pfs::Pose2::wrap_angle(p.yaw_rad - frame.yaw_rad);
+  return q;
+}
+
+}  // namespace
+
+struct Daemon::Impl {
+  using RadarSlot = Slot<pfs::RadarScan>;
+  using DisparitySlot = Slot<pfs::DisparityImage>;
+  using EgoSlot = Slot<pfs::EgoMotion>;
+
+  DaemonConfig config;
+  SignalFlags& flags;
+  SystemdNotifier notifier;
+  DaemonStats stats;
+
+  // Health, shared with the DDS threads.
+  InputHealth radar_health;
+  InputHealth stereo_health;
+  InputHealth ego_health;
+  RejectLog radar_log, stereo_log, ego_log;
+
+  // Input slots.
+  SlotQueue<RadarSlot> radar_queue;
+  SlotQueue<DisparitySlot> disparity_queue;
+  SlotQueue<EgoSlot> ego_queue;
+  std::mutex wake_mutex;
+  std::condition_variable wake;
+  bool woken = false;
+
+  // Pipeline state: owned by the pipeline thread.
+  pfs::GridMapper mapper;
+  pfs::Extractor extractor;
+  cv::Mat free_probability;
+  std::vector<RadarSlot*> pending_radar;
+  std::vector<DisparitySlot*> pending_disparity;
+  pfs::PfsMap map_out;
+  pfs_msgs::msg::PfsMap map_msg;
+  std::vector<std::uint8_t> v2v_bytes;
+  V2vEnvelope v2v_envelope;
+  pfs_msgs::msg::PfsMapV2V v2v_msg;
+  OccupancyGridData grid_data;
+  nav_msgs::msg::OccupancyGrid grid_msg;
+  pfs_msgs::msg::Status status_msg;
+  PercentileWindow pipeline_ms{512};
+  PercentileWindow latency_ms{512};
+  RateMeter map_rate, radar_rate, stereo_rate, ego_rate;
+  double last_map_rate_hz = 0.0;
+  std::size_t last_v2v_bytes = 0;
+  std::uint64_t v2v_bytes_total = 0;
+  std::uint64_t v2v_bytes_at_last_status = 0;
+  std::int64_t last_status_mono_ns = 0;
+  std::int64_t last_grid_mono_ns = 0;
+  std::int64_t last_watchdog_mono_ns = 0;
+  std::atomic<std::uint64_t> v2v_received{0};  // updated on a DDS thread
+  std::atomic<std::uint64_t> v2v_rejected{0};
+
+  // DDS entities: declared last so they are destroyed first (no callback outlives the state).
+  std::unique_ptr<dds::Participant> participant;
+  std::unique_ptr<dds::Participant> v2v_participant;
+  std::unique_ptr<dds::Writer<pfs_msgs::msg::PfsMap, pfs_msgs::msg::PfsMapPubSubType>> map_writer;
+  std::unique_ptr<dds::Writer<pfs_msgs::msg::PfsMapV2V, pfs_msgs::msg::PfsMapV2VPubSubType>>
+      v2v_writer;
+  std::unique_ptr<dds::Writer<pfs_msgs::msg::Status, pfs_msgs::msg::StatusPubSubType>>
+      status_writer;
+  std::unique_ptr<dds::Writer<nav_msgs::msg::OccupancyGrid, nav_msgs::msg::OccupancyGridPubSubType>>
+      grid_writer;
+  std::unique_ptr<dds::Reader<pfs_msgs::msg::PfsMapV2V, pfs_msgs::msg::PfsMapV2VPubSubType>>
+      v2v_reader;
+  std::unique_ptr<dds::Reader<pfs_msgs::msg::RadarScan, pfs_msgs::msg::RadarScanPubSubType>>
+      radar_reader;
+  std::unique_ptr<
+      dds::Reader<pfs_msgs::msg::DisparityImage, pfs_msgs::msg::DisparityImagePubSubType>>
+      disparity_reader;
+  std::unique_ptr<dds::Reader<pfs_msgs::msg::EgoMotion, pfs_msgs::msg::EgoMotionPubSubType>>
+      ego_reader;
+
+  Impl(DaemonConfig c, SignalFlags& f)
+      : config(std::move(c)),
+        flags(f),
+        radar_health(topics::kRadarScan, config.pipeline.radar_timeout_s, true),
+        stereo_health(topics::kDisparity, config.pipeline.stereo_timeout_s,
+                      config.pipeline.stereo_required),
+        ego_health(topics::kEgoMotion, config.pipeline.ego_timeout_s, true),
+        radar_queue(static_cast<std::size_t>(config.pipeline.input_queue_slots),
+                    [](RadarSlot& s) { s.sample.detections.reserve(bounds::kRadarDetections); }),
+        disparity_queue(static_cast<std::size_t>(config.pipeline.input_queue_slots),
+                        [this](DisparitySlot& s) {
+                          s.sample.data.reserve(config.mapping.limits.max_image_pixels);
+                        }),
+        ego_queue(static_cast<std::size_t>(config.pipeline.input_queue_slots) * 16),
+        mapper(config.mapping),
+        extractor(config.extractor) {
+    pending_radar.reserve(static_cast<std::size_t>(config.pipeline.input_queue_slots));
+    pending_disparity.reserve(static_cast<std::size_t>(config.pipeline.input_queue_slots));
+    const auto w = static_cast<std::size_t>(config.mapping.grid.width_cells());
+    const auto h = static_cast<std::size_t>(config.mapping.grid.height_cells());
+    grid_data.data.resize(w * h);
+    v2v_bytes.reserve(256);
+    v2v_envelope.payload.reserve(256);
+    map_out.control_points.reserve(bounds::kControlPoints);
+    map_out.attributes.reserve(bounds::kControlPoints);
+    map_out.primitives.reserve(bounds::kPrimitives);
+    auto notify = [this] {
+      {
+        std::lock_guard<std::mutex> lock(wake_mutex);
+        woken = true;
+      }
+      wake.notify_one();
+    };
+    radar_queue.set_notify(notify);
+    disparity_queue.set_notify(notify);
+    ego_queue.set_notify(notify);
+    create_entities();
+  }
+
+  // --- DDS set-up -----------------------------------------------------------------------------
+
+  dds::Transport transport() const {
+    if (config.service.transport == "udp") return dds::Transport::kUdpOnly;
+    if (config.service.transport == "loopback") return dds::Transport::kLoopbackOnly;
+    return dds::Transport::kProfile;
+  }
+
+  void create_entities() {
+    dds::load_profiles(config.service.qos_file);
+    dds::ParticipantOptions po;
+    po.domain_id = config.service.domain_id;
+    po.name = "pfsd." + std::to_string(config.service.vehicle_id);
+    po.profile = profiles::kParticipant;
+    po.transport = transport();
+    participant = std::make_unique<dds::Participant>(po);
+
+    map_writer = std::make_unique<std::decay_t<decltype(*map_writer)>>(
+        *participant, topics::kPfsMap, profiles::kMapWriter);
+    status_writer = std::make_unique<std::decay_t<decltype(*status_writer)>>(
+        *participant, topics::kStatus, profiles::kStatusWriter);
+    if (config.service.debug_grid) {
+      grid_writer = std::make_unique<std::decay_t<decltype(*grid_writer)>>(
+          *participant, topics::kGrid, profiles::kGridWriter);
+    }
+    if (config.v2v.enabled) {
+      dds::ParticipantOptions vo;
+      vo.domain_id = config.v2v.domain_id;
+      vo.name = "pfsd.v2v." + std::to_string(config.service.vehicle_id);
+      vo.profile = config.v2v.participant_profile;
+      // The V2V participant is UDP only whatever the in-vehicle transport is; "loopback" (tests)
+      // keeps it on 127.0.0.1.
+      vo.transport = transport() == dds::Transport::kLoopbackOnly ? dds::Transport::kLoopbackOnly
+                                                                  : dds::Transport::kUdpOnly;
+      vo.max_message_size = static_cast<std::uint32_t>(config.v2v.max_message_size);
+      // The flow controller's period is 100 ms: bytes per period = bytes per second / 10.
+      vo.flow_max_bytes_per_period = std::max(1, config.v2v.bandwidth_bytes_per_s / 10);
+      vo.flow_period_ms = 100;
+      v2v_participant = std::make_unique<dds::Participant>(vo);
+      v2v_writer = std::make_unique<std::decay_t<decltype(*v2v_writer)>>(
+          *v2v_participant, topics::kPfsV2v, profiles::kV2vWriter, dds::WriterTweaks{true, true});
+      if (config.v2v.subscribe) {
+        v2v_reader = std::make_unique<std::decay_t<decltype(*v2v_reader)>>(
+            *v2v_participant, topics::kPfsV2v, profiles::kV2vReader,
+            [this](const pfs_msgs::msg::PfsMapV2V& msg, const dds::fdds::SampleInfo&) {
+              // Other vehicles' samples: checked and counted (the map fusion of V2V maps is not
+              // part of pfsd; consumers subscribe to rt/pfs/v2v themselves).
+              V2vEnvelope env;
+              pfs::PfsMap decoded;
+              std::uint32_t id = 0;
+              if (from_msg(msg, env).has_value() ||
+                  !pfs::decode_v2v(env.payload, decoded, id).ok()) {
+                ++v2v_rejected;
+              } else if (id != static_cast<std::uint32_t>(config.service.vehicle_id)) {
+                ++v2v_received;
+              }
+            });
+      }
+    }
+
+    radar_reader = std::make_unique<std::decay_t<decltype(*radar_reader)>>(
+        *participant, topics::kRadarScan, profiles::kSensorRadarReader,
+        [this](const pfs_msgs::msg::RadarScan& msg, const dds::fdds::SampleInfo& info) {
+          on_input(radar_health, radar_log, radar_queue, msg, info);
+        });
+    disparity_reader = std::make_unique<std::decay_t<decltype(*disparity_reader)>>(
+        *participant, topics::kDisparity, profiles::kSensorDisparityReader,
+        [this](const pfs_msgs::msg::DisparityImage& msg, const dds::fdds::SampleInfo& info) {
+          on_input(stereo_health, stereo_log, disparity_queue, msg, info);
+        });
+    ego_reader = std::make_unique<std::decay_t<decltype(*ego_reader)>>(
+        *participant, topics::kEgoMotion, profiles::kEgoMotionReader,
+        [this](const pfs_msgs::msg::EgoMotion& msg, const dds::fdds::SampleInfo& info) {
+          on_input(ego_health, ego_log, ego_queue, msg, info);
+        });
+  }
+
+  /// DDS thread: check, copy into a slot, return.
+  template <class Msg, class SlotT>
+  void on_input(InputHealth& health, RejectLog& log, SlotQueue<SlotT>& queue, const Msg& msg,
+                const dds::fdds::SampleInfo& info) {
+    health.received();
+    std::optional<Rejection> rejection;
+    const bool queued = queue.produce([&](SlotT& slot) {
+      rejection = from_msg(msg, slot.sample);
+      if (rejection) return false;
+      slot.source_ns = to_ns(info.source_timestamp);
+      slot.arrival_ns = wall_ns();
+      return true;
+    });
+    if (rejection) {
+      health.rejected(RejectCatalogue::index(rejection->reason));
+      log.warn(health.topic(), reason_name(rejection->reason), rejection->detail);
+    } else if (!queued) {
+      health.rejected(RejectCatalogue::kQueueOverflow);
+    }
+  }
+
+  // --- pipeline -------------------------------------------------------------------------------
+
+  void drain_ego_motion() {
+    const bool check_future = config.pipeline.check_future_stamps;
+    while (EgoSlot* slot = ego_queue.take()) {
+      const pfs::SampleError e = mapper.add_ego_motion(
+          slot->sample, check_future ? std::optional<pfs::StampNs>(wall_ns()) : std::nullopt);
+      if (e == pfs::SampleError::kNone) {
+        ego_health.accepted(wall_ns());
+      } else {
+        ego_health.rejected(RejectCatalogue::index(e));
+        ego_log.warn(ego_health.topic(), pfs::to_string(e), "ego-motion sample not integrated");
+      }
+      ego_queue.release(slot);
+    }
+  }
+
+  /// A measurement may be processed when ego-motion covers its stamp, or when it has waited
+  /// long enough (then the mapper rejects it if the pose is still missing, and that is counted).
+  bool ready(pfs::StampNs stamp_ns, std::int64_t arrival_ns) const {
+    if (!mapper.ego_motion().empty() && mapper.ego_motion().latest_stamp_ns() >= stamp_ns) {
+      return true;
+    }
+    return wall_ns() - arrival_ns > static_cast<std::int64_t>(config.pipeline.max_ego_wait_s * 1e9);
+  }
+
+  void run_cycle() {
+    drain_ego_motion();
+    while (RadarSlot* s = radar_queue.take()) pending_radar.push_back(s);
+    while (DisparitySlot* s = disparity_queue.take()) pending_disparity.push_back(s);
+
+    // Stamp order across both sensors: repeatedly take the oldest ready measurement.
+    for (;;) {
+      auto oldest = [](auto& v) {
+        return std::min_element(v.begin(), v.end(), [](auto* a, auto* b) {
+          return a->sample.stamp_ns < b->sample.stamp_ns;
+        });
+      };
+      auto r = oldest(pending_radar);
+      auto d = oldest(pending_disparity);
+      const bool have_r = r != pending_radar.end();
+      const bool have_d = d != pending_disparity.end();
+      if (!have_r && !have_d) break;
+      const bool take_radar =
+          have_r && (!have_d || (*r)->sample.stamp_ns <= (*d)->sample.stamp_ns);
+      if (take_radar) {
+        RadarSlot* slot = *r;
+        if (!ready(slot->sample.stamp_ns, slot->arrival_ns)) break;
+        pending_radar.erase(r);
+        process_radar(*slot);
+        radar_queue.release(slot);
+      } else {
+        DisparitySlot* slot = *d;
+        if (!ready(slot->sample.stamp_ns, slot->arrival_ns)) break;
+        pending_disparity.erase(d);
+        process_disparity(*slot);
+        disparity_queue.release(slot);
+      }
+    }
+  }
+
+  void process_radar(const RadarSlot& slot) {
+    const std::int64_t t0 = mono_ns();
+    const pfs::MapperUpdate u = mapper.insert_radar(slot.sample);
+    if (!u.ok()) {
+      radar_health.rejected(RejectCatalogue::index(u.error));
+      radar_log.warn(radar_health.topic(), pfs::to_string(u.error), "radar scan not inserted");
+      return;
+    }
+    radar_health.accepted(wall_ns());
+    publish_map(slot.sample.stamp_ns, slot.source_ns, t0);
+  }
+
+  void process_disparity(const DisparitySlot& slot) {
+    const std::int64_t t0 = mono_ns();
+    const pfs::MapperUpdate u = mapper.insert_disparity(slot.sample);
+    if (!u.ok()) {
+      stereo_health.rejected(RejectCatalogue::index(u.error));
+      stereo_log.warn(stereo_health.topic(), pfs::to_string(u.error), "disparity not inserted");
+      return;
+    }
+    stereo_health.accepted(wall_ns());
+    // Maps follow the radar cycle; without a live radar, the camera drives them.
+    if (radar_health.stale(wall_ns())) publish_map(slot.sample.stamp_ns, slot.source_ns, t0);
+  }
+
+  bool inputs_stale(std::int64_t now) const {
+    return radar_health.stale(now) || stereo_health.stale(now) || ego_health.stale(now);
+  }
+
+  void publish_map(pfs::StampNs stamp_ns, std::int64_t source_ns, std::int64_t t0_mono) {
+    const pfs::EgoPoseResult pose = mapper.ego_motion().pose_at(stamp_ns);
+    if (!pose.ok()) return;  // cannot happen after a successful insert; stay safe
+    const pfs::GridView view = mapper.grid().to_free_probability(free_probability);
+    const pfs::ExtractionResult* result = nullptr;
+    try {
+      result = &extractor.extract(view, pose.pose_in_world);
+    } catch (const std::invalid_argument& e) {
+      spdlog::error("extraction failed: {}", e.what());
+      return;
+    }
+    // Into the map frame: the ego pose at the measurement's stamp.
+    const pfs::Pose2& frame = pose.pose_in_world;
+    map_out.stamp_ns = stamp_ns;
+    map_out.map_pose_in_world = frame;
+    map_out.degree = result->map.degree;
+    map_out.control_points.clear();
+    for (const auto& p : result->map.control_points) {
+      map_out.control_points.push_back(frame.inverse_transform(p));
+    }
+    map_out.attributes.assign(result->map.attributes.begin(), result->map.attributes.end());
+    map_out.primitives.clear();
+    for (const auto& p : result->map.primitives) map_out.primitives.push_back(to_frame(p, frame));
+
+    const std::int64_t now = wall_ns();
+    const bool stale = inputs_stale(now);
+    const pfs::PfsMapParameters params{config.extractor.attribution_ray_length_m,
+                                       config.mapping.grid.resolution_m,
+                                       config.extractor.vehicle_radius_m,
+                                       config.extractor.free_threshold};
+    to_msg(map_out, params, stale, config.service.world_frame_id, map_msg);
+    if (map_writer->write(map_msg)) ++stats.maps_published;
+
+    if (v2v_writer) {
+      pfs::V2vEncodeOptions eo;
+      eo.position_step_m = config.v2v.position_step_m;
+      eo.max_bytes = 200;
+      try {
+        pfs::encode_v2v(map_out, static_cast<std::uint32_t>(config.service.vehicle_id), eo,
+                        v2v_bytes);
+        v2v_envelope.vehicle_id = static_cast<std::uint32_t>(config.service.vehicle_id);
+        v2v_envelope.stamp_ns = stamp_ns;
+        v2v_envelope.reference_pose = frame;
+        v2v_envelope.payload.assign(v2v_bytes.begin(), v2v_bytes.end());
+        to_msg(v2v_envelope, v2v_msg);
+        if (v2v_writer->write(v2v_msg)) {
+          ++stats.v2v_published;
+          last_v2v_bytes = v2v_bytes.size();
+          v2v_bytes_total += v2v_bytes.size();
+        }
+      } catch (const std::invalid_argument& e) {
+        spdlog::error("V2V encoding failed: {}", e.what());
+      }
+    }
+    ++stats.cycles;
+    const double cycle_ms = static_cast<double>(mono_ns() - t0_mono) * 1e-6;
+    pipeline_ms.add(cycle_ms);
+    if (cycle_ms > config.pipeline.cycle_budget_ms) ++stats.overruns;
+    if (source_ns > 0) latency_ms.add(static_cast<double>(wall_ns() - source_ns) * 1e-6);
+  }
+
+  // --- periodic work --------------------------------------------------------------------------
+
+  void fill_input(pfs_msgs::msg::InputStatus& in, const InputHealth& h, double rate_hz,
+                  std::int64_t now) {
+    assign_bounded(in.topic(), h.topic());
+    in.rate_hz(static_cast<float>(rate_hz));
+    in.received(h.received_count());
+    in.accepted(h.accepted_count());
+    in.stale(h.stale(now));
+    const double age = h.age_s(now);
+    in.age_s(std::isfinite(age) ? static_cast<float>(age) : -1.0f);
+    in.rejected().clear();
+    for (std::size_t i = 0; i < RejectCatalogue::kSize; ++i) {
+      const std::uint64_t n = h.rejected_count(i);
+      if (n == 0 || in.rejected().size() >= bounds::kRejectReasons) continue;
+      pfs_msgs::msg::RejectCount rc;
+      assign_bounded(rc.reason(), RejectCatalogue::name(i));
+      rc.count(n);
+      in.rejected().push_back(rc);
+    }
+  }
+
+  std::string summary(std::int64_t now) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "%s: map %.1f Hz, pipeline p50 %.2f ms p99 %.2f ms, latency p50 %.2f ms, "
+                  "V2V %zu B, rejected %llu, overruns %llu%s",
+                  inputs_stale(now) ? "degraded" : "ok", last_map_rate_hz,
+                  pipeline_ms.percentile(0.5), pipeline_ms.percentile(0.99),
+                  latency_ms.percentile(0.5), last_v2v_bytes,
+                  static_cast<unsigned long long>(radar_health.rejected_total() +
+                                                  stereo_health.rejected_total() +
+                                                  ego_health.rejected_total()),
+                  static_cast<unsigned long long>(stats.overruns),
+                  radar_health.stale(now) ? " [radar stale]" : "");
+    return buf;
+  }
+
+  void publish_status(std::int64_t now) {
+    const double dt_s = last_status_mono_ns == 0
+                            ? config.service.status_period_s
+                            : static_cast<double>(mono_ns() - last_status_mono_ns) * 1e-9;
+    last_map_rate_hz = map_rate.update(stats.maps_published, now);
+    status_msg.header().stamp(to_msg_time(now));
+    status_msg.header().frame_id(config.service.world_frame_id);
+    status_msg.vehicle_id(static_cast<std::uint32_t>(config.service.vehicle_id));
+    status_msg.state(stats.cycles == 0 ? 0 : (inputs_stale(now) ? 2 : 1));
+    status_msg.inputs().resize(3);
+    fill_input(status_msg.inputs()[0], radar_health, radar_rate.update(radar_health.accepted_count(), now), now);
+    fill_input(status_msg.inputs()[1], stereo_health, stereo_rate.update(stereo_health.accepted_count(), now), now);
+    fill_input(status_msg.inputs()[2], ego_health, ego_rate.update(ego_health.accepted_count(), now), now);
+    status_msg.cycles(stats.cycles);
+    status_msg.overruns(stats.overruns);
+    status_msg.pipeline_ms_p50(static_cast<float>(pipeline_ms.percentile(0.5)));
+    status_msg.pipeline_ms_p99(static_cast<float>(pipeline_ms.percentile(0.99)));
+    status_msg.latency_ms_p50(static_cast<float>(latency_ms.percentile(0.5)));
+    status_msg.latency_ms_p99(static_cast<float>(latency_ms.percentile(0.99)));
+    status_msg.map_rate_hz(static_cast<float>(last_map_rate_hz));
+    status_msg.maps_published(stats.maps_published);
+    status_msg.v2v_published(stats.v2v_published);
+    status_msg.v2v_bytes_per_s(
+        static_cast<float>(static_cast<double>(v2v_bytes_total - v2v_bytes_at_last_status) /
+                           std::max(dt_s, 1e-3)));
+    v2v_bytes_at_last_status = v2v_bytes_total;
+    status_msg.v2v_sample_bytes(static_cast<float>(last_v2v_bytes));
+    const std::string line = summary(now);
+    assign_bounded(status_msg.summary(), line.substr(0, bounds::kSummaryChars));
+    status_writer->write(status_msg);
+    notifier.status(line);
+  }
+
+  void publish_grid(std::int64_t now) {
+    const pfs::OccupancyGrid& g = mapper.grid();
+    grid_data.stamp_ns = now;
+    grid_data.width = static_cast<std::uint32_t>(g.width());
+    grid_data.height = static_cast<std::uint32_t>(g.height());
+    grid_data.resolution_m = g.resolution_m();
+    const pfs::Vec2 origin = g.origin_in_world_m();
+    grid_data.origin = {origin.x(), origin.y(), 0.0};
+    g.to_occupancy_int8(grid_data.data);
+    to_msg(grid_data, config.service.world_frame_id, grid_msg);
+    grid_writer->write(grid_msg);
+  }
+
+  void reload() {
+    ++stats.reloads;
+    notifier.reloading();
+    try {
+      DaemonConfig fresh = load_daemon_config(config.path);
+      extractor.set_options(fresh.extractor);
+      config.extractor = fresh.extractor;
+      config.pipeline.cycle_budget_ms = fresh.pipeline.cycle_budget_ms;
+      spdlog::info("reloaded the algorithm options from {}", config.path);
+    } catch (const std::exception& e) {
+      ++stats.reloads_rejected;
+      spdlog::error("reload rejected, the old options stay: {}", e.what());
+    }
+    notifier.status(summary(wall_ns()));
+    notifier.ready(summary(wall_ns()));
+  }
+
+  int run() {
+    const RealtimeReport rt = apply_realtime(config.realtime);
+    for (const auto& w : rt.warnings) spdlog::warn("{}", w);
+    if (rt.fifo) spdlog::info("pipeline thread runs SCHED_FIFO at priority {}", config.realtime.fifo_priority);
+    const auto watchdog_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                 notifier.watchdog_interval())
+                                 .count();
+    notifier.ready("running, waiting for sensor data");
+    spdlog::info("pfsd {} running: vehicle {}, domain {}, V2V {}", PFS_VERSION,
+                 config.service.vehicle_id, config.service.domain_id,
+                 config.v2v.enabled ? "on" : "off");
+    const auto status_ns = static_cast<std::int64_t>(config.service.status_period_s * 1e9);
+    const auto grid_ns = static_cast<std::int64_t>(config.service.debug_grid_period_s * 1e9);
+    while (!flags.stop.load()) {
+      {
+        std::unique_lock<std::mutex> lock(wake_mutex);
+        wake.wait_for(lock, std::chrono::milliseconds(5), [this] { return woken; });
+        woken = false;
+      }
+      if (flags.reload.exchange(false)) reload();
+      run_cycle();
+      const std::int64_t mono = mono_ns();
+      const std::int64_t now = wall_ns();
+      if (mono - last_status_mono_ns >= status_ns) {
+        publish_status(now);
+        last_status_mono_ns = mono;
+      }
+      if (grid_writer && mono - last_grid_mono_ns >= grid_ns) {
+        publish_grid(now);
+        last_grid_mono_ns = mono;
+      }
+      // The watchdog is fed from this loop, so a stuck pipeline stops feeding it.
+      if (watchdog_ns > 0 && mono - last_watchdog_mono_ns >= watchdog_ns / 4) {
+        notifier.watchdog();
+        last_watchdog_mono_ns = mono;
+      }
+    }
+    notifier.stopping();
+    spdlog::info("stopping: {} maps, {} V2V samples, {} overruns", stats.maps_published,
+                 stats.v2v_published, stats.overruns);
+    return 0;
+  }
+};
+
+Daemon::Daemon(DaemonConfig config, SignalFlags& flags)
+    : impl_(std::make_unique<Impl>(std::move(config), flags)) {}
+Daemon::~Daemon() = default;
+int Daemon::run() { return impl_->run(); }
+const DaemonStats& Daemon::stats() const { return impl_->stats; }
+
+}  // namespace pfsd
