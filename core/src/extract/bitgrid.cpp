@@ -27,7 +27,7 @@ void Disc::build(double radius_cells) {
   half_width.assign(static_cast<std::size_t>(r + 1), 0);
   for (int dy = 0; dy <= r; ++dy) {
     half_width[static_cast<std::size_t>(dy)] =
-        static_cast<int>(std::floor(std::sqrt(radius_cells * radius_cells - dy * dy) + 1e-9));
+        static_cast<int>(std::floor(std::sqrt(std::max(0.0, radius_cells * radius_cells - dy * dy)) + 1e-9));
   }
 }
 
@@ -136,9 +136,10 @@ void chords_of_row(const u64* row, int words, int width, const Disc& disc, bool 
       shift_up(tmp, dst, words, hw);
       // Head cells x < hw: window [0, x+hw]; covered by ladder combine of [0, x+hw]: the shifted
       // tmp lost runs starting at negative x. Recompute them bit by bit (at most hw cells).
+      bool v = false;
+      for (int k = 0; k < hw && k < width; ++k) v = v || bit(row, k);
       for (int x = 0; x < hw && x < width; ++x) {
-        bool v = false;
-        for (int k = 0; k <= x + hw && k < width && !v; ++k) v = bit(row, k);
+        if (x + hw < width) v = v || bit(row, x + hw);
         put(dst, x, v);
       }
     }

@@ -7,6 +7,10 @@
 #include <stdexcept>
 #include <string>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "bitgrid.hpp"
 #include "hull.hpp"
 #include "pfs/bspline.hpp"
@@ -113,7 +117,13 @@ struct Extractor::Impl {
   std::vector<HoleInfo> hole_info;
   std::vector<int> row_min, row_max;
   std::vector<P2> hull_in, hull_out;
+  struct Edge {
+    std::int16_t x, y;
+    std::uint8_t dir, hard;
+  };
+  std::vector<Edge> edges;
   std::vector<FitSample> samples;
+  std::vector<HardCheck> checks;
   SplineFitter fitter;
   Eigen::MatrixXd cps_cell, prior_Y, prior_y, track_Y, track_x_m, tmp_x;
   bool have_track = false;
@@ -128,7 +138,8 @@ struct Extractor::Impl {
   void run(const GridView& g, const Pose2& ego, const Pose2* frame_motion);
   bool select_segment(const GridView& g, const Pose2& ego);
   void find_holes(const GridView& g, std::vector<Primitive>& prims);
-  long long trace(const GridView& g, int sx, int sy, int stride, bool emit);
+  void trace(const GridView& g, int sx, int sy);
+  void build_samples();
   void attribute(const GridView& g);
 };
 
@@ -153,6 +164,10 @@ void Extractor::Impl::prepare(const GridView& g) {
   hull_in.reserve(4 * static_cast<std::size_t>(height) + 8);
   hull_out.reserve(8 * static_cast<std::size_t>(height) + 16);
   samples.reserve(static_cast<std::size_t>(opt.max_fit_samples) + 8);
+  // A closed crack boundary uses each grid edge at most once.
+  const std::size_t all_edges = 2 * static_cast<std::size_t>(width + 1) * static_cast<std::size_t>(height + 1);
+  edges.reserve(all_edges);
+  checks.reserve(all_edges);
   const int n = opt.control_points;
   fitter.reserve(n, opt.degree, opt.max_fit_samples + 8);
   cps_cell.setZero(n, 2);
@@ -173,6 +188,9 @@ void Extractor::Impl::prepare(const GridView& g) {
 // thresholded, equals the majority vote of the thresholded cells (a median commutes with any
 // monotone step function), so the median runs on bits after this.
 static void threshold_bits(const GridView& g, float thr, BitGrid& out) {
+#if defined(__SSE2__)
+  const __m128 t4 = _mm_set1_ps(thr);
+#endif
   for (int y = 0; y < g.height; ++y) {
     const float* src = g.free_probability + static_cast<std::ptrdiff_t>(y) * g.stride;
     std::uint64_t* row = out.row(y);
@@ -180,7 +198,15 @@ static void threshold_bits(const GridView& g, float thr, BitGrid& out) {
       const int x0 = wi * 64;
       const int x1 = std::min(g.width, x0 + 64);
       std::uint64_t bits = 0;
-      for (int x = x0; x < x1; ++x) bits |= std::uint64_t{src[x] >= thr} << (x - x0);
+      int x = x0;
+#if defined(__SSE2__)
+      // 4 comparisons per instruction; NaN compares false (not free).
+      for (; x + 4 <= x1; x += 4) {
+        const int m = _mm_movemask_ps(_mm_cmpge_ps(_mm_loadu_ps(src + x), t4));
+        bits |= static_cast<std::uint64_t>(m) << (x - x0);
+      }
+#endif
+      for (; x < x1; ++x) bits |= std::uint64_t{src[x] >= thr} << (x - x0);
       row[wi] = bits;
     }
   }
@@ -233,39 +259,26 @@ bool Extractor::Impl::select_segment(const GridView& g, const Pose2& ego) {
 }
 
 // Crack tracing of the outer boundary of `work` (8-connected inside, kept on the left: counter-
-// clockwise in the grid frame), from the bottom edge of cell (sx, sy). Counts the edges; with
-// emit, appends every stride-th edge as a fit sample (hard if any edge of its stride is backed
-// by an occupied cell).
-long long Extractor::Impl::trace(const GridView& g, int sx, int sy, int stride, bool emit) {
+// clockwise in the grid frame), from the bottom edge of cell (sx, sy), into `edges`.
+void Extractor::Impl::trace(const GridView& g, int sx, int sy) {
   const float occ = static_cast<float>(opt.occupied_threshold);
   auto in = [&](int x, int y) {
     return x >= 0 && y >= 0 && x < width && y < height && work.get(x, y);
   };
+  edges.clear();
   int vx = sx, vy = sy, d = 0;
-  long long count = 0;
-  bool hard = false;
   do {
-    if (emit) {
-      // outside cell of the edge from (vx, vy) along d
-      int ox, oy;
-      switch (d) {
-        case 0: ox = vx; oy = vy - 1; break;
-        case 1: ox = vx; oy = vy; break;
-        case 2: ox = vx - 1; oy = vy; break;
-        default: ox = vx - 1; oy = vy - 1; break;
-      }
-      if (g.contains_cell(ox, oy) && g.at(ox, oy) <= occ) hard = true;
-      if (count % stride == 0) {
-        const int nd = (d + 3) % 4;  // right of the direction = outward
-        samples.push_back({vx + 0.5 * kDx[d], vy + 0.5 * kDy[d], static_cast<double>(kDx[nd]),
-                           static_cast<double>(kDy[nd]), false});
-      }
-      if (count % stride == stride - 1 || stride == 1) {
-        if (hard) samples.back().hard = true;
-        hard = false;
-      }
+    int ox, oy;  // the outside cell of the edge from (vx, vy) along d
+    switch (d) {
+      case 0: ox = vx; oy = vy - 1; break;
+      case 1: ox = vx; oy = vy; break;
+      case 2: ox = vx - 1; oy = vy; break;
+      default: ox = vx - 1; oy = vy - 1; break;
     }
-    ++count;
+    const bool hard = g.contains_cell(ox, oy) && g.at(ox, oy) <= occ;
+    if (edges.size() == edges.capacity()) break;  // cannot happen: capacity = all grid edges
+    edges.push_back({static_cast<std::int16_t>(vx), static_cast<std::int16_t>(vy),
+                     static_cast<std::uint8_t>(d), static_cast<std::uint8_t>(hard)});
     vx += kDx[d];
     vy += kDy[d];
     int alx, aly, arx, ary;
@@ -281,8 +294,30 @@ long long Extractor::Impl::trace(const GridView& g, int sx, int sy, int stride, 
       d = (d + 1) % 4;
     }
   } while (!(vx == sx && vy == sy && d == 0));
-  if (emit && hard && !samples.empty()) samples.back().hard = true;
-  return count;
+}
+
+// Fit samples (every stride-th edge) and hard checks (every occupied-backed edge).
+void Extractor::Impl::build_samples() {
+  const long long ne = static_cast<long long>(edges.size());
+  const int stride = static_cast<int>(std::max(1LL, (ne + opt.max_fit_samples - 1) / opt.max_fit_samples));
+  samples.clear();
+  checks.clear();
+  for (long long e = 0; e < ne; ++e) {
+    const Edge& ed = edges[static_cast<std::size_t>(e)];
+    const double mx = ed.x + 0.5 * kDx[ed.dir], my = ed.y + 0.5 * kDy[ed.dir];
+    const int nd = (ed.dir + 3) % 4;  // right of the direction = outward
+    if (e % stride == 0) {
+      samples.push_back({mx, my, double(kDx[nd]), double(kDy[nd]), ed.hard != 0});
+    }
+    if (ed.hard) {
+      checks.push_back({mx, my, double(kDx[nd]), double(kDy[nd]),
+                        static_cast<int>(e / stride), double(e % stride) / stride});
+    }
+  }
+  const int m = static_cast<int>(samples.size());
+  for (HardCheck& c : checks) {
+    if (c.sample >= m) c.sample = m - 1;
+  }
 }
 
 void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prims) {
@@ -343,11 +378,9 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
         const int label = static_cast<int>(hole_info.size()) + 1;
         // Visited cells go into `outside` for the moment (undone below) and leave `comp`.
         HoleInfo hi{x, y, 0, 0, 0, 0, 0, 0, false};
+        (void)label;
         const FillStats st = flood_fill(holes, x, y, false, outside, stack,
                                         [&](int ry, int rx0, int rx1) {
-                                          int* l = labels.data() +
-                                                   static_cast<std::ptrdiff_t>(ry) * width;
-                                          for (int q = rx0; q <= rx1; ++q) l[q] = label;
                                           std::uint64_t* cr = comp.row(ry);
                                           for (int q = rx0; q <= rx1; ++q)
                                             cr[q >> 6] &= ~(std::uint64_t{1} << (q & 63));
@@ -422,6 +455,19 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
       prims.push_back(Primitive::rectangle(g.origin_m + Vec2(rc.cx * res, rc.cy * res),
                                            rc.length * res, rc.width * res, rc.yaw));
     }
+  }
+  // Labels per cell, needed only by the keyhole cuts below.
+  bool any_folded = false;
+  for (const HoleInfo& hi : hole_info) any_folded = any_folded || hi.kind == 0;
+  if (!any_folded) return;
+  for (std::size_t i = 0; i < hole_info.size(); ++i) {
+    const HoleInfo& hi = hole_info[i];
+    const int label = static_cast<int>(i) + 1;
+    // `comp` no longer holds hole cells (cleared above), so it can record this fill.
+    flood_fill(holes, hi.seed_x, hi.seed_y, false, comp, stack, [&](int ry, int rx0, int rx1) {
+      int* l = labels.data() + static_cast<std::ptrdiff_t>(ry) * width;
+      for (int q = rx0; q <= rx1; ++q) l[q] = label;
+    });
   }
   // Keyholes: every folded hole is joined to the outside by a straight cut of cleared cells
   // (4-connected, so the 8-connected free region cannot leak across it) along the shortest of
@@ -618,10 +664,8 @@ void Extractor::Impl::run(const GridView& g, const Pose2& ego, const Pose2* fram
       }
     }
   }
-  const long long edges = trace(g, sx, sy, 1, false);
-  const int stride = static_cast<int>((edges + opt.max_fit_samples - 1) / opt.max_fit_samples);
-  samples.clear();
-  trace(g, sx, sy, std::max(1, stride), true);
+  trace(g, sx, sy);
+  build_samples();
   st[ExtractionTiming::kTracing] = us_since(t0);
 
   // Spline: curvature-adaptive parameters from an anchor, LS fit with foot points and push,
@@ -661,7 +705,7 @@ void Extractor::Impl::run(const GridView& g, const Pose2& ego, const Pose2* fram
     }
   }
   fitter.initial_parameters(samples, anchor, opt.spline_curvature_share);
-  fitter.fit(samples, opt.spline_fit_iterations, use_track ? &prior_Y : nullptr,
+  fitter.fit(samples, checks, opt.spline_fit_iterations, use_track ? &prior_Y : nullptr,
              use_track ? &prior_y : nullptr, cps_cell);
   if (opt.tracking) {
     track_Y = fitter.info_matrix();

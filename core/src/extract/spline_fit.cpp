@@ -43,6 +43,8 @@ void SplineFitter::reserve(int control_points, int degree, int max_samples) {
   t_.reserve(m);
   offset_.reserve(m);
   cum_.reserve(m + 1);
+  push_.reserve(m);
+  band_.assign(static_cast<std::size_t>(n_) * static_cast<std::size_t>(degree + 1), 0.0);
   A_.setZero(n_, n_);
   rhs_.setZero(n_, 2);
   // Cyclic second differences: keeps spans without samples well defined and damps wiggles.
@@ -114,20 +116,24 @@ void SplineFitter::initial_parameters(const std::vector<FitSample>& s, int ancho
 
 void SplineFitter::evaluate(const Eigen::MatrixXd& cps, double t, double& x, double& y,
                             double* dx, double* dy) const {
-  double fl = std::floor(t);
-  double u = t - fl;
-  int k = static_cast<int>(fl) % n_;
+  int k = static_cast<int>(t);
+  if (t < 0) --k;
+  const double u = t - k;
+  k %= n_;
   if (k < 0) k += n_;
   double w[8], dw[8];
   bspline_basis(p_, u, w, dw);
+  const double* cx = cps.data();
+  const double* cy = cps.data() + n_;
   x = y = 0.0;
   double gx = 0.0, gy = 0.0;
+  int idx = k;
   for (int j = 0; j <= p_; ++j) {
-    const int idx = (k + j) % n_;
-    x += w[j] * cps(idx, 0);
-    y += w[j] * cps(idx, 1);
-    gx += dw[j] * cps(idx, 0);
-    gy += dw[j] * cps(idx, 1);
+    x += w[j] * cx[idx];
+    y += w[j] * cy[idx];
+    gx += dw[j] * cx[idx];
+    gy += dw[j] * cy[idx];
+    if (++idx == n_) idx = 0;
   }
   if (dx) *dx = gx;
   if (dy) *dy = gy;
@@ -136,23 +142,38 @@ void SplineFitter::evaluate(const Eigen::MatrixXd& cps, double t, double& x, dou
 void SplineFitter::solve(const std::vector<FitSample>& s, const Eigen::MatrixXd* prior_Y,
                          const Eigen::MatrixXd* prior_y, Eigen::MatrixXd& cps) {
   const int m = static_cast<int>(s.size());
-  A_.setZero();
   rhs_.setZero();
+  std::fill(band_.begin(), band_.end(), 0.0);
+  const int bw = p_ + 1;
   double w[8], dw[8];
+  double* rx = rhs_.data();
+  double* ry = rhs_.data() + n_;
   for (int i = 0; i < m; ++i) {
     const double t = t_[static_cast<std::size_t>(i)];
-    const double fl = std::floor(t);
-    int k = static_cast<int>(fl) % n_;
-    if (k < 0) k += n_;
-    bspline_basis(p_, t - fl, w, dw);
+    int k = static_cast<int>(t);
+    const double u = t - k;
+    if (k >= n_) k -= n_;
+    bspline_basis(p_, u, w, dw);
     const FitSample& q = s[static_cast<std::size_t>(i)];
     const double o = offset_[static_cast<std::size_t>(i)];
     const double qx = q.x - o * q.nx, qy = q.y - o * q.ny;
+    int ia = k;
     for (int a = 0; a <= p_; ++a) {
-      const int ia = (k + a) % n_;
-      rhs_(ia, 0) += w[a] * qx;
-      rhs_(ia, 1) += w[a] * qy;
-      for (int b = 0; b <= p_; ++b) A_((k + b) % n_, ia) += w[a] * w[b];
+      rx[ia] += w[a] * qx;
+      ry[ia] += w[a] * qy;
+      double* b = band_.data() + static_cast<std::ptrdiff_t>(ia) * bw;
+      for (int d = 0; a + d <= p_; ++d) b[d] += w[a] * w[a + d];
+      if (++ia == n_) ia = 0;
+    }
+  }
+  A_.setZero();
+  for (int i = 0; i < n_; ++i) {
+    const double* b = band_.data() + static_cast<std::ptrdiff_t>(i) * bw;
+    A_(i, i) += b[0];
+    for (int d = 1; d <= p_; ++d) {
+      const int j = (i + d) % n_;
+      A_(i, j) += b[d];
+      A_(j, i) += b[d];
     }
   }
   const double lambda = 1e-3 * std::max(1, m) / n_;
@@ -164,31 +185,56 @@ void SplineFitter::solve(const std::vector<FitSample>& s, const Eigen::MatrixXd*
   llt_.solveInPlace(cps);
 }
 
-void SplineFitter::fit(const std::vector<FitSample>& s, int iterations,
-                       const Eigen::MatrixXd* prior_Y, const Eigen::MatrixXd* prior_y,
-                       Eigen::MatrixXd& cps) {
+void SplineFitter::fit(const std::vector<FitSample>& s, const std::vector<HardCheck>& checks,
+                       int iterations, const Eigen::MatrixXd* prior_Y,
+                       const Eigen::MatrixXd* prior_y, Eigen::MatrixXd& cps) {
   const int m = static_cast<int>(s.size());
+  push_.assign(static_cast<std::size_t>(m), 0.0);
   for (int it = 0; it < iterations; ++it) {
     solve(s, prior_Y, prior_y, cps);
     if (it + 1 == iterations) break;
+    // Foot points: one Gauss-Newton step per iteration on |C(t) - p|^2.
     for (int i = 0; i < m; ++i) {
       const FitSample& q = s[static_cast<std::size_t>(i)];
       double& t = t_[static_cast<std::size_t>(i)];
       double x, y, dx, dy;
-      for (int newton = 0; newton < 2; ++newton) {
-        evaluate(cps, t, x, y, &dx, &dy);
-        const double g = dx * dx + dy * dy;
-        if (g < 1e-12) break;
-        double step = ((x - q.x) * dx + (y - q.y) * dy) / g;
-        step = std::clamp(step, -0.5, 0.5);
-        t -= step;
+      evaluate(cps, t, x, y, &dx, &dy);
+      const double g = dx * dx + dy * dy;
+      if (g < 1e-12) continue;
+      const double step = std::clamp(((x - q.x) * dx + (y - q.y) * dy) / g, -0.5, 0.5);
+      t -= step;
+      if (t < 0) t += n_;
+      if (t >= n_) t -= n_;
+    }
+    // Conservative push: every occupied-backed edge the curve passes beyond pushes the
+    // nearest sample inward by the excess (plus a small margin).
+    std::fill(push_.begin(), push_.end(), 0.0);
+    for (const HardCheck& c : checks) {
+      const int i0 = c.sample, i1 = (c.sample + 1) % m;
+      double t0 = t_[static_cast<std::size_t>(i0)], t1 = t_[static_cast<std::size_t>(i1)];
+      if (t1 < t0 - 0.5 * n_) t1 += n_;
+      if (t1 > t0 + 0.5 * n_) t1 -= n_;
+      double t = t0 + c.frac * (t1 - t0);
+      if (t < 0) t += n_;
+      if (t >= n_) t -= n_;
+      double x, y, dx, dy;
+      evaluate(cps, t, x, y, &dx, &dy);
+      const double g = dx * dx + dy * dy;
+      if (g > 1e-12) {
+        t -= std::clamp(((x - c.x) * dx + (y - c.y) * dy) / g, -0.5, 0.5);
         if (t < 0) t += n_;
         if (t >= n_) t -= n_;
-      }
-      if (q.hard) {
         evaluate(cps, t, x, y, nullptr, nullptr);
-        const double e = (x - q.x) * q.nx + (y - q.y) * q.ny;  // > 0: beyond the crack
-        if (e > 0.0) offset_[static_cast<std::size_t>(i)] += e + 0.05;
+      }
+      const double e = (x - c.x) * c.nx + (y - c.y) * c.ny;  // > 0: beyond the crack
+      if (e > 0.0) {
+        const std::size_t near = static_cast<std::size_t>(c.frac < 0.5 ? i0 : i1);
+        push_[near] = std::max(push_[near], e);
+      }
+    }
+    for (int i = 0; i < m; ++i) {
+      if (push_[static_cast<std::size_t>(i)] > 0.0) {
+        offset_[static_cast<std::size_t>(i)] += push_[static_cast<std::size_t>(i)] + 0.05;
       }
     }
   }

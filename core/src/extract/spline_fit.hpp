@@ -17,6 +17,15 @@ struct FitSample {
   bool hard;
 };
 
+/// An occupied-backed boundary edge between samples `sample` and `sample + 1` (at fraction
+/// `frac` of the way): the curve must not pass beyond it. Violations push that sample inward.
+struct HardCheck {
+  double x, y;
+  double nx, ny;
+  int sample;
+  double frac;
+};
+
 /// Uniform B-spline basis of degree p at local parameter u in [0, 1): w[j] weighs P_{k+j};
 /// dw[j] = d w[j] / du. p <= 7.
 void bspline_basis(int p, double u, double* w, double* dw);
@@ -34,7 +43,8 @@ class SplineFitter {
   /// (Y, y) in information form, already weighted; pass nullptr for none. The result is in
   /// `control_points` (n x 2); `info_matrix()`/`info_vector()` hold the fused system of the
   /// last solve (the posterior in information form).
-  void fit(const std::vector<FitSample>& samples, int iterations, const Eigen::MatrixXd* prior_Y,
+  void fit(const std::vector<FitSample>& samples, const std::vector<HardCheck>& checks,
+           int iterations, const Eigen::MatrixXd* prior_Y,
            const Eigen::MatrixXd* prior_y, Eigen::MatrixXd& control_points);
 
   const Eigen::MatrixXd& info_matrix() const { return A_; }
@@ -50,7 +60,8 @@ class SplineFitter {
              const Eigen::MatrixXd* prior_y, Eigen::MatrixXd& cps);
 
   int n_ = 0, p_ = 2;
-  std::vector<double> t_, offset_, cum_;
+  std::vector<double> t_, offset_, cum_, push_;
+  std::vector<double> band_;  // (p + 1) entries per control point: A(i, i + d)
   Eigen::MatrixXd A_, rhs_, reg_;
   Eigen::LLT<Eigen::MatrixXd> llt_;
 };

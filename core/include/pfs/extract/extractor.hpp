@@ -41,9 +41,9 @@ struct ExtractorOptions {
   /// Share (0..1) of the control points placed by turning angle rather than by arc length.
   double spline_curvature_share = 0.5;
   /// Fit iterations (least squares + foot-point re-parameterisation + conservative push).
-  int spline_fit_iterations = 5;
+  int spline_fit_iterations = 4;
   /// Upper bound on the boundary samples used by the fit (the traced boundary is subsampled).
-  int max_fit_samples = 1600;
+  int max_fit_samples = 600;
   /// Weight in (0, 1] of the previous frame's information after prediction (1 = no forgetting).
   double tracking_forgetting = 0.5;
   /// Objects surrounded by free space that get no primitive are folded into the outer boundary
