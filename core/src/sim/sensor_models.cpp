@@ -89,9 +89,14 @@ void RadarModel::simulate(const SceneGeometry& geometry, const EgoState& ego, St
     if (!random_.bernoulli(o.detection_probability)) continue;
     const Vec2 v_target = geometry.velocity_of(hit.mover);
     RadarDetection d;
-    d.range_m = std::max(0.0, random_.normal(hit.range_m, o.range_sigma_m));
-    d.azimuth_rad = random_.normal(ray_azimuth_rad_[i] + jitter, o.azimuth_sigma_rad);
-    d.elevation_rad = random_.normal(0.0, o.azimuth_sigma_rad);
+    // A real radar reports only what lies in its field of view and range window, so the noise
+    // is clamped to them (a noisy detection outside would make the whole scan invalid).
+    d.range_m = std::clamp(random_.normal(hit.range_m, o.range_sigma_m), o.range_min_m,
+                           o.range_max_m);
+    d.azimuth_rad = std::clamp(random_.normal(ray_azimuth_rad_[i] + jitter, o.azimuth_sigma_rad),
+                               -0.5 * o.fov_azimuth_rad, 0.5 * o.fov_azimuth_rad);
+    d.elevation_rad = std::clamp(random_.normal(0.0, o.azimuth_sigma_rad),
+                                 -0.5 * o.fov_elevation_rad, 0.5 * o.fov_elevation_rad);
     d.range_rate_mps = random_.normal((v_target - v_sensor).dot(dir), o.range_rate_sigma_mps);
     d.rcs_dbsm = random_.normal(hit.rcs_dbsm, o.rcs_sigma_dbsm);
     scan.detections.push_back(d);

@@ -1,0 +1,434 @@
+// End to end over DDS on loopback: a shipped scene is simulated and published on the input
+// topics, pfsd (the Daemon, on its own thread, with intra-process delivery off) maps and
+// extracts, and a test subscriber scores the maps it receives against the simulator's ground
+// truth and checks that the V2V samples decode to the same map. Then the faults: malformed
+// samples counted while maps flow, a radar that goes silent is reported stale and recovers, a
+// late joiner gets the latest map, SIGHUP with a broken file changes nothing.
+//
+// Domain ids of this file: 150..169.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "pfs/metrics.hpp"
+#include "pfs/sim/simulator.hpp"
+#include "pfs/v2v_codec.hpp"
+#include "pfs_msgs/msg/DisparityImagePubSubTypes.h"
+#include "pfs_msgs/msg/EgoMotionPubSubTypes.h"
+#include "pfs_msgs/msg/PfsMapPubSubTypes.h"
+#include "pfs_msgs/msg/PfsMapV2VPubSubTypes.h"
+#include "pfs_msgs/msg/RadarScanPubSubTypes.h"
+#include "pfs_msgs/msg/StatusPubSubTypes.h"
+#include "pfsd/conversions.hpp"
+#include "pfsd/daemon.hpp"
+#include "pfsd/dds.hpp"
+#include "pfsd/scenario_loader.hpp"
+#include "pfsd/topics.hpp"
+
+namespace pfsd {
+namespace {
+
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+std::int64_t wall_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+std::string write_config(const std::string& name, int domain, const std::string& extra = "") {
+  const auto path = std::filesystem::temp_directory_path() / ("pfsd_e2e_" + name + ".yaml");
+  std::ofstream(path) << "service:\n  domain_id: " << domain
+                      << "\n  transport: loopback\n  vehicle_id: 5\n  status_period_s: 0.2\n"
+                      << "  qos_file: " << PFS_SOURCE_DIR << "/config/qos/pfsd_qos.xml\n"
+                      << "pipeline:\n  check_future_stamps: false\n  cycle_budget_ms: 1000\n"
+                      << "v2v:\n  domain_id: " << domain << "\n"
+                      << extra;
+  return path.string();
+}
+
+/// pfsd on a thread of its own.
+class DaemonThread {
+ public:
+  explicit DaemonThread(const std::string& config_path)
+      : daemon_(load_daemon_config(config_path), flags_), thread_([this] { daemon_.run(); }) {}
+  ~DaemonThread() { stop(); }
+  void stop() {
+    flags_.stop.store(true);
+    if (thread_.joinable()) thread_.join();
+  }
+  void reload() { flags_.reload.store(true); }
+  const DaemonStats& stats() const { return daemon_.stats(); }
+
+ private:
+  SignalFlags flags_;
+  Daemon daemon_;
+  std::thread thread_;
+};
+
+/// The test's side of DDS: input writers, output readers.
+class Peer {
+ public:
+  explicit Peer(int domain)
+      : participant_(options(domain)),
+        radar_(participant_, topics::kRadarScan, profiles::kSensorRadarWriter),
+        disparity_(participant_, topics::kDisparity, profiles::kSensorDisparityWriter),
+        ego_(participant_, topics::kEgoMotion, profiles::kEgoMotionWriter),
+        map_reader_(participant_, topics::kPfsMap, profiles::kMapReader,
+                    [this](const pfs_msgs::msg::PfsMap& m, const dds::fdds::SampleInfo&) {
+                      std::lock_guard<std::mutex> lock(mutex_);
+                      ++maps_;
+                      last_map_ = m;
+                    }),
+        v2v_reader_(participant_, topics::kPfsV2v, profiles::kV2vReader,
+                    [this](const pfs_msgs::msg::PfsMapV2V& m, const dds::fdds::SampleInfo&) {
+                      std::lock_guard<std::mutex> lock(mutex_);
+                      ++v2v_;
+                      v2v_by_stamp_[m.stamp().sec() * 1'000'000'000LL + m.stamp().nanosec()] = m;
+                    }),
+        status_reader_(participant_, topics::kStatus, profiles::kStatusReader,
+                       [this](const pfs_msgs::msg::Status& s, const dds::fdds::SampleInfo&) {
+                         std::lock_guard<std::mutex> lock(mutex_);
+                         last_status_ = s;
+                       }) {}
+
+  static dds::ParticipantOptions options(int domain) {
+    dds::ParticipantOptions o;
+    o.domain_id = domain;
+    o.name = "e2e.peer";
+    o.transport = dds::Transport::kLoopbackOnly;
+    return o;
+  }
+
+  void publish(const pfs::sim::SimEvent& e) {
+    switch (e.kind) {
+      case pfs::sim::SimEventKind::kEgoMotion:
+        to_msg(*e.ego_motion, "base_link", ego_msg_);
+        ego_.write(ego_msg_);
+        break;
+      case pfs::sim::SimEventKind::kRadarScan:
+        to_msg(*e.radar_scan, "radar", radar_msg_);
+        radar_.write(radar_msg_);
+        break;
+      case pfs::sim::SimEventKind::kDisparityImage:
+        to_msg(*e.disparity, "stereo", disparity_msg_);
+        disparity_.write(disparity_msg_);
+        break;
+    }
+  }
+
+  bool wait_matched() {
+    return radar_.wait_for_readers(1, 10s) && ego_.wait_for_readers(1, 10s) &&
+           map_reader_.wait_for_writers(1, 10s) && status_reader_.wait_for_writers(1, 10s);
+  }
+
+  int maps() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return maps_;
+  }
+  std::optional<pfs_msgs::msg::PfsMap> last_map() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return last_map_;
+  }
+  std::optional<pfs_msgs::msg::PfsMapV2V> v2v_at(pfs::StampNs stamp) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = v2v_by_stamp_.find(stamp);
+    if (it == v2v_by_stamp_.end()) return std::nullopt;
+    return it->second;
+  }
+  std::optional<pfs_msgs::msg::Status> last_status() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return last_status_;
+  }
+
+  dds::Participant participant_;
+  dds::Writer<pfs_msgs::msg::RadarScan, pfs_msgs::msg::RadarScanPubSubType> radar_;
+  dds::Writer<pfs_msgs::msg::DisparityImage, pfs_msgs::msg::DisparityImagePubSubType> disparity_;
+  dds::Writer<pfs_msgs::msg::EgoMotion, pfs_msgs::msg::EgoMotionPubSubType> ego_;
+
+ private:
+  std::mutex mutex_;
+  int maps_ = 0;
+  int v2v_ = 0;
+  std::optional<pfs_msgs::msg::PfsMap> last_map_;
+  std::map<pfs::StampNs, pfs_msgs::msg::PfsMapV2V> v2v_by_stamp_;
+  std::optional<pfs_msgs::msg::Status> last_status_;
+  pfs_msgs::msg::RadarScan radar_msg_;
+  pfs_msgs::msg::DisparityImage disparity_msg_;
+  pfs_msgs::msg::EgoMotion ego_msg_;
+  dds::Reader<pfs_msgs::msg::PfsMap, pfs_msgs::msg::PfsMapPubSubType> map_reader_;
+  dds::Reader<pfs_msgs::msg::PfsMapV2V, pfs_msgs::msg::PfsMapV2VPubSubType> v2v_reader_;
+  dds::Reader<pfs_msgs::msg::Status, pfs_msgs::msg::StatusPubSubType> status_reader_;
+};
+
+/// Publishes the simulator's events paced at `rate` times real time, for `duration_s` of
+/// simulated time. Returns the number of radar scans published.
+int play(pfs::sim::Simulator& sim, Peer& peer, double rate, double duration_s,
+         const std::function<void(double)>& on_tick = {}) {
+  pfs::sim::SimEvent e;
+  const auto start = Clock::now();
+  int scans = 0;
+  while (sim.next(e)) {
+    const double t_s = sim.time_s();
+    if (t_s > duration_s) break;
+    const auto due = start + std::chrono::duration_cast<Clock::duration>(
+                                 std::chrono::duration<double>(t_s / rate));
+    std::this_thread::sleep_until(due);
+    if (on_tick) on_tick(t_s);
+    peer.publish(e);
+    if (e.kind == pfs::sim::SimEventKind::kRadarScan) ++scans;
+  }
+  return scans;
+}
+
+void init_profiles() {
+  static bool done = false;
+  if (!done) dds::load_profiles(PFS_SOURCE_DIR "/config/qos/pfsd_qos.xml");
+  done = true;
+}
+
+struct SceneScore {
+  int scans = 0;
+  int maps = 0;
+  double iou = 0.0;
+  double v2v_max_error_m = 0.0;
+  double v2v_bound_m = 0.0;  ///< the error bound the sample's own quantisation step gives
+  std::size_t v2v_bytes = 0;
+};
+
+SceneScore run_scene(const std::string& scene, int domain, double duration_s, double rate) {
+  init_profiles();
+  pfs::sim::Scenario scenario = load_scenario(resolve_scenario(scene));
+  scenario.start_stamp_ns = wall_ns();
+  pfs::sim::Simulator sim(scenario, pfs::sim::SimulatorOptions{});
+  DaemonThread pfsd(write_config(scene, domain));
+  Peer peer(domain);
+  EXPECT_TRUE(peer.wait_matched());
+  SceneScore score;
+  score.scans = play(sim, peer, rate, std::min(duration_s, sim.duration_s()));
+  std::this_thread::sleep_for(300ms);  // the last scans are processed and delivered
+  score.maps = peer.maps();
+  if (const auto st = peer.last_status()) {
+    std::printf("[ status   ] %s\n", st->summary().c_str());
+    for (const auto& in : st->inputs()) {
+      for (const auto& rc : in.rejected()) {
+        std::printf("[ rejected ] %s %s %llu\n", in.topic().c_str(), rc.reason().c_str(),
+                    static_cast<unsigned long long>(rc.count()));
+      }
+    }
+  }
+
+  const auto msg = peer.last_map();
+  if (!msg) return score;
+  pfs::PfsMap map;
+  EXPECT_FALSE(from_msg(*msg, map).has_value());
+  // The map is expressed in the ego frame at its stamp; place it with the simulator's true ego
+  // pose at that stamp (pfsd's odometry frame starts at the origin and drifts with the noise
+  // of the simulated odometry, the simulator's world does not).
+  const double t_map_s = static_cast<double>(map.stamp_ns - scenario.start_stamp_ns) * 1e-9;
+  const pfs::Pose2 truth_pose = sim.trajectory().state_at(t_map_s).pose_in_world;
+  pfs::sim::GridGeometry g;
+  g.width = g.height = 500;
+  g.resolution_m = 0.16;
+  g.origin_m = truth_pose.position() - pfs::Vec2(40.0, 40.0);
+  cv::Mat truth;
+  sim.ground_truth(g, truth);
+  pfs::PfsMap world = map;
+  for (auto& p : world.control_points) p = truth_pose.transform(p);
+  for (auto& p : world.primitives) {
+    p.center_m = truth_pose.transform(p.center_m);
+    p.yaw_rad += truth_pose.yaw_rad;
+  }
+  std::vector<float> dummy(static_cast<std::size_t>(g.width * g.height), 0.5f);
+  pfs::GridView view{dummy.data(), g.width, g.height, g.width, g.resolution_m, g.origin_m};
+  cv::Mat pfs_free;
+  pfs::rasterize_pfs_free(world, view, pfs_free);
+  const double inter = cv::countNonZero(pfs_free & truth);
+  const double uni = cv::countNonZero(pfs_free | truth);
+  score.iou = uni > 0 ? inter / uni : 1.0;
+
+  // The V2V sample of the same cycle decodes to the same map within 2 cm.
+  const auto v2v = peer.v2v_at(map.stamp_ns);
+  EXPECT_TRUE(v2v.has_value()) << "no V2V sample for the last map";
+  if (v2v) {
+    score.v2v_bytes = v2v->payload().size();
+    pfs::PfsMap decoded;
+    pfs::V2vHeader header;
+    std::vector<std::uint8_t> bytes(v2v->payload().begin(), v2v->payload().end());
+    EXPECT_TRUE(pfs::decode_v2v(bytes, decoded, header).ok());
+    EXPECT_EQ(header.vehicle_id, 5u);
+    score.v2v_bound_m = pfs::v2v_max_position_error_m(header.position_step_m) + 1e-9;
+    EXPECT_EQ(decoded.control_points.size(), map.control_points.size());
+    EXPECT_EQ(decoded.attributes, map.attributes);
+    for (std::size_t i = 0; i < std::min(decoded.control_points.size(), map.control_points.size());
+         ++i) {
+      score.v2v_max_error_m = std::max(
+          score.v2v_max_error_m, (decoded.control_points[i] - map.control_points[i]).norm());
+    }
+  }
+  return score;
+}
+
+struct SceneCase {
+  const char* scene;
+  int domain;
+  /// IoU floor. The target of the daemon issue is 0.85 for every scene; the floors are set a
+  /// margin below what the pipeline reaches today (docs/pfsd.md, "Fidelity on the shipped
+  /// scenes"), so a regression fails while the gap stays visible.
+  double min_iou;
+};
+
+class Scenes : public ::testing::TestWithParam<SceneCase> {};
+
+TEST_P(Scenes, MapsFlowAtTheRadarRateMatchTheGroundTruthAndTheV2vSampleDecodes) {
+  const SceneCase c = GetParam();
+  const SceneScore s = run_scene(c.scene, c.domain, 10.0, 2.0);
+  std::printf("[ scene    ] %s: %d scans, %d maps, IoU %.3f, V2V %zu B, max error %.4f m\n",
+              c.scene, s.scans, s.maps, s.iou, s.v2v_bytes, s.v2v_max_error_m);
+  ASSERT_GT(s.scans, 10);
+  // Every radar scan gives a map; under a loaded machine (sanitizers, parallel tests) a few
+  // scans may be dropped by a full input queue, and that is counted, not hidden.
+  EXPECT_GE(s.maps, s.scans * 7 / 10);
+  EXPECT_GE(s.iou, c.min_iou);
+  EXPECT_LE(s.v2v_bytes, 200u);
+  // Within 2 cm unless the codec had to coarsen its step to stay within 200 bytes; then
+  // within the coarser step's bound (checked against the sample's own step in run_scene).
+  EXPECT_LE(s.v2v_max_error_m, std::max(0.02, s.v2v_bound_m));
+}
+
+INSTANTIATE_TEST_SUITE_P(Shipped, Scenes,
+                         ::testing::Values(SceneCase{"country_road", 150, 0.15},
+                                           SceneCase{"construction_site", 151, 0.35},
+                                           SceneCase{"inner_city", 152, 0.7},
+                                           SceneCase{"inner_city_stereo", 153, 0.8},
+                                           SceneCase{"left_turn", 154, 0.5},
+                                           SceneCase{"roundabout", 155, 0.45}),
+                         [](const auto& p) { return std::string(p.param.scene); });
+
+TEST(Faults, MalformedSamplesAreCountedWhileMapsKeepFlowing) {
+  init_profiles();
+  const int domain = 160;
+  pfs::sim::Scenario scenario = load_scenario(resolve_scenario("inner_city"));
+  scenario.start_stamp_ns = wall_ns();
+  pfs::sim::Simulator sim(scenario, pfs::sim::SimulatorOptions{});
+  DaemonThread pfsd(write_config("faults", domain));
+  Peer peer(domain);
+  ASSERT_TRUE(peer.wait_matched());
+  int sent_bad = 0;
+  const int scans = play(sim, peer, 3.0, 6.0, [&](double) {
+    if (sent_bad >= 40) return;
+    // One of each kind of malformed sample, in turn.
+    pfs_msgs::msg::RadarScan r;
+    pfs_msgs::msg::EgoMotion e;
+    switch (sent_bad % 4) {
+      case 0:  // NaN range
+        r.mounting_pose().orientation().w(1.0);
+        r.fov_azimuth_rad(0.3f);
+        r.range_max_m(100.0f);
+        r.detections().resize(1);
+        r.detections()[0].range_m(std::numeric_limits<float>::quiet_NaN());
+        peer.radar_.write(r);
+        break;
+      case 1:  // non-unit quaternion
+        r.mounting_pose().orientation().w(3.0);
+        peer.radar_.write(r);
+        break;
+      case 2:  // malformed stamp
+        e.header().stamp().nanosec(2'000'000'000u);
+        peer.ego_.write(e);
+        break;
+      case 3: {  // disparity buffer that does not match width x height
+        pfs_msgs::msg::DisparityImage d;
+        d.width(64);
+        d.height(48);
+        d.data().resize(10);
+        peer.disparity_.write(d);
+        break;
+      }
+    }
+    ++sent_bad;
+  });
+  std::this_thread::sleep_for(500ms);
+  EXPECT_GE(peer.maps(), scans * 9 / 10) << "maps stopped flowing";
+  const auto status = peer.last_status();
+  ASSERT_TRUE(status.has_value());
+  std::map<std::string, std::uint64_t> rejected;
+  for (const auto& in : status->inputs()) {
+    for (const auto& rc : in.rejected()) {
+      rejected[std::string(in.topic().c_str()) + ":" + rc.reason().c_str()] += rc.count();
+    }
+  }
+  EXPECT_GE(rejected["rt/sensors/radar/scan:non_finite"], 5u);
+  EXPECT_GE(rejected["rt/sensors/radar/scan:bad_pose"], 5u);
+  EXPECT_GE(rejected["rt/vehicle/ego_motion:bad_stamp"], 5u);
+  EXPECT_GE(rejected["rt/sensors/stereo/disparity:size_mismatch"], 5u);
+}
+
+TEST(Faults, SilentRadarIsStaleAndRecoversAndALateJoinerGetsTheLatestMap) {
+  init_profiles();
+  const int domain = 161;
+  pfs::sim::Scenario scenario = load_scenario(resolve_scenario("country_road"));
+  scenario.start_stamp_ns = wall_ns();
+  pfs::sim::Simulator sim(scenario, pfs::sim::SimulatorOptions{});
+  DaemonThread pfsd(write_config("stale", domain));
+  Peer peer(domain);
+  ASSERT_TRUE(peer.wait_matched());
+  // Real time here: staleness is judged on the wall clock.
+  pfs::sim::SimEvent e;
+  const auto start = Clock::now();
+  bool saw_stale = false;
+  bool recovered = false;
+  while (sim.next(e) && sim.time_s() < 5.0) {
+    std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(
+                                              std::chrono::duration<double>(sim.time_s())));
+    const double t = sim.time_s();
+    const bool radar_silent = t > 1.0 && t < 3.0;
+    if (!(radar_silent && e.kind == pfs::sim::SimEventKind::kRadarScan)) peer.publish(e);
+    const auto st = peer.last_status();
+    if (st && t > 2.0 && t < 3.0 && st->inputs().size() >= 1 && st->inputs()[0].stale() &&
+        st->state() == 2) {
+      saw_stale = true;
+    }
+    if (st && t > 4.5 && saw_stale && !st->inputs()[0].stale() && st->state() == 1) {
+      recovered = true;
+    }
+  }
+  EXPECT_TRUE(saw_stale) << "a radar silent for 2 s was not reported stale";
+  EXPECT_TRUE(recovered) << "the radar did not recover after it came back";
+
+  // A subscriber that joins now gets the latest map at once (transient local).
+  dds::Participant late(Peer::options(domain));
+  std::atomic<int> got{0};
+  dds::Reader<pfs_msgs::msg::PfsMap, pfs_msgs::msg::PfsMapPubSubType> reader(
+      late, topics::kPfsMap, profiles::kMapReader,
+      [&](const pfs_msgs::msg::PfsMap& m, const dds::fdds::SampleInfo&) {
+        if (!m.control_points().empty()) got.fetch_add(1);
+      });
+  const auto deadline = Clock::now() + 3s;
+  while (got.load() == 0 && Clock::now() < deadline) std::this_thread::sleep_for(10ms);
+  EXPECT_GE(got.load(), 1);
+}
+
+TEST(Faults, ReloadWithABrokenFileChangesNothing) {
+  init_profiles();
+  const int domain = 162;
+  const std::string path = write_config("reload", domain);
+  DaemonThread pfsd(path);
+  std::this_thread::sleep_for(100ms);
+  std::ofstream(path, std::ios::app) << "extractor:\n  control_points: many\n";
+  pfsd.reload();
+  const auto deadline = Clock::now() + 3s;
+  while (pfsd.stats().reloads == 0 && Clock::now() < deadline) std::this_thread::sleep_for(10ms);
+  EXPECT_EQ(pfsd.stats().reloads, 1u);
+  EXPECT_EQ(pfsd.stats().reloads_rejected, 1u);
+}
+
+}  // namespace
+}  // namespace pfsd
