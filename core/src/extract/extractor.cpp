@@ -125,8 +125,10 @@ struct Extractor::Impl {
   std::vector<FitSample> samples;
   std::vector<HardCheck> checks;
   SplineFitter fitter;
-  Eigen::MatrixXd cps_cell, prior_Y, prior_y, track_Y, track_x_m, tmp_x;
+  Eigen::MatrixXd cps_cell, track_x_m, tmp_x;
   bool have_track = false;
+  double track_weight = 1.0;  // information of the track relative to one frame
+  std::vector<P2> pred_poly;
   double track_resolution_m = 0.0;
   mutable cv::Mat relevant_mask;
   mutable bool mask_valid = false;
@@ -140,6 +142,7 @@ struct Extractor::Impl {
   void find_holes(const GridView& g, std::vector<Primitive>& prims);
   void trace(const GridView& g, int sx, int sy);
   void build_samples();
+  void fuse_prediction(int anchor, double res);
   void attribute(const GridView& g);
 };
 
@@ -171,11 +174,9 @@ void Extractor::Impl::prepare(const GridView& g) {
   const int n = opt.control_points;
   fitter.reserve(n, opt.degree, opt.max_fit_samples + 8);
   cps_cell.setZero(n, 2);
-  prior_Y.setZero(n, n);
-  prior_y.setZero(n, 2);
-  track_Y.setZero(n, n);
   track_x_m.setZero(n, 2);
   tmp_x.setZero(n, 2);
+  pred_poly.reserve(static_cast<std::size_t>(n) * 8);
   relevant_mask.create(height, width, CV_8U);
   result.map.control_points.reserve(static_cast<std::size_t>(n));
   result.map.attributes.reserve(static_cast<std::size_t>(n));
@@ -549,6 +550,67 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
   }
 }
 
+// Information filter update in the boundary's own terms: the predicted curve (tmp_x, cells)
+// is a prior measurement of where the boundary is. Each sample is matched to its foot point on
+// the predicted curve (matches are searched monotonically along both curves, starting at the
+// anchor) and, when that point is close (a gate), the sample becomes the information-weighted
+// mean of the new boundary point (weight 1) and the predicted one (weight forgetting * track
+// information). Samples with no close prediction (newly seen boundary) keep their own position,
+// so the track does not lag behind new observations.
+void Extractor::Impl::fuse_prediction(int anchor, double res) {
+  const int n = opt.control_points;
+  constexpr int kPer = 8;
+  pred_poly.clear();
+  double x, y;
+  for (int i = 0; i < n * kPer; ++i) {
+    fitter.evaluate(tmp_x, static_cast<double>(i) / kPer, x, y, nullptr, nullptr);
+    pred_poly.push_back({x, y});
+  }
+  const int np = static_cast<int>(pred_poly.size());
+  const int m = static_cast<int>(samples.size());
+  const double alpha = opt.tracking_forgetting * track_weight;
+  const double gate = std::max(2.0, 0.6 / res);
+  auto d2 = [&](int j, const FitSample& s) {
+    const P2& q = pred_poly[static_cast<std::size_t>(((j % np) + np) % np)];
+    return (q.x - s.x) * (q.x - s.x) + (q.y - s.y) * (q.y - s.y);
+  };
+  int j = 0;
+  {
+    double best = 1e300;
+    for (int k = 0; k < np; ++k) {
+      const double v = d2(k, samples[static_cast<std::size_t>(anchor)]);
+      if (v < best) best = v, j = k;
+    }
+  }
+  constexpr int kWindow = 48;
+  for (int q = 0; q < m; ++q) {
+    FitSample& s = samples[static_cast<std::size_t>((anchor + q) % m)];
+    int best_j = j;
+    double best = d2(j, s);
+    for (int k = j - kWindow / 4; k <= j + kWindow; ++k) {
+      const double v = d2(k, s);
+      if (v < best) best = v, best_j = k;
+    }
+    j = ((best_j % np) + np) % np;
+    // refine on the curve
+    double t = static_cast<double>(j) / kPer, dx, dy;
+    for (int it = 0; it < 2; ++it) {
+      fitter.evaluate(tmp_x, t, x, y, &dx, &dy);
+      const double gg = dx * dx + dy * dy;
+      if (gg < 1e-12) break;
+      t -= std::clamp(((x - s.x) * dx + (y - s.y) * dy) / gg, -0.5, 0.5);
+      if (t < 0) t += n;
+      if (t >= n) t -= n;
+    }
+    fitter.evaluate(tmp_x, t, x, y, nullptr, nullptr);
+    const double dist = std::hypot(x - s.x, y - s.y);
+    if (dist > gate) continue;
+    s.x = (s.x + alpha * x) / (1.0 + alpha);
+    s.y = (s.y + alpha * y) / (1.0 + alpha);
+    s.w = 1.0 + alpha;
+  }
+}
+
 void Extractor::Impl::attribute(const GridView& g) {
   const int n = opt.control_points, p = opt.degree;
   const double res = g.resolution_m;
@@ -691,8 +753,6 @@ void Extractor::Impl::run(const GridView& g, const Pose2& ego, const Pose2* fram
                         (samples[i].y - cy) * (samples[i].y - cy);
       if (d2 < best) best = d2, anchor = static_cast<int>(i);
     }
-    prior_Y.noalias() = opt.tracking_forgetting * track_Y;
-    prior_y.noalias() = prior_Y * tmp_x;
   } else {
     // Anchor index 0 where the boundary lies straight ahead of the vehicle.
     const double ex = (ego.x_m - g.origin_m.x()) / res, ey = (ego.y_m - g.origin_m.y()) / res;
@@ -705,10 +765,10 @@ void Extractor::Impl::run(const GridView& g, const Pose2& ego, const Pose2* fram
     }
   }
   fitter.initial_parameters(samples, anchor, opt.spline_curvature_share);
-  fitter.fit(samples, checks, opt.spline_fit_iterations, use_track ? &prior_Y : nullptr,
-             use_track ? &prior_y : nullptr, cps_cell);
+  if (use_track) fuse_prediction(anchor, res);
+  fitter.fit(samples, checks, opt.spline_fit_iterations, nullptr, nullptr, cps_cell);
   if (opt.tracking) {
-    track_Y = fitter.info_matrix();
+    track_weight = use_track ? 1.0 + opt.tracking_forgetting * track_weight : 1.0;
     for (int j = 0; j < n; ++j) {
       track_x_m(j, 0) = g.origin_m.x() + cps_cell(j, 0) * res;
       track_x_m(j, 1) = g.origin_m.y() + cps_cell(j, 1) * res;

@@ -159,10 +159,11 @@ void SplineFitter::solve(const std::vector<FitSample>& s, const Eigen::MatrixXd*
     const double qx = q.x - o * q.nx, qy = q.y - o * q.ny;
     int ia = k;
     for (int a = 0; a <= p_; ++a) {
-      rx[ia] += w[a] * qx;
-      ry[ia] += w[a] * qy;
+      const double wa = q.w * w[a];
+      rx[ia] += wa * qx;
+      ry[ia] += wa * qy;
       double* b = band_.data() + static_cast<std::ptrdiff_t>(ia) * bw;
-      for (int d = 0; a + d <= p_; ++d) b[d] += w[a] * w[a + d];
+      for (int d = 0; a + d <= p_; ++d) b[d] += wa * w[a + d];
       if (++ia == n_) ia = 0;
     }
   }

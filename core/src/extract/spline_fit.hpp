@@ -15,6 +15,7 @@ struct FitSample {
   double x, y;
   double nx, ny;
   bool hard;
+  double w = 1.0;  ///< weight (information) of the sample
 };
 
 /// An occupied-backed boundary edge between samples `sample` and `sample + 1` (at fraction
