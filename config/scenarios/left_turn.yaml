@@ -4,18 +4,17 @@
 # between the bollards, so that free space is unreachable and a PFS map must leave it out.
 name: left_turn
 description: "Left turn at a crossroads, observed but unreachable plaza on the upper left (radar + stereo)"
-duration_s: 24
+duration_s: 20.6
 vehicle: {length_m: 4.6, width_m: 1.85, rear_overhang_m: 1.0}
 
 ego:
-  start: {x_m: -82.25, y_m: -1.75, yaw_deg: 0}   # right lane, heading east
+  start: {x_m: -152.25, y_m: -1.75, yaw_deg: 0}   # right lane, heading east
   initial_speed_mps: 10
   profile:
-    - {duration_s: 5, speed_mps: 10}
+    - {duration_s: 12, speed_mps: 10}
     - {duration_s: 3, speed_mps: 6}                 # brake to 6 m/s; turn starts at x = -8.25
     - {duration_s: 2.617994, speed_mps: 6, yaw_rate_dps: 34.377468}  # 90 deg on a 10 m radius
-    - {duration_s: 4, speed_mps: 10}                # north, right lane x = +1.75
-    - {duration_s: 10, speed_mps: 10}
+    - {duration_s: 3, speed_mps: 8}                 # north, right lane x = +1.75
 
 sensors:
   radars:
@@ -47,13 +46,13 @@ sensors:
 
 world:
   polygons:
-    - {points: [[-120, -6], [-6, -6], [-6, -120], [-120, -120]], height_m: 12, rcs_dbsm: 20}   # SW block
+    - {points: [[-220, -6], [-6, -6], [-6, -120], [-220, -120]], height_m: 12, rcs_dbsm: 20}   # SW block
     - {points: [[6, -6], [120, -6], [120, -120], [6, -120]], height_m: 15, rcs_dbsm: 20}      # SE block
     - {points: [[6, 6], [6, 150], [60, 150], [60, 40], [120, 40], [120, 6]], height_m: 18, rcs_dbsm: 20}  # NE block
     - {points: [[-80, 45], [-35, 45], [-35, 150], [-80, 150]], height_m: 12, rcs_dbsm: 20}   # behind the plaza
   circle_rows:
     # Bollards around the plaza (NW corner): gaps of 1.3 m.
-    - {from: [-120, 5.5], to: [-5.5, 5.5], spacing_m: 1.5, radius_m: 0.1, height_m: 1.0, rcs_dbsm: 0}
+    - {from: [-220, 5.5], to: [-5.5, 5.5], spacing_m: 1.5, radius_m: 0.1, height_m: 1.0, rcs_dbsm: 0}
     - {from: [-5.5, 7.0], to: [-5.5, 150], spacing_m: 1.5, radius_m: 0.1, height_m: 1.0, rcs_dbsm: 0}
   circles:
     # Trees on the plaza.

@@ -4,7 +4,7 @@
 # leaves by the east arm. Another car circulates ahead of it.
 name: roundabout
 description: "Roundabout, entered from the south, driven all the way round, left to the east (radar + stereo)"
-duration_s: 29.5
+duration_s: 23.3
 vehicle: {length_m: 4.6, width_m: 1.85, rear_overhang_m: 1.0}
 
 ego:
@@ -16,8 +16,7 @@ ego:
     - {duration_s: 1.678940, speed_mps: 6, yaw_rate_dps: -34.377468}  # entry: 57.7 deg right
     - {duration_s: 13.454235, speed_mps: 6, yaw_rate_dps: 28.647890}  # 385.4 deg round the ring
     - {duration_s: 1.678940, speed_mps: 6, yaw_rate_dps: -34.377468}  # exit: 57.7 deg right
-    - {duration_s: 3, speed_mps: 10}
-    - {duration_s: 5, speed_mps: 10}
+    - {duration_s: 1.5, speed_mps: 6}                          # just out: the ring is still in view
 
 sensors:
   radars:
@@ -51,20 +50,20 @@ world:
   circles:
     - {center: [0, 0], radius_m: 7, height_m: 1.0, rcs_dbsm: 10}    # the planted island
   polylines:
-    # Outer edge (hedge) between the arms; each arm opening spans +-20.1 deg.
-    - {arc: {center: [0, 0], radius_m: 16, start_deg: 20.1, end_deg: 69.9, step_deg: 2}, height_m: 1.2, thickness_m: 0.5, rcs_dbsm: 5}
-    - {arc: {center: [0, 0], radius_m: 16, start_deg: 110.1, end_deg: 159.9, step_deg: 2}, height_m: 1.2, thickness_m: 0.5, rcs_dbsm: 5}
-    - {arc: {center: [0, 0], radius_m: 16, start_deg: 200.1, end_deg: 249.9, step_deg: 2}, height_m: 1.2, thickness_m: 0.5, rcs_dbsm: 5}
-    - {arc: {center: [0, 0], radius_m: 16, start_deg: 290.1, end_deg: 339.9, step_deg: 2}, height_m: 1.2, thickness_m: 0.5, rcs_dbsm: 5}
+    # Outer edge (a 1.6 m hedge, taller than the camera) between the arms; each arm opening spans +-20.1 deg.
+    - {arc: {center: [0, 0], radius_m: 16, start_deg: 20.1, end_deg: 69.9, step_deg: 2}, height_m: 1.6, thickness_m: 0.5, rcs_dbsm: 5}
+    - {arc: {center: [0, 0], radius_m: 16, start_deg: 110.1, end_deg: 159.9, step_deg: 2}, height_m: 1.6, thickness_m: 0.5, rcs_dbsm: 5}
+    - {arc: {center: [0, 0], radius_m: 16, start_deg: 200.1, end_deg: 249.9, step_deg: 2}, height_m: 1.6, thickness_m: 0.5, rcs_dbsm: 5}
+    - {arc: {center: [0, 0], radius_m: 16, start_deg: 290.1, end_deg: 339.9, step_deg: 2}, height_m: 1.6, thickness_m: 0.5, rcs_dbsm: 5}
     # The arms' edges, 5.5 m either side of their centre lines.
-    - {points: [[5.5, -15.02], [5.5, -120]], height_m: 1.2, thickness_m: 0.5, rcs_dbsm: 5}
-    - {points: [[-5.5, -15.02], [-5.5, -120]], height_m: 1.2, thickness_m: 0.5, rcs_dbsm: 5}
-    - {points: [[15.02, 5.5], [120, 5.5]], height_m: 1.2, thickness_m: 0.5, rcs_dbsm: 5}
-    - {points: [[15.02, -5.5], [120, -5.5]], height_m: 1.2, thickness_m: 0.5, rcs_dbsm: 5}
-    - {points: [[5.5, 15.02], [5.5, 120]], height_m: 1.2, thickness_m: 0.5, rcs_dbsm: 5}
-    - {points: [[-5.5, 15.02], [-5.5, 120]], height_m: 1.2, thickness_m: 0.5, rcs_dbsm: 5}
-    - {points: [[-15.02, 5.5], [-120, 5.5]], height_m: 1.2, thickness_m: 0.5, rcs_dbsm: 5}
-    - {points: [[-15.02, -5.5], [-120, -5.5]], height_m: 1.2, thickness_m: 0.5, rcs_dbsm: 5}
+    - {points: [[5.5, -15.02], [5.5, -200]], height_m: 1.6, thickness_m: 0.5, rcs_dbsm: 5}
+    - {points: [[-5.5, -15.02], [-5.5, -200]], height_m: 1.6, thickness_m: 0.5, rcs_dbsm: 5}
+    - {points: [[15.02, 5.5], [200, 5.5]], height_m: 1.6, thickness_m: 0.5, rcs_dbsm: 5}
+    - {points: [[15.02, -5.5], [200, -5.5]], height_m: 1.6, thickness_m: 0.5, rcs_dbsm: 5}
+    - {points: [[5.5, 15.02], [5.5, 200]], height_m: 1.6, thickness_m: 0.5, rcs_dbsm: 5}
+    - {points: [[-5.5, 15.02], [-5.5, 200]], height_m: 1.6, thickness_m: 0.5, rcs_dbsm: 5}
+    - {points: [[-15.02, 5.5], [-200, 5.5]], height_m: 1.6, thickness_m: 0.5, rcs_dbsm: 5}
+    - {points: [[-15.02, -5.5], [-200, -5.5]], height_m: 1.6, thickness_m: 0.5, rcs_dbsm: 5}
   polygons:
     # Houses behind the hedges in the four quadrants.
     - {points: [[22, 22], [60, 22], [60, 60], [22, 60]], height_m: 10, rcs_dbsm: 20}
