@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   int exit_code = pfsd::cli::kExitOk;
   pfsd::cli::add_version_command(app, exit_code);
   pfsd::cli::add_extract_command(app, exit_code);
+  pfsd::cli::add_sim_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -15,5 +15,6 @@ enum ExitStatus : int {
 
 void add_version_command(CLI::App& app, int& exit_code);
 void add_extract_command(CLI::App& app, int& exit_code);
+void add_sim_command(CLI::App& app, int& exit_code);  ///< `pfs sim` (service/src/cli_sim.cpp)
 
 }  // namespace pfsd::cli
