@@ -109,6 +109,22 @@ double quantised_abs_m(std::int64_t q, double step_m) {
   return static_cast<double>(q < 0 ? -q : q) * step_m;
 }
 
+// Positions live on a hexagonal lattice of constant a (the step): point (i, j) is
+// i * (a, 0) + j * (a/2, a*sqrt(3)/2). Its covering radius is a/sqrt(3), so for the same worst
+// error it needs 2.6/2 = 1.3 times fewer points per area than a square grid (0.19 bit less per
+// coordinate). Prediction and coupling are linear, so they work on (i, j) unchanged.
+constexpr double kRowHeight = 0.86602540378443864676;  // sqrt(3)/2
+
+Vec2 lattice_point(std::int64_t i, std::int64_t j, double step_m) {
+  return {static_cast<double>(2 * i + j) * (0.5 * step_m),
+          static_cast<double>(j) * (kRowHeight * step_m)};
+}
+
+bool lattice_point_in_range(std::int64_t i, std::int64_t j, double step_m) {
+  const Vec2 p = lattice_point(i, j, step_m);
+  return std::abs(p.x()) <= kV2vMaxLocalCoordinate_m && std::abs(p.y()) <= kV2vMaxLocalCoordinate_m;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Encoder
 
@@ -174,20 +190,31 @@ std::int64_t quantise(double v, double step_m) {
   return q;
 }
 
+// Nearest lattice point: it lies in one of the two rows around p (the cell reaches only
+// a/sqrt(3) < a*sqrt(3)/2 above and below its point), and within a row at the rounded i.
+void quantise_point(const Vec2& p, double step_m, std::int64_t& i, std::int64_t& j) {
+  const auto j0 = static_cast<std::int64_t>(std::floor(p.y() / (kRowHeight * step_m)));
+  double best = std::numeric_limits<double>::infinity();
+  for (std::int64_t jj = j0; jj <= j0 + 1; ++jj) {
+    const std::int64_t ii = std::llround(p.x() / step_m - 0.5 * static_cast<double>(jj));
+    const double d = (lattice_point(ii, jj, step_m) - p).squaredNorm();
+    if (d < best) best = d, i = ii, j = jj;
+  }
+  require(lattice_point_in_range(i, j, step_m), "coordinate beyond 100 km after quantisation");
+}
+
 void quantise_map(const PfsMap& map, double step_m, Quantised& q) {
   q.n = map.control_points.size();
   q.m = map.primitives.size();
   for (std::size_t i = 0; i < q.n; ++i) {
-    q.x[i] = quantise(map.control_points[i].x(), step_m);
-    q.y[i] = quantise(map.control_points[i].y(), step_m);
+    quantise_point(map.control_points[i], step_m, q.x[i], q.y[i]);
     q.attr[i] = static_cast<std::uint8_t>(map.attributes[i]);
   }
   for (std::size_t j = 0; j < q.m; ++j) {
     const Primitive& p = map.primitives[j];
     const bool rect = p.kind == Primitive::Kind::kRectangle;
     q.kind[j] = rect ? 1 : 0;
-    q.cx[j] = quantise(p.center_m.x(), step_m);
-    q.cy[j] = quantise(p.center_m.y(), step_m);
+    quantise_point(p.center_m, step_m, q.cx[j], q.cy[j]);
     q.s1[j] = quantise(rect ? p.length_m : p.radius_m, step_m);
     q.s2[j] = rect ? quantise(p.width_m, step_m) : 0;
     q.yaw[j] = rect ? angle_code(p.yaw_rad, kV2vYawBits) : 0;
@@ -507,9 +534,9 @@ V2vDecodeResult decode_body(BitReader& r, double step_m, PfsMap& out) {
 
   // Keeps every integer within 2^30 steps, so predictions (below 2^33) and residuals never
   // overflow, and every coordinate within the range an encoder accepts.
-  const auto in_range = [step_m](std::int64_t v) {
-    return v >= -kMaxAbsSteps && v <= kMaxAbsSteps &&
-           quantised_abs_m(v, step_m) <= kV2vMaxLocalCoordinate_m;
+  const auto in_range = [](std::int64_t v) { return v >= -kMaxAbsSteps && v <= kMaxAbsSteps; };
+  const auto size_in_range = [step_m](std::int64_t v) {
+    return v <= kMaxAbsSteps && quantised_abs_m(v, step_m) <= kV2vMaxLocalCoordinate_m;
   };
   const auto get_signed = [&](int k, std::int64_t& v) {
     std::uint64_t u = 0;
@@ -522,10 +549,10 @@ V2vDecodeResult decode_body(BitReader& r, double step_m, PfsMap& out) {
     std::int64_t x0 = 0, y0 = 0;
     if (!get_signed(static_cast<int>(k_pos), x0) || !get_signed(static_cast<int>(k_pos), y0))
       return read_failure(r, "first control point");
-    if (!in_range(x0) || !in_range(y0))
+    if (!in_range(x0) || !in_range(y0) || !lattice_point_in_range(x0, y0, step_m))
       return fail(V2vDecodeError::kOutOfRange, "first control point beyond 100 km");
     std::int64_t ax = x0, ay = y0, bx = 0, by = 0, cx = 0, cy = 0;  // P[i-1], P[i-2], P[i-3]
-    out.control_points[0] = Vec2(static_cast<double>(x0) * step_m, static_cast<double>(y0) * step_m);
+    out.control_points[0] = lattice_point(x0, y0, step_m);
     PointCoder coder(static_cast<int>(k0), static_cast<int>(reset));
     for (std::size_t i = 1; i < n; ++i) {
       const std::int64_t px = predict(static_cast<int>(mode), i, ax, bx, cx);
@@ -543,8 +570,10 @@ V2vDecodeResult decode_body(BitReader& r, double step_m, PfsMap& out) {
       if (!in_range(second)) return fail(V2vDecodeError::kOutOfRange, "control point beyond 100 km");
       const std::int64_t x = c.y_first ? second : first;
       const std::int64_t y = c.y_first ? first : second;
+      if (!lattice_point_in_range(x, y, step_m))
+        return fail(V2vDecodeError::kOutOfRange, "control point beyond 100 km");
       cx = bx, cy = by, bx = ax, by = ay, ax = x, ay = y;
-      out.control_points[i] = Vec2(static_cast<double>(x) * step_m, static_cast<double>(y) * step_m);
+      out.control_points[i] = lattice_point(x, y, step_m);
     }
 
     unsigned rle = 0;
@@ -592,9 +621,10 @@ V2vDecodeResult decode_body(BitReader& r, double step_m, PfsMap& out) {
     }
     const auto is1 = static_cast<std::int64_t>(s1);  // s1, s2 < 2^48
     const auto is2 = static_cast<std::int64_t>(s2);
-    if (!in_range(cx) || !in_range(cy) || !in_range(is1) || !in_range(is2))
+    if (!in_range(cx) || !in_range(cy) || !lattice_point_in_range(cx, cy, step_m) ||
+        !size_in_range(is1) || !size_in_range(is2))
       return fail(V2vDecodeError::kOutOfRange, "primitive beyond 100 km");
-    const Vec2 c(static_cast<double>(cx) * step_m, static_cast<double>(cy) * step_m);
+    const Vec2 c = lattice_point(cx, cy, step_m);
     out.primitives[j] =
         rect != 0 ? Primitive::rectangle(c, static_cast<double>(is1) * step_m,
                                          static_cast<double>(is2) * step_m,

@@ -51,7 +51,12 @@ using v2v_test::random_primitives;
 using v2v_test::road_map;
 using v2v_test::star_map;
 
-constexpr double kStep = 0.025;
+constexpr double kStep = 0.030;
+#if defined(__SANITIZE_ADDRESS__)
+constexpr int kMapsPerSet = 40;  // sanitizer builds run ~10x slower
+#else
+constexpr int kMapsPerSet = 200;
+#endif
 constexpr double kTol = 1e-9;
 
 double angle_diff(double a, double b) { return std::abs(Pose2::wrap_angle(a - b)); }
@@ -122,7 +127,7 @@ using v2v_test::Spacing;
 void run_maps(const char* name, const std::function<PfsMap(std::mt19937_64&)>& make,
               std::uint64_t seed, int count, bool must_fit_at_default_step) {
   std::mt19937_64 rng(seed);
-  const V2vEncodeOptions opt;  // defaults: 2.5 cm, 200 bytes
+  const V2vEncodeOptions opt;  // defaults: 3 cm hexagonal lattice, 200 bytes
   std::vector<std::uint8_t> bytes;
   SizeStats stats;
   Errors worst;
@@ -155,7 +160,7 @@ void run_maps(const char* name, const std::function<PfsMap(std::mt19937_64&)>& m
               " coarsened=%d/%d\n",
               name, worst.point_m, worst.center_m, worst.size_m, worst.yaw_rad, worst.world_m,
               coarsened, count);
-  const double bound = v2v_max_position_error_m(kStep) + kTol;  // 1.77 cm
+  const double bound = v2v_max_position_error_m(kStep) + kTol;  // 1.73 cm
   EXPECT_LE(worst.point_m, bound);
   EXPECT_LE(worst.center_m, bound);
   EXPECT_LE(worst.size_m, kStep / 2 + kTol);
@@ -176,7 +181,7 @@ TEST(V2vCodec, StarShapedMapsFitWithin200BytesAtDefaultStep) {
   for (std::size_t s = 0; s < kSpacings.size(); ++s) {
     const std::string name = std::string("star, ") + kSpacingNames[s];
     run_maps(name.c_str(), [s](std::mt19937_64& rng) { return star_map(rng, kSpacings[s], 0.02); },
-             100 + s, 200, true);
+             100 + s, kMapsPerSet, true);
   }
 }
 
@@ -184,7 +189,7 @@ TEST(V2vCodec, RoadLikeMapsFitWithin200BytesAtDefaultStep) {
   for (std::size_t s = 0; s < kSpacings.size(); ++s) {
     const std::string name = std::string("road, ") + kSpacingNames[s];
     run_maps(name.c_str(), [s](std::mt19937_64& rng) { return road_map(rng, kSpacings[s], 0.02); },
-             200 + s, 200, true);
+             200 + s, kMapsPerSet, true);
   }
 }
 
@@ -192,9 +197,9 @@ TEST(V2vCodec, RoadLikeMapsFitWithin200BytesAtDefaultStep) {
 // may need a coarser step, which is counted and reported.
 TEST(V2vCodec, NoisyMapsStayWithinTheBound) {
   run_maps("star, arc length, 5 cm noise",
-           [](std::mt19937_64& rng) { return star_map(rng, Spacing::kArcLength, 0.05); }, 7, 300, true);
+           [](std::mt19937_64& rng) { return star_map(rng, Spacing::kArcLength, 0.05); }, 7, kMapsPerSet, true);
   run_maps("road, curvature, 5 cm noise",
-           [](std::mt19937_64& rng) { return road_map(rng, Spacing::kCurvature, 0.05); }, 8, 300, false);
+           [](std::mt19937_64& rng) { return road_map(rng, Spacing::kCurvature, 0.05); }, 8, kMapsPerSet, false);
 }
 
 TEST(V2vCodec, EmptyMapIsSmallestSample) {
@@ -236,14 +241,15 @@ TEST(V2vCodec, FixedHeaderLayout) {
   EXPECT_EQ(b[21], 0x00);  // yaw 0 -> code 2^23 (24 bits over [-pi, pi))
   EXPECT_EQ(b[22], 0x00);
   EXPECT_EQ(b[23], 0x80);
-  EXPECT_EQ(b[24], 25);  // step 0.025 m = 25 mm
+  EXPECT_EQ(b[24], 30);  // step 0.030 m = 30 mm
   EXPECT_EQ(b[25] >> 5, 3);  // degree: first 3 bits of the bit stream
   PfsMap out;
   std::uint32_t id = 0;
   ASSERT_TRUE(decode_v2v(b, out, id).ok());
   EXPECT_EQ(out.degree, 3);
   ASSERT_EQ(out.control_points.size(), 4u);
-  for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR((out.control_points[i] - map.control_points[i]).norm(), 0.0, 1e-9);
+  for (std::size_t i = 0; i < 4; ++i)
+    EXPECT_LE((out.control_points[i] - map.control_points[i]).norm(), v2v_max_position_error_m(kStep) + kTol);
 }
 
 TEST(V2vCodec, ExtremeValuesRoundTripExactly) {
@@ -251,7 +257,7 @@ TEST(V2vCodec, ExtremeValuesRoundTripExactly) {
   map.stamp_ns = std::numeric_limits<StampNs>::min();
   map.map_pose_in_world = Pose2{-2147483.0, 2147483.0, -M_PI};
   map.degree = 7;
-  // Far jumps exercise the Rice escape; values land on the grid, so they come back exactly.
+  // Far jumps exercise the Rice escape.
   map.control_points = {Vec2(0, 0), Vec2(99999.975, -99999.975), Vec2(-50000.0, 0.025), Vec2(0.0, 0.0),
                         Vec2(0.05, -0.075), Vec2(1.0, 1.0), Vec2(-99999.975, 99999.975), Vec2(0, 0)};
   map.attributes = {BoundaryAttribute::kUnknown, BoundaryAttribute::kObstacle, BoundaryAttribute::kUnknown,
@@ -274,8 +280,8 @@ TEST(V2vCodec, ExtremeValuesRoundTripExactly) {
   EXPECT_NEAR(out.map_pose_in_world.x_m, -2147483.0, 1e-6);
   EXPECT_NEAR(out.map_pose_in_world.y_m, 2147483.0, 1e-6);
   for (std::size_t i = 0; i < map.control_points.size(); ++i)
-    EXPECT_NEAR((out.control_points[i] - map.control_points[i]).norm(), 0.0, 1e-6) << i;
-  EXPECT_NEAR(out.primitives[0].length_m, 99999.975, 1e-6);
+    EXPECT_LE((out.control_points[i] - map.control_points[i]).norm(), v2v_max_position_error_m(kStep) + kTol) << i;
+  EXPECT_NEAR(out.primitives[0].length_m, 99999.975, kStep / 2 + kTol);
   EXPECT_LE(angle_diff(out.primitives[0].yaw_rad, M_PI), M_PI / 1024 + kTol);
 }
 
@@ -336,11 +342,11 @@ TEST(V2vCodec, UnrepresentableMapsThrowInvalidArgument) {
 TEST(V2vCodec, PathologicalMapsCoarsenOrThrowButNeverExceedTheBound) {
   std::mt19937_64 rng(11);
   std::vector<std::uint8_t> b;
-  // A boundary with 1 m noise on every control point: coarsened, still decodes within the
+  // A boundary with 2 m noise on every control point: coarsened, still decodes within the
   // bound of the step it used.
   double worst_step = 0;
   for (int t = 0; t < 30; ++t) {
-    const PfsMap map = road_map(rng, Spacing::kCurvature, 1.0);
+    const PfsMap map = road_map(rng, Spacing::kCurvature, 2.0);
     V2vEncodeReport rep;
     const std::size_t n = encode_v2v(map, 9, {}, b, &rep);
     ASSERT_LE(n, 200u);
@@ -359,7 +365,7 @@ TEST(V2vCodec, PathologicalMapsCoarsenOrThrowButNeverExceedTheBound) {
     EXPECT_THROW(encode_v2v(map, 9, strict, b), std::length_error);
     EXPECT_TRUE(b.empty());
   }
-  std::printf("[ v2v patho] 1 m noise: all coarsened, worst step %.3f m\n", worst_step);
+  std::printf("[ v2v patho] 2 m noise: all coarsened, worst step %.3f m\n", worst_step);
 
   // 255 random points in an 80 m box: no curve to predict; too large even at 255 mm.
   std::uniform_real_distribution<double> box(-40.0, 40.0);

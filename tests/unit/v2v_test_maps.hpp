@@ -67,7 +67,7 @@ inline void resample(const std::vector<Vec2>& dense, Spacing spacing, int n, dou
   const double density_phase = phase(rng);
   std::vector<double> seg(m), turn(m);
   double total_len = 0, total_turn = 0;
-  constexpr std::size_t kSmooth = 10;  // tangent over +-10 dense samples, like the extractor's
+  constexpr std::size_t kSmooth = 5;  // tangent over +-5 dense samples (~0.5 m), like the extractor's
   for (std::size_t i = 0; i < m; ++i) {
     seg[i] = (dense[(i + 1) % m] - dense[i]).norm();
     const Vec2 t0 = dense[i] - dense[(i + m - kSmooth) % m];
@@ -112,7 +112,7 @@ inline PfsMap star_map(std::mt19937_64& rng, Spacing spacing, double noise_m) {
     return std::clamp(r0 * r, 5.0, 40.0);
   };
   const Vec2 centre(off(rng), off(rng));
-  constexpr int kDense = 2000;
+  constexpr int kDense = 1000;
   std::vector<Vec2> dense(kDense);
   const double t0 = phase(rng);
   for (int i = 0; i < kDense; ++i) {
@@ -141,12 +141,12 @@ inline PfsMap road_map(std::mt19937_64& rng, Spacing spacing, double noise_m) {
                                   {-w, h}, {-w, -h}, {-v, -h}, {-v, -s}, {v, -s},  {v, -h}};
   const double yaw = rot(rng), c = std::cos(yaw), sn = std::sin(yaw);
   const Vec2 o(off(rng), off(rng));
-  // Dense polyline every ~5 cm, starting at a random place on the perimeter.
+  // Dense polyline every ~10 cm, starting at a random place on the perimeter.
   std::vector<Vec2> dense;
   const std::size_t start = static_cast<std::size_t>(rng() % poly.size());
   for (std::size_t k = 0; k < poly.size(); ++k) {
     const Vec2 a = poly[(start + k) % poly.size()], b = poly[(start + k + 1) % poly.size()];
-    const int steps = std::max(1, static_cast<int>((b - a).norm() / 0.05));
+    const int steps = std::max(1, static_cast<int>((b - a).norm() / 0.1));
     for (int i = 0; i < steps; ++i) {
       const Vec2 p = a + (b - a) * (static_cast<double>(i) / steps);
       dense.push_back(Vec2(c * p.x() - sn * p.y(), sn * p.x() + c * p.y()) + o);

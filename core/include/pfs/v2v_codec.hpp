@@ -1,6 +1,6 @@
 // V2V codec: a compact, self-contained byte string for one PFS map, small enough for CAN and
 // vehicle-to-vehicle links (worst case 70 control points + 5 primitives in at most 200 bytes
-// with a position error of at most 1.77 cm). The exact layout, the quantisation and the measured sizes are in docs/v2v-format.md.
+// with a position error of at most 1.73 cm). The exact layout, the quantisation and the measured sizes are in docs/v2v-format.md.
 //
 // A sample needs no earlier sample to be decoded (no temporal prediction), so a lost or
 // reordered datagram costs one map, never a chain of them.
@@ -43,10 +43,12 @@ inline constexpr std::size_t kV2vMinBytes = kV2vFixedBytes + 3 + kV2vCrcBytes;
 inline constexpr int kV2vYawBits = 10;
 
 struct V2vEncodeOptions {
-  /// Grid step of control points, primitive centres and sizes in the map frame. The decoded
-  /// position error is at most sqrt(2) * step / 2 (1.77 cm at the default; sizes step / 2).
-  /// Rounded to 1 mm; must be within [kV2vMinStep_m, kV2vMaxStep_m].
-  double position_step_m = 0.025;
+  /// Lattice constant of the hexagonal lattice that control points and primitive centres are
+  /// rounded to (distance between neighbouring lattice points), and the grid step of sizes, in
+  /// the map frame. The decoded position error is at most step / sqrt(3) (1.73 cm at the
+  /// default), the size error step / 2 (1.5 cm). Rounded to 1 mm; must be within
+  /// [kV2vMinStep_m, kV2vMaxStep_m].
+  double position_step_m = 0.030;
   /// Upper bound on the whole byte string. The encoder never writes more.
   std::size_t max_bytes = 200;
   /// When the map does not fit into max_bytes at position_step_m: true = coarsen the step
@@ -59,7 +61,7 @@ struct V2vEncodeOptions {
 struct V2vEncodeReport {
   std::size_t bytes = 0;
   double position_step_m = 0.0;       ///< step actually used (>= the requested one)
-  double max_position_error_m = 0.0;  ///< sqrt(2) * step / 2, in the map frame
+  double max_position_error_m = 0.0;  ///< step / sqrt(3), in the map frame
   bool coarsened = false;             ///< true when the requested step did not fit
   int prediction_mode = 0;            ///< control-point predictor chosen (docs/v2v-format.md)
 };
@@ -113,9 +115,10 @@ V2vDecodeResult decode_v2v(std::span<const std::uint8_t> bytes, PfsMap& out, V2v
 V2vDecodeResult decode_v2v(std::span<const std::uint8_t> bytes, PfsMap& out,
                            std::uint32_t& vehicle_id);
 
-/// sqrt(2) * step / 2: the largest map-frame position error of a decoded point.
+/// step / sqrt(3): the largest map-frame position error of a decoded point (the covering radius
+/// of the hexagonal lattice).
 inline double v2v_max_position_error_m(double position_step_m) {
-  return 0.70710678118654752 * position_step_m;
+  return 0.57735026918962576 * position_step_m;
 }
 
 }  // namespace pfs
