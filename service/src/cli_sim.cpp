@@ -42,6 +42,7 @@ struct SimArgs {
   bool dry_run = false;
   int domain_id = 0;
   std::string qos_file;
+  std::string transport = "default";  // default | udp | loopback
   double wait_s = 0.0;
 };
 
@@ -159,6 +160,9 @@ int run(const SimArgs& a) {
       po.domain_id = a.domain_id;
       po.name = "pfs_sim";
       po.profile = profiles::kParticipant;
+      po.transport = a.transport == "udp"        ? dds::Transport::kUdpOnly
+                     : a.transport == "loopback" ? dds::Transport::kLoopbackOnly
+                                                 : dds::Transport::kProfile;
       participant = std::make_unique<dds::Participant>(po);
       writers = std::make_unique<Writers>(*participant);
     } catch (const dds::DdsError& e) {
@@ -260,6 +264,9 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   sub->add_flag("--list", args->list, "List the shipped scenes");
   sub->add_flag("--dry-run", args->dry_run, "Print what would be published, one line per sample, without DDS");
   sub->add_option("--domain", args->domain_id, "DDS domain id")->check(CLI::Range(0, 232));
+  sub->add_option("--transport", args->transport,
+                  "default (UDP + shared memory), udp (UDP only) or loopback (127.0.0.1 only)")
+      ->check(CLI::IsMember({"default", "udp", "loopback"}));
   sub->add_option("--qos", args->qos_file, "Fast DDS XML profiles (default: the installed pfsd_qos.xml)");
   sub->add_option("--wait", args->wait_s, "Seconds to wait for a subscriber before starting")
       ->check(CLI::Range(0.0, 3600.0));

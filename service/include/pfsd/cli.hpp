@@ -16,6 +16,7 @@ enum ExitStatus : int {
 void add_version_command(CLI::App& app, int& exit_code);
 void add_extract_command(CLI::App& app, int& exit_code);
 void add_echo_command(CLI::App& app, int& exit_code);
+void add_view_command(CLI::App& app, int& exit_code);
 void add_sim_command(CLI::App& app, int& exit_code);  ///< `pfs sim` (service/src/cli_sim.cpp)
 
 }  // namespace pfsd::cli
