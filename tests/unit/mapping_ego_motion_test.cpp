@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -126,6 +127,21 @@ TEST(EgoMotionBufferTest, FutureStampsAreRejectedAgainstTheCallersClock) {
   EXPECT_EQ(buf.add(sample(now + kS, 1.0, 0.0), now), SampleError::kStampInFuture);
   EXPECT_TRUE(buf.empty());
   EXPECT_EQ(buf.add(sample(now + 10 * kMs, 1.0, 0.0), now), SampleError::kNone);  // within 50 ms
+}
+
+TEST(EgoMotionBufferTest, ExtremeStampsAreReportedWithoutOverflow) {
+  constexpr StampNs lo = std::numeric_limits<StampNs>::min();
+  constexpr StampNs hi = std::numeric_limits<StampNs>::max();
+  EgoMotionBuffer buf({});
+  EXPECT_EQ(buf.add(sample(hi, 1.0, 0.0), lo), SampleError::kStampInFuture);
+  EXPECT_EQ(buf.add(sample(lo, 1.0, 0.0)), SampleError::kNone);
+  EXPECT_EQ(buf.add(sample(hi, 1.0, 0.0)), SampleError::kStampGap);
+  EXPECT_EQ(buf.add(sample(lo, 1.0, 0.0)), SampleError::kStampBackwards);
+  EXPECT_EQ(buf.pose_at(lo).error, SampleError::kStampBeforeHistory);
+  EXPECT_TRUE(buf.pose_at(hi).ok());
+  EXPECT_NEAR(seconds_between(lo, hi), 18446744073.709551615, 1e-6);
+  EXPECT_NEAR(seconds_between(hi, lo), -18446744073.709551615, 1e-6);
+  EXPECT_DOUBLE_EQ(seconds_between(5, 3), -2e-9);
 }
 
 TEST(EgoMotionBufferTest, HistoryIsBounded) {

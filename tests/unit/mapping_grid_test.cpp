@@ -124,6 +124,13 @@ TEST(OccupancyGridTest, CellsThatScrollInAreUnknown) {
   }
 }
 
+TEST(OccupancyGridTest, RecenterRejectsNonFinitePositions) {
+  OccupancyGrid g(small_options());
+  EXPECT_THROW(g.recenter({std::nan(""), 0.0}), std::invalid_argument);
+  EXPECT_THROW(g.recenter({0.0, 1e300}), std::invalid_argument);
+  EXPECT_NO_THROW(g.recenter({1e9, -1e9}));
+}
+
 TEST(OccupancyGridTest, FreeProbabilityExportUnrollsTheRingBuffer) {
   OccupancyGrid g(small_options());
   g.scroll_cells(7, 5);  // storage offsets no longer zero

@@ -10,7 +10,6 @@ namespace {
 void require(bool ok, const char* field, const char* what) {
   if (!ok) throw std::invalid_argument(std::string(field) + ": " + what);
 }
-constexpr double kNsToS = 1e-9;
 }  // namespace
 
 void EgoMotionOptions::validate() const {
@@ -80,7 +79,7 @@ SampleError EgoMotionBuffer::add(const EgoMotion& sample, std::optional<StampNs>
   const SampleError e = validate_ego_motion(sample, options_.max_speed_mps, options_.max_yaw_rate_radps);
   if (e != SampleError::kNone) return e;
   if (now_ns.has_value() &&
-      static_cast<double>(sample.stamp_ns - *now_ns) * kNsToS > options_.max_future_s) {
+      seconds_between(*now_ns, sample.stamp_ns) > options_.max_future_s) {
     return SampleError::kStampInFuture;
   }
   Entry entry{sample.stamp_ns, restart_pose_, sample.speed_mps, sample.yaw_rate_radps};
@@ -90,7 +89,7 @@ SampleError EgoMotionBuffer::add(const EgoMotion& sample, std::optional<StampNs>
   }
   const Entry& last = at(count_ - 1);
   if (sample.stamp_ns <= last.stamp_ns) return SampleError::kStampBackwards;
-  const double dt_s = static_cast<double>(sample.stamp_ns - last.stamp_ns) * kNsToS;
+  const double dt_s = seconds_between(last.stamp_ns, sample.stamp_ns);
   if (dt_s > options_.max_gap_s) {
     // Motion during the gap is unknown: restart from the last pose, drop the old history so
     // no query interpolates across the gap.
@@ -140,7 +139,7 @@ EgoPoseResult EgoMotionBuffer::pose_at(StampNs stamp_ns) const {
   if (newer.stamp_ns == stamp_ns) {
     result.pose_in_world = newer.pose;
   } else {
-    const double dt_s = static_cast<double>(stamp_ns - older.stamp_ns) * kNsToS;
+    const double dt_s = seconds_between(older.stamp_ns, stamp_ns);
     result.pose_in_world = integrate_ctrv(older.pose, result.rates.speed_mps,
                                           result.rates.yaw_rate_radps, dt_s);
   }

@@ -61,7 +61,7 @@ SampleError GridMapper::prepare(StampNs stamp_ns, EgoPoseResult& pose) {
     if (!last_decay_stamp_ns_) {
       last_decay_stamp_ns_ = stamp_ns;
     } else {
-      const double dt_s = static_cast<double>(stamp_ns - *last_decay_stamp_ns_) * 1e-9;
+      const double dt_s = seconds_between(*last_decay_stamp_ns_, stamp_ns);
       if (dt_s >= kDecayStepS) {
         grid_.decay(std::exp(-dt_s / tau));
         last_decay_stamp_ns_ = stamp_ns;

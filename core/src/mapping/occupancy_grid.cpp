@@ -98,6 +98,10 @@ Vec2 OccupancyGrid::center_in_world_m() const {
 }
 
 Eigen::Vector2i OccupancyGrid::recenter(const Vec2& center_in_world) {
+  // Keeps the cell index arithmetic below far from int64 overflow.
+  if (!(std::abs(center_in_world.x()) <= 1e12 && std::abs(center_in_world.y()) <= 1e12)) {
+    throw std::invalid_argument("recenter: position not finite or beyond 1e12 m");
+  }
   const auto target_col =
       static_cast<std::int64_t>(std::floor(center_in_world.x() * inv_resolution_)) - width_ / 2;
   const auto target_row =

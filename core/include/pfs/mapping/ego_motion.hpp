@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -44,6 +45,14 @@ struct EgoPoseResult {
   EgoRates rates;
   bool ok() const { return error == SampleError::kNone; }
 };
+
+/// (to - from) in seconds, exact in the difference and free of signed overflow for any two
+/// stamps (outside input may carry any int64).
+inline double seconds_between(StampNs from, StampNs to) {
+  const auto ufrom = static_cast<std::uint64_t>(from), uto = static_cast<std::uint64_t>(to);
+  return to >= from ? static_cast<double>(uto - ufrom) * 1e-9
+                    : -static_cast<double>(ufrom - uto) * 1e-9;
+}
 
 /// Exact CTRV arc: the pose reached from `start` after `dt_s` at constant speed and yaw rate.
 /// Uses the sinc form, so it is exact and stable for yaw rates down to zero.

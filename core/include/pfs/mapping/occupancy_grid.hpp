@@ -60,7 +60,8 @@ class OccupancyGrid {
   Vec2 center_in_world_m() const;
 
   /// Scrolls by whole cells so that `center_in_world` lies in the central cell. Cells that
-  /// enter are unknown. Returns the shift in cells (x, y).
+  /// enter are unknown. Returns the shift in cells (x, y). Throws std::invalid_argument for a
+  /// non-finite position or one beyond 1e12 m.
   Eigen::Vector2i recenter(const Vec2& center_in_world);
   /// Scrolls by a given number of cells (positive: the grid moves toward +x / +y).
   void scroll_cells(int shift_x_cells, int shift_y_cells);
