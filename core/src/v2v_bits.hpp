@@ -110,7 +110,7 @@ inline std::int64_t unzigzag(std::uint64_t u) {
 /// exponential-Golomb number; then the k low bits. Small values cost what a Rice code costs, and
 /// an outlier (a corner of the boundary) costs O(log u) instead of O(u): the residuals here are
 /// heavy-tailed. Every code word is bounded, so are the decoder's loops.
-inline constexpr int kUnaryLimit = 3;
+inline constexpr int kUnaryLimit = 2;
 inline constexpr int kMaxGammaZeros = 40;  ///< decoder bound on the escape's leading zeros
 inline constexpr int kMaxValueBits = 62;   ///< decoder bound: values stay < 2^62
 inline constexpr int kMaxRiceK = 31;
@@ -172,20 +172,19 @@ inline bool get_rice(BitReader& r, int k, std::uint64_t& u) {
 /// Adaptive Rice parameter (LOCO-I / JPEG-LS): k is the smallest value with N * 2^k >= A, where
 /// A sums the recent magnitudes and N counts them; both are halved when N reaches `n_max`, so the
 /// parameter follows local statistics (a straight run, then a corner).
-inline constexpr std::uint64_t kOutlierCap = 2;  // tuned on the test maps (docs/v2v-format.md)
-inline constexpr std::uint64_t kOutlierAdd = 4;
 class AdaptiveK {
  public:
-  AdaptiveK(int k0, std::uint32_t n_max) : a_(std::uint64_t{1} << k0), n_max_(n_max) {}
+  /// Outliers (a corner of the boundary) count at most `outlier_cap` times the current mean
+  /// plus `outlier_add`, so one corner does not inflate k for the straight run after it.
+  AdaptiveK(int k0, std::uint32_t n_max, std::uint64_t outlier_cap, std::uint64_t outlier_add)
+      : a_(std::uint64_t{1} << k0), n_max_(n_max), cap_(outlier_cap), add_(outlier_add) {}
   int k() const {
     const std::uint64_t ratio = (a_ - 1u) / n_;  // ceil(A/N) - 1, A >= 1
     const int k = bit_len(ratio);
     return k > kMaxRiceK ? kMaxRiceK : k;
   }
   void update(std::uint64_t u) {
-    // Outliers (a corner of the boundary) count at most kOutlierCap times the current mean plus
-    // a constant, so one corner does not inflate k for the straight run after it.
-    const std::uint64_t limit = kOutlierCap * (a_ / n_) + kOutlierAdd;
+    const std::uint64_t limit = cap_ * (a_ / n_) + add_;
     a_ += u < limit ? u : limit;
     ++n_;
     if (n_ >= n_max_) {
@@ -199,6 +198,8 @@ class AdaptiveK {
   std::uint64_t a_;
   std::uint64_t n_ = 1;
   std::uint64_t n_max_;
+  std::uint64_t cap_;
+  std::uint64_t add_;
 };
 
 }  // namespace pfs::v2v_detail

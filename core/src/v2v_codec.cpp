@@ -49,6 +49,7 @@ struct Params {
   bool couple = false;
   int k0 = 0;
   int reset_code = 0;  // n_max = 4 << reset_code
+  int outlier_code = 0;  // outlier cap (1, 2) x mean + (2, 4)
   int k_pos = 0;
   int k_size = 0;
   bool attr_rle = false;
@@ -56,6 +57,10 @@ struct Params {
 };
 
 std::uint32_t n_max_of(int reset_code) { return 4u << reset_code; }
+// Two outlier caps of the adaptive Rice parameter, chosen per sample: tight (1 x mean + 2) suits
+// smooth curves, loose (2 x mean + 4) curves with many corners. Tuned on the test maps.
+std::uint64_t outlier_cap_of(int code) { return code == 0 ? 1 : 2; }
+std::uint64_t outlier_add_of(int code) { return code == 0 ? 2 : 4; }
 
 // Predictors of control point i from the three before it (a, b, c = P[i-1], P[i-2], P[i-3]):
 // P = a + (alpha * v + beta * w) / 4 with velocity v = a - b and acceleration w = v - (b - c).
@@ -226,7 +231,9 @@ void quantise_map(const PfsMap& map, double step_m, Quantised& q) {
 constexpr int kSecondFromFirst = 3;  // k2 >= bit_len(u1) - 3; tuned on the test maps
 class PointCoder {
  public:
-  PointCoder(int k0, int reset_code) : k1_(k0, n_max_of(reset_code)), k2_(k0, n_max_of(reset_code)) {}
+  PointCoder(int k0, int reset_code, int outlier_code)
+      : k1_(k0, n_max_of(reset_code), outlier_cap_of(outlier_code), outlier_add_of(outlier_code)),
+        k2_(k0, n_max_of(reset_code), outlier_cap_of(outlier_code), outlier_add_of(outlier_code)) {}
   int k_first() const { return k1_.k(); }
   int k_second(std::uint64_t u1) const {
     return std::min(v2v_detail::kMaxRiceK, std::max(k2_.k(), v2v_detail::bit_len(u1) - kSecondFromFirst));
@@ -267,13 +274,14 @@ void put_body(Sink& s, const Quantised& q, int degree, const Params& p) {
     s.put(p.couple ? 1u : 0u, 1);
     s.put(static_cast<std::uint64_t>(p.k0), kParamBits);
     s.put(static_cast<std::uint64_t>(p.reset_code), 2);
+    s.put(static_cast<std::uint64_t>(p.outlier_code), 1);
   }
   if (q.n > 0 || q.m > 0) s.put(static_cast<std::uint64_t>(p.k_pos), kParamBits);
   if (q.m > 0) s.put(static_cast<std::uint64_t>(p.k_size), kParamBits);
   if (q.n > 0) {
     put_rice(s, zigzag(q.x[0]), p.k_pos);
     put_rice(s, zigzag(q.y[0]), p.k_pos);
-    PointCoder coder(p.k0, p.reset_code);
+    PointCoder coder(p.k0, p.reset_code, p.outlier_code);
     for (std::size_t i = 1; i < q.n; ++i) {
       std::uint64_t u1 = 0, u2 = 0;
       residuals(q, p.mode, p.couple, i, u1, u2);
@@ -371,8 +379,10 @@ Params choose_params(const Quantised& q) {
     }
     const int k_est = head_count > 0 ? v2v_detail::bit_len(head_sum / head_count) : 0;
     for (int k0 = std::max(0, k_est - 2); k0 <= std::min(kMaxParamK, k_est + 1); ++k0) {
-      for (int reset = 0; reset < 4; ++reset) {
-        PointCoder coder(k0, reset);
+      for (int adapt = 0; adapt < 8; ++adapt) {
+        const int reset = adapt >> 1;
+        const int outlier = adapt & 1;
+        PointCoder coder(k0, reset, outlier);
         std::size_t bits = 0;
         for (std::size_t i = 1; i < q.n && bits < best_cp; ++i) {
           bits += rice_bits(ux[i], coder.k_first()) + rice_bits(uy[i], coder.k_second(ux[i]));
@@ -384,6 +394,7 @@ Params choose_params(const Quantised& q) {
           best.couple = couple;
           best.k0 = k0;
           best.reset_code = reset;
+          best.outlier_code = outlier;
         }
       }
     }
@@ -519,8 +530,9 @@ V2vDecodeResult decode_body(BitReader& r, double step_m, PfsMap& out) {
     return fail(V2vDecodeError::kInvalidField, "degree 0");
   const auto n = static_cast<std::size_t>(n64);
   const auto m = static_cast<std::size_t>(m64);
-  std::uint64_t mode = 0, couple = 0, k0 = 0, reset = 0, k_pos = 0, k_size = 0;
-  if (n > 0 && (!r.get(kModeBits, mode) || !r.get(1, couple) || !r.get(kParamBits, k0) || !r.get(2, reset)))
+  std::uint64_t mode = 0, couple = 0, k0 = 0, reset = 0, outlier = 0, k_pos = 0, k_size = 0;
+  if (n > 0 && (!r.get(kModeBits, mode) || !r.get(1, couple) || !r.get(kParamBits, k0) ||
+                !r.get(2, reset) || !r.get(1, outlier)))
     return fail(V2vDecodeError::kTruncated, "bit stream ends in the predictor parameters");
   if ((n > 0 || m > 0) && !r.get(kParamBits, k_pos))
     return fail(V2vDecodeError::kTruncated, "bit stream ends in the position parameter");
@@ -553,7 +565,7 @@ V2vDecodeResult decode_body(BitReader& r, double step_m, PfsMap& out) {
       return fail(V2vDecodeError::kOutOfRange, "first control point beyond 100 km");
     std::int64_t ax = x0, ay = y0, bx = 0, by = 0, cx = 0, cy = 0;  // P[i-1], P[i-2], P[i-3]
     out.control_points[0] = lattice_point(x0, y0, step_m);
-    PointCoder coder(static_cast<int>(k0), static_cast<int>(reset));
+    PointCoder coder(static_cast<int>(k0), static_cast<int>(reset), static_cast<int>(outlier));
     for (std::size_t i = 1; i < n; ++i) {
       const std::int64_t px = predict(static_cast<int>(mode), i, ax, bx, cx);
       const std::int64_t py = predict(static_cast<int>(mode), i, ay, by, cy);
