@@ -204,7 +204,10 @@ void StereoModel::simulate(const SceneGeometry& geometry, const EgoState& ego, S
     const double ba = bearing_of(pa);
     const double sweep = Pose2::wrap_angle(bearing_of(pb) - ba);
     double lo = std::min(ba, ba + sweep), hi = std::max(ba, ba + sweep);
-    if (lo < -M_PI || hi > M_PI) lo = -M_PI, hi = M_PI;  // spans the back: keep it everywhere
+    if (lo < -M_PI || hi > M_PI) {  // spans the back: keep it for every column
+      lo = -M_PI;
+      hi = M_PI;
+    }
     candidates_.push_back({lo, hi, static_cast<int>(i)});
   }
   const auto& circles = geometry.circles();
