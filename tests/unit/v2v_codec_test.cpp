@@ -252,7 +252,7 @@ TEST(V2vCodec, FixedHeaderLayout) {
     EXPECT_LE((out.control_points[i] - map.control_points[i]).norm(), v2v_max_position_error_m(kStep) + kTol);
 }
 
-TEST(V2vCodec, ExtremeValuesRoundTripExactly) {
+TEST(V2vCodec, ExtremeValuesRoundTrip) {
   PfsMap map;
   map.stamp_ns = std::numeric_limits<StampNs>::min();
   map.map_pose_in_world = Pose2{-2147483.0, 2147483.0, -M_PI};
