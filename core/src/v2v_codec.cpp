@@ -1,6 +1,6 @@
-// V2V codec (docs/v2v-format.md). The encoder quantises every coordinate onto one absolute grid
-// of the map frame (so errors never accumulate along the curve), then codes the integer control
-// points predictively with adaptive Rice codes; the predictor and code parameters are chosen per
+// V2V codec (docs/v2v-format.md). The encoder rounds every position onto one absolute hexagonal
+// lattice of the map frame (so errors never accumulate along the curve), then codes the integer
+// control points predictively with adaptive Rice codes; the predictor and code parameters are chosen per
 // sample by exact bit counting, so the smallest of the candidates is written.
 #include "pfs/v2v_codec.hpp"
 
@@ -29,7 +29,8 @@ constexpr double kTwoPi = 2.0 * M_PI;
 constexpr int kPoseYawBits = 24;
 constexpr double kMaxPoseAbs_m = 2.2e6;  // coarse pre-check before the int32 millimetre check
 
-// Integer form of a map on the grid of one step. Fixed-size: the encoder allocates nothing.
+// Integer form of a map: lattice coordinates (x = i, y = j) and sizes in steps. Fixed-size, on
+// the stack: the encoder allocates nothing.
 struct Quantised {
   std::size_t n = 0;
   std::size_t m = 0;
