@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <set>
 
 #include "pfs/sim/ground_truth.hpp"
@@ -136,6 +137,79 @@ TEST(ScenarioLoader, ListAndResolveFindTheShippedScenes) {
   EXPECT_EQ(names.count("roundabout"), 1u);
   EXPECT_TRUE(fs::exists(resolve_scenario("roundabout.yaml")));
   EXPECT_THROW(resolve_scenario("no_such_scene"), ConfigError);
+}
+
+// Runs a shipped scene to `until_s` (the stereo downscaled to keep the test quick) and returns
+// the ground truth on an 80 m x 80 m window around the car at 0.16 m, the paper's grid.
+struct SceneTruth {
+  std::unique_ptr<pfs::sim::Simulator> sim;
+  pfs::sim::GridGeometry grid;
+  cv::Mat mask;
+  bool reachable(const Vec2& world) const {
+    const Vec2 local = grid.frame_in_world.inverse_transform(world) - grid.origin_m;
+    const int col = static_cast<int>(local.x() / grid.resolution_m);
+    const int row = static_cast<int>(local.y() / grid.resolution_m);
+    return mask.at<std::uint8_t>(row, col) != 0;
+  }
+  bool seen(const Vec2& world) const { return sim->coverage()->covered(world); }
+};
+
+SceneTruth run_scene(const std::string& name, double until_s) {
+  auto sc = load_scenario(resolve_scenario(name));
+  for (auto& c : sc.cameras) {
+    c.width_px /= 2;
+    c.height_px /= 2;
+    c.fx_px /= 2;
+    c.fy_px /= 2;
+    c.cx_px = 0.5 * (c.width_px - 1.0);
+    c.cy_px = 0.5 * (c.height_px - 1.0);
+  }
+  SceneTruth t;
+  t.sim = std::make_unique<pfs::sim::Simulator>(sc, pfs::sim::SimulatorOptions{});
+  pfs::sim::SimEvent e;
+  while (t.sim->time_s() < until_s && t.sim->next(e)) {
+  }
+  const pfs::Pose2 ego = t.sim->true_ego_state().pose_in_world;
+  t.grid.width = t.grid.height = 500;
+  t.grid.resolution_m = 0.16;
+  t.grid.origin_m = Vec2(-40.0, -40.0);
+  t.grid.frame_in_world = pfs::Pose2{ego.x_m, ego.y_m, 0.0};
+  t.sim->ground_truth(t.grid, t.mask);
+  return t;
+}
+
+TEST(ScenarioSemantics, CountryRoadRightSideIsNeverSeen) {
+  const SceneTruth t = run_scene("country_road", 30.0);
+  const pfs::Pose2 ego = t.sim->true_ego_state().pose_in_world;
+  for (double x : {-30.0, -10.0, 0.0, 10.0, 30.0}) {
+    EXPECT_FALSE(t.seen(ego.transform(Vec2(x, -8.0)))) << x;   // right of the road
+    EXPECT_TRUE(t.seen(ego.transform(Vec2(x, 3.5)))) << x;     // the oncoming lane
+    EXPECT_TRUE(t.reachable(ego.transform(Vec2(x, 0.0)))) << x;
+    EXPECT_FALSE(t.reachable(ego.transform(Vec2(x, -8.0)))) << x;
+  }
+}
+
+TEST(ScenarioSemantics, LeftTurnPlazaIsSeenButUnreachable) {
+  const SceneTruth t = run_scene("left_turn", 20.6);
+  for (const Vec2& plaza : {Vec2(-12.0, 12.0), Vec2(-20.0, 10.0), Vec2(-32.0, 15.0)}) {
+    EXPECT_TRUE(t.seen(plaza)) << plaza.transpose();
+    EXPECT_FALSE(t.reachable(plaza)) << plaza.transpose();
+  }
+  EXPECT_TRUE(t.reachable(Vec2(1.75, 40.0)));   // ahead, north arm
+  EXPECT_TRUE(t.reachable(Vec2(-1.75, 10.0)));  // the other lane
+  EXPECT_TRUE(t.reachable(Vec2(-20.0, 0.0)));   // the road it came along
+}
+
+TEST(ScenarioSemantics, ConstructionSiteObstaclesCanBeDrivenRound) {
+  const SceneTruth t = run_scene("construction_site", 6.0);  // the car is beside the barrel
+  const Vec2 barrel(70.0, 3.0);
+  EXPECT_FALSE(t.reachable(barrel));
+  // Free on both sides and in front; the patch right behind it stays in its radar shadow.
+  for (const Vec2& d : {Vec2(0.0, 1.3), Vec2(0.0, -1.3), Vec2(-1.5, 0.0)})
+    EXPECT_TRUE(t.reachable(barrel + d)) << d.transpose();
+  // The posts stand 5 m apart, so the strip up to the site fence is reachable; beyond is not.
+  EXPECT_TRUE(t.reachable(Vec2(60.0, 7.0)));
+  EXPECT_FALSE(t.reachable(Vec2(60.0, 9.5)));
 }
 
 class MalformedScene : public ::testing::Test {
