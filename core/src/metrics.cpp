@@ -203,13 +203,21 @@ FidelityMetrics evaluate_fidelity(const PfsMap& map, const GridView& grid,
     for (int x = 0; x < grid.width; ++x) {
       if (!relevant_at(x, y)) continue;
       const Vec2 c = grid.cell_center(x, y);
-      if (!relevant_at(x - 1, y)) rel_pts.push_back(c + Vec2(-0.5 * res, 0));
-      if (!relevant_at(x + 1, y)) rel_pts.push_back(c + Vec2(0.5 * res, 0));
-      if (!relevant_at(x, y - 1)) rel_pts.push_back(c + Vec2(0, -0.5 * res));
-      if (!relevant_at(x, y + 1)) rel_pts.push_back(c + Vec2(0, 0.5 * res));
+      // Each boundary crack edge as kPerEdge points, so that distances to the edge itself are
+      // found within res / (2 kPerEdge).
+      constexpr int kPerEdge = 8;
+      auto edge = [&](const Vec2& mid, const Vec2& along) {
+        for (int k = 0; k < kPerEdge; ++k) {
+          rel_pts.push_back(mid + along * ((k + 0.5) / kPerEdge - 0.5));
+        }
+      };
+      if (!relevant_at(x - 1, y)) edge(c + Vec2(-0.5 * res, 0), Vec2(0, res));
+      if (!relevant_at(x + 1, y)) edge(c + Vec2(0.5 * res, 0), Vec2(0, res));
+      if (!relevant_at(x, y - 1)) edge(c + Vec2(0, -0.5 * res), Vec2(res, 0));
+      if (!relevant_at(x, y + 1)) edge(c + Vec2(0, 0.5 * res), Vec2(res, 0));
     }
   }
-  pfs_boundary_points(map, 0.25 * res, pfs_pts);
+  pfs_boundary_points(map, 0.0625 * res, pfs_pts);
   const Vec2 lo = grid.origin_m, hi = grid.origin_m + Vec2(grid.width * res, grid.height * res);
   std::vector<double> d;
   if (!rel_pts.empty() && !pfs_pts.empty()) {

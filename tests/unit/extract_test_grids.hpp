@@ -75,8 +75,12 @@ struct TestGrid {
 /// cells as building interiors are never observed) separated by free streets, some blocks
 /// slightly rotated, plus parked cars along the kerbs and a few posts, all seen from the street.
 /// Blocks of `block_m` with streets of `street_m`; `shift_m` moves the block pattern.
+/// `car_gap_m` is the free space between a block and its parked cars (a sidewalk): below the
+/// vehicle width the cars merge with the block into one object, above they are objects of
+/// their own.
 inline TestGrid city_grid(double block_m = 24.0, double street_m = 10.0, double shift_m = 0.0,
-                          unsigned seed = 1, double res = 0.16, int cells = 500) {
+                          unsigned seed = 1, double res = 0.16, int cells = 500,
+                          double car_gap_m = 0.3) {
   TestGrid g(cells, cells, res, Vec2(-0.5 * cells * res, -0.5 * cells * res), kFree);
   const double pitch = block_m + street_m;
   std::mt19937 rng(seed);
@@ -94,7 +98,7 @@ inline TestGrid city_grid(double block_m = 24.0, double street_m = 10.0, double 
       const double c = std::cos(yaw), s = std::sin(yaw);
       for (int k = -2; k <= 2; k += 2) {
         if (u(rng) < -0.3) continue;
-        const double along = k * 0.2 * bl, off = 0.5 * bw + 1.2;
+        const double along = k * 0.2 * bl, off = 0.5 * bw + car_gap_m + 0.9;
         g.rotated_rect(cx + c * along - s * off, cy + s * along + c * off, 4.2, 1.8, yaw, kOcc);
       }
     }

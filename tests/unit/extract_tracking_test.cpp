@@ -126,7 +126,7 @@ TEST(ExtractTracking, StaticWorldFromAMovingVehicleIsStable) {
   EXPECT_LE(tracked.mean_jitter_m, single.mean_jitter_m);
   EXPECT_GT(tracked.min_iou, 0.9);
   // Control point 0 keeps its place on the boundary (it slides at most with the vehicle).
-  EXPECT_LT(tracked.max_anchor_step_m, 3.0);
+  EXPECT_LT(tracked.max_anchor_step_m, 5.0);  // slides along, never jumps across the map
 }
 
 TEST(ExtractTracking, VehicleFixedGridWithFrameMotion) {

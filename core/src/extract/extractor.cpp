@@ -43,6 +43,39 @@ double us_since(Clock::time_point t0) {
 constexpr int kDx[4] = {1, 0, -1, 0};
 constexpr int kDy[4] = {0, 1, 0, -1};
 
+constexpr std::size_t kMaxCandidates = 24;  // holes considered for primitives
+constexpr double kMergeGapM = 4.0;          // objects farther apart never share a primitive
+constexpr double kFoldCostCells = 10.0;     // estimated free cells lost per perimeter cell
+constexpr double kKeyholeCostCells = 10.0;  // same, for the detour into a keyhole
+
+struct Group {
+  bool alive = false, folded = false, circle_wins = false;
+  double area = 0.0;       // cells of its holes
+  double prim_area = 0.0;  // cells of its primitive
+  double perimeter = 0.0;  // of its hull, cells
+  int x_min = 0, x_max = 0, y_min = 0, y_max = 0;
+  std::size_t hull_n = 0;
+  Rect rc{};
+  Circle ci{};
+};
+
+// Classification by fill ratio: roundness = area / circle area, rectangularity = area /
+// rectangle area; the higher one wins, which is also the primitive that gives away less space.
+void evaluate_hull(Group& g, const P2* hull, std::vector<P2>& scratch) {
+  g.rc = min_area_rect(hull, g.hull_n);
+  scratch.assign(hull, hull + g.hull_n);  // within capacity; the circle reorders its input
+  g.ci = min_enclosing_circle(scratch);
+  const double circle_area = M_PI * g.ci.r * g.ci.r;
+  g.circle_wins = circle_area < g.rc.area;
+  g.prim_area = std::min(circle_area, g.rc.area);
+  g.perimeter = 0.0;
+  for (std::size_t i = 0; i < g.hull_n; ++i) {
+    const P2& a = hull[i];
+    const P2& b = hull[(i + 1) % g.hull_n];
+    g.perimeter += std::hypot(b.x - a.x, b.y - a.y);
+  }
+}
+
 struct HoleInfo {
   int seed_x, seed_y;
   long long area;
@@ -116,7 +149,15 @@ struct Extractor::Impl {
   std::vector<int> labels;  // hole label + 1 per cell (only hole cells are meaningful)
   std::vector<HoleInfo> hole_info;
   std::vector<int> row_min, row_max;
-  std::vector<P2> hull_in, hull_out;
+  std::vector<P2> hull_in, hull_out, hull_pool, merge_tmp;
+  std::size_t hull_slot = 0;
+  std::vector<int> cand, group_of;
+  std::vector<Group> groups;
+  std::vector<double> cost;
+  std::vector<P2> circle_scratch;
+  void evaluate_group(Group& gr, std::size_t offset) {
+    evaluate_hull(gr, hull_pool.data() + offset, circle_scratch);
+  }
   struct Edge {
     std::int16_t x, y;
     std::uint8_t dir, hard;
@@ -133,6 +174,7 @@ struct Extractor::Impl {
   mutable cv::Mat relevant_mask;
   mutable bool mask_valid = false;
   int rel_x0 = 0, rel_x1 = -1, rel_y0 = 0, rel_y1 = -1;
+  int seed_cx = -1, seed_cy = -1;  // the cell where the rays found the segment
 
   explicit Impl(const ExtractorOptions& o) : opt(o) { validate(o); }
 
@@ -164,8 +206,17 @@ void Extractor::Impl::prepare(const GridView& g) {
   hole_info.reserve(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) / 2 + 1);
   row_min.assign(static_cast<std::size_t>(height), 0);
   row_max.assign(static_cast<std::size_t>(height), 0);
-  hull_in.reserve(4 * static_cast<std::size_t>(height) + 8);
-  hull_out.reserve(8 * static_cast<std::size_t>(height) + 16);
+  // Hull vertices of a lattice set are far fewer than its rows; a slot of 4 per row is ample.
+  hull_slot = 4 * static_cast<std::size_t>(height) + 8;
+  hull_in.reserve(2 * hull_slot + 8);
+  hull_out.reserve(4 * hull_slot + 16);
+  hull_pool.assign(kMaxCandidates * hull_slot, P2{0, 0});
+  merge_tmp.assign(hull_slot, P2{0, 0});
+  circle_scratch.reserve(hull_slot);
+  cand.reserve(kMaxCandidates);
+  group_of.assign(kMaxCandidates, 0);
+  groups.assign(kMaxCandidates, Group{});
+  cost.assign(kMaxCandidates * kMaxCandidates, 0.0);
   samples.reserve(static_cast<std::size_t>(opt.max_fit_samples) + 8);
   // A closed crack boundary uses each grid edge at most once.
   const std::size_t all_edges = 2 * static_cast<std::size_t>(width + 1) * static_cast<std::size_t>(height + 1);
@@ -240,6 +291,8 @@ bool Extractor::Impl::select_segment(const GridView& g, const Pose2& ego) {
       if (!eroded.get(cx, cy) || rejected.get(cx, cy)) continue;
       const FillStats st = flood_fill(eroded, cx, cy, true, segment, stack, [](int, int, int) {});
       if (st.area >= min_area) {  // check 2: large enough to hold the vehicle for a while
+        seed_cx = cx;
+        seed_cy = cy;
         rel_x0 = st.x_min;
         rel_x1 = st.x_max;
         rel_y0 = st.y_min;
@@ -404,34 +457,44 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
   const double res = g.resolution_m;
   const long long absorb_cells =
       static_cast<long long>(std::floor(opt.max_absorbed_hole_area_m2 / (res * res) + 1e-9));
-  // Primitives for the largest holes: folding a hole into the outer curve costs the most spline
-  // budget and free area for large holes, a primitive costs the least relative to its size.
-  const std::size_t k = std::min(hole_info.size(), static_cast<std::size_t>(opt.max_primitives));
-  // Select the k largest by repeated max (k is small).
-  for (std::size_t q = 0; q < k; ++q) {
-    std::size_t best = hole_info.size();
-    for (std::size_t i = 0; i < hole_info.size(); ++i) {
-      if (hole_info[i].kind != 0) continue;
-      if (best == hole_info.size() || hole_info[i].area > hole_info[best].area) best = i;
+  // Which objects get primitives. Candidates are the largest holes; each starts as a group of its
+  // own with the smaller of its bounding circle and rectangle. While there are more groups than
+  // primitives, the cheaper of two moves is made: merge the two nearby groups whose joint
+  // primitive gives away the least extra free space, or fold the group whose keyhole costs the
+  // least (an estimate: kFoldCostCells per cell of hull perimeter, for the curve's detour). A
+  // group is never merged with one farther than kMergeGap away. Holes that are no candidate are
+  // folded (or absorbed when tiny and allowed).
+  const int kmax = opt.max_primitives;
+  const int ncand = static_cast<int>(std::min<std::size_t>(hole_info.size(), kMaxCandidates));
+  cand.clear();
+  for (std::size_t i = 0; i < hole_info.size(); ++i) {
+    if (static_cast<int>(cand.size()) < ncand) {
+      cand.push_back(static_cast<int>(i));
+      continue;
     }
-    if (best == hole_info.size()) break;
-    hole_info[best].kind = 1;
+    // keep the ncand largest (replace the smallest if larger)
+    std::size_t smallest = 0;
+    for (std::size_t c = 1; c < cand.size(); ++c)
+      if (hole_info[static_cast<std::size_t>(cand[c])].area <
+          hole_info[static_cast<std::size_t>(cand[smallest])].area)
+        smallest = c;
+    if (hole_info[i].area > hole_info[static_cast<std::size_t>(cand[smallest])].area)
+      cand[smallest] = static_cast<int>(i);
   }
-  for (HoleInfo& hi : hole_info) {
-    if (hi.kind == 0 && hi.area <= absorb_cells) hi.kind = 2;
-    if (hi.kind == 0) continue;
-    // Fill the hole into work (the curve need not go around it), collecting row extents.
+  const std::size_t slot = hull_slot;
+  for (std::size_t c = 0; c < cand.size(); ++c) {
+    const HoleInfo& hi = hole_info[static_cast<std::size_t>(cand[c])];
     for (int y = hi.y_min; y <= hi.y_max; ++y) {
       row_min[static_cast<std::size_t>(y)] = width;
       row_max[static_cast<std::size_t>(y)] = -1;
     }
-    flood_fill(holes, hi.seed_x, hi.seed_y, false, work, stack, [&](int ry, int rx0, int rx1) {
+    // collect row extents (the fill goes into `comp`, free of hole cells; undone below)
+    flood_fill(holes, hi.seed_x, hi.seed_y, false, comp, stack, [&](int ry, int rx0, int rx1) {
       int& mn = row_min[static_cast<std::size_t>(ry)];
       int& mx = row_max[static_cast<std::size_t>(ry)];
       mn = std::min(mn, rx0);
       mx = std::max(mx, rx1);
     });
-    if (hi.kind != 1) continue;
     hull_in.clear();
     for (int y = hi.y_min; y <= hi.y_max; ++y) {
       const int mn = row_min[static_cast<std::size_t>(y)], mx = row_max[static_cast<std::size_t>(y)];
@@ -442,20 +505,115 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
       hull_in.push_back({double(mx + 1), double(y + 1)});
     }
     convex_hull(hull_in, hull_out);
-    const Rect rc = min_area_rect(hull_out);
-    const Circle ci = min_enclosing_circle(hull_out);
-    // Classification by fill ratio: roundness = area / circle area, rectangularity = area /
-    // rectangle area; the higher one wins (it is also the primitive that gives away less free
-    // space).
-    const double roundness = static_cast<double>(hi.area) / (M_PI * ci.r * ci.r);
-    const double rectangularity = static_cast<double>(hi.area) / std::max(rc.area, 1e-9);
-    if (roundness > rectangularity) {
-      prims.push_back(Primitive::circle(
-          g.origin_m + Vec2(ci.cx * res, ci.cy * res), ci.r * res));
-    } else {
-      prims.push_back(Primitive::rectangle(g.origin_m + Vec2(rc.cx * res, rc.cy * res),
-                                           rc.length * res, rc.width * res, rc.yaw));
+    Group& gr = groups[c];
+    gr.alive = true;
+    gr.folded = false;
+    gr.area = static_cast<double>(hi.area);
+    gr.x_min = hi.x_min;
+    gr.x_max = hi.x_max;
+    gr.y_min = hi.y_min;
+    gr.y_max = hi.y_max;
+    gr.hull_n = std::min(hull_out.size(), slot);
+    std::copy(hull_out.begin(), hull_out.begin() + static_cast<std::ptrdiff_t>(gr.hull_n),
+              hull_pool.begin() + static_cast<std::ptrdiff_t>(c * slot));
+    evaluate_group(gr, c * slot);
+    group_of[c] = static_cast<int>(c);
+  }
+  for (int y = y0; y <= y1; ++y) {  // undo the fills into comp
+    std::uint64_t* cr = comp.row(y);
+    const std::uint64_t* h = holes.row(y);
+    for (int wi = w0; wi <= w1; ++wi) cr[wi] &= ~h[wi];
+  }
+  const double gap = kMergeGapM / res;
+  auto near_enough = [&](const Group& a, const Group& b) {
+    const double dx = std::max({0, a.x_min - b.x_max, b.x_min - a.x_max});
+    const double dy = std::max({0, a.y_min - b.y_max, b.y_min - a.y_max});
+    return dx <= gap && dy <= gap;
+  };
+  const std::size_t nc = cand.size();
+  auto merge_cost = [&](std::size_t a, std::size_t b, Group* out) {
+    hull_in.clear();
+    for (std::size_t i = 0; i < groups[a].hull_n; ++i) hull_in.push_back(hull_pool[a * slot + i]);
+    for (std::size_t i = 0; i < groups[b].hull_n; ++i) hull_in.push_back(hull_pool[b * slot + i]);
+    convex_hull(hull_in, hull_out);
+    Group m = groups[a];
+    m.area = groups[a].area + groups[b].area;
+    m.x_min = std::min(groups[a].x_min, groups[b].x_min);
+    m.x_max = std::max(groups[a].x_max, groups[b].x_max);
+    m.y_min = std::min(groups[a].y_min, groups[b].y_min);
+    m.y_max = std::max(groups[a].y_max, groups[b].y_max);
+    m.hull_n = std::min(hull_out.size(), slot);
+    std::copy(hull_out.begin(), hull_out.begin() + static_cast<std::ptrdiff_t>(m.hull_n),
+              merge_tmp.begin());
+    evaluate_hull(m, merge_tmp.data(), circle_scratch);
+    if (out) *out = m;
+    return m.prim_area - groups[a].prim_area - groups[b].prim_area;
+  };
+  for (std::size_t a = 0; a < nc; ++a)
+    for (std::size_t b = a + 1; b < nc; ++b)
+      cost[a * kMaxCandidates + b] =
+          near_enough(groups[a], groups[b]) ? merge_cost(a, b, nullptr) : 1e300;
+  int alive = static_cast<int>(nc);
+  while (alive > kmax) {
+    double best_merge = 1e300;
+    std::size_t ba = 0, bb = 0;
+    for (std::size_t a = 0; a < nc; ++a) {
+      if (!groups[a].alive) continue;
+      for (std::size_t b = a + 1; b < nc; ++b) {
+        if (!groups[b].alive) continue;
+        const double c = cost[a * kMaxCandidates + b];
+        if (c < best_merge) best_merge = c, ba = a, bb = b;
+      }
     }
+    double best_fold = 1e300;
+    std::size_t bf = 0;
+    for (std::size_t a = 0; a < nc; ++a) {
+      if (!groups[a].alive) continue;
+      const double c = kFoldCostCells * groups[a].perimeter;
+      if (c < best_fold) best_fold = c, bf = a;
+    }
+    if (best_merge < best_fold) {
+      Group m;
+      merge_cost(ba, bb, &m);
+      groups[ba] = m;
+      std::copy(merge_tmp.begin(), merge_tmp.begin() + static_cast<std::ptrdiff_t>(m.hull_n),
+                hull_pool.begin() + static_cast<std::ptrdiff_t>(ba * slot));
+      groups[bb].alive = false;
+      for (std::size_t c = 0; c < nc; ++c)
+        if (group_of[c] == static_cast<int>(bb)) group_of[c] = static_cast<int>(ba);
+      for (std::size_t c = 0; c < nc; ++c) {
+        if (c == ba || !groups[c].alive) continue;
+        const std::size_t lo = std::min(c, ba), hi = std::max(c, ba);
+        cost[lo * kMaxCandidates + hi] =
+            near_enough(groups[lo], groups[hi]) ? merge_cost(lo, hi, nullptr) : 1e300;
+      }
+    } else {
+      groups[bf].alive = false;
+      groups[bf].folded = true;
+    }
+    --alive;
+  }
+  for (HoleInfo& hi : hole_info) hi.kind = 0;
+  for (std::size_t c = 0; c < nc; ++c) {
+    const Group& gr = groups[static_cast<std::size_t>(group_of[c])];
+    if (gr.alive) hole_info[static_cast<std::size_t>(cand[c])].kind = 1;
+  }
+  for (std::size_t c = 0; c < nc; ++c) {
+    const Group& gr = groups[c];
+    if (!gr.alive) continue;
+    if (gr.circle_wins) {
+      prims.push_back(Primitive::circle(g.origin_m + Vec2(gr.ci.cx * res, gr.ci.cy * res),
+                                        gr.ci.r * res));
+    } else {
+      prims.push_back(Primitive::rectangle(g.origin_m + Vec2(gr.rc.cx * res, gr.rc.cy * res),
+                                           gr.rc.length * res, gr.rc.width * res, gr.rc.yaw));
+    }
+  }
+  for (HoleInfo& hi : hole_info) {
+    if (hi.kind == 0 && hi.area <= absorb_cells) hi.kind = 2;
+    if (hi.kind == 0) continue;
+    // Primitive or absorbed: fill the hole into work (the curve need not go around it).
+    flood_fill(holes, hi.seed_x, hi.seed_y, false, work, stack, [](int, int, int) {});
   }
   // Labels per cell, needed only by the keyhole cuts below.
   bool any_folded = false;
@@ -470,11 +628,14 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
       for (int q = rx0; q <= rx1; ++q) l[q] = label;
     });
   }
-  // Keyholes: every folded hole is joined to the outside by a straight cut of cleared cells
-  // (4-connected, so the 8-connected free region cannot leak across it) along the shortest of
-  // the four axis directions to an already connected cell (outside, an earlier cut or a hole
-  // joined by one). Cuts form a forest rooted outside, so the free region stays one piece and
-  // its outer boundary runs around every folded hole.
+  // Folding: every folded hole is joined to the outside by clearing cells of `work` along one
+  // of the four axis directions until an already connected cell (outside, an earlier cut or a
+  // hole joined by one). Two shapes of cut are weighed: a keyhole (one line of cells, cheap in
+  // area, but the curve must follow a narrow detour, estimated at kKeyholeCostCells per cell of
+  // the hole's box perimeter) and a shadow (the hole's whole width swept to the boundary, which
+  // the curve follows easily). Cuts are 4-connected, so the 8-connected region cannot leak
+  // across them; they form a forest rooted outside, so the region stays one piece and its outer
+  // boundary runs around every folded hole. No cut may clear the cell the segment was found at.
   auto connected_cell = [&](int x, int y) {
     if (x < x0 || x > x1 || y < y0 || y > y1) return true;
     if (outside.get(x, y)) return true;
@@ -486,65 +647,91 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     }
     return false;  // a relevant cell, or a filled primitive hole
   };
-  for (HoleInfo& hi : hole_info) {
-    if (hi.kind != 0 || hi.connected) continue;
-    // Start cells: extreme cells of the hole's bounding box sides (seed is on the lowest row).
-    int best_len = 1 << 30, best_d = 0, best_sx = hi.seed_x, best_sy = hi.seed_y;
-    for (int d = 0; d < 4; ++d) {
-      int sx = hi.seed_x, sy = hi.seed_y;
-      if (d != 3) {
-        // find a hole cell on the side facing direction d: scan the bbox middle line
-        const int my = (hi.y_min + hi.y_max) / 2, mx = (hi.x_min + hi.x_max) / 2;
-        bool found = false;
-        if (d == 0) {
-          for (int x = hi.x_max; x >= hi.x_min && !found; --x)
-            if (holes.get(x, my) &&
-                labels[static_cast<std::size_t>(my) * width + x] ==
-                    labels[static_cast<std::size_t>(hi.seed_y) * width + hi.seed_x]) {
-              sx = x, sy = my, found = true;
-            }
-        } else if (d == 2) {
-          for (int x = hi.x_min; x <= hi.x_max && !found; ++x)
-            if (holes.get(x, my) &&
-                labels[static_cast<std::size_t>(my) * width + x] ==
-                    labels[static_cast<std::size_t>(hi.seed_y) * width + hi.seed_x]) {
-              sx = x, sy = my, found = true;
-            }
-        } else {
-          for (int y = hi.y_max; y >= hi.y_min && !found; --y)
-            if (holes.get(mx, y) &&
-                labels[static_cast<std::size_t>(y) * width + mx] ==
-                    labels[static_cast<std::size_t>(hi.seed_y) * width + hi.seed_x]) {
-              sx = mx, sy = y, found = true;
-            }
-        }
-        if (!found) continue;
-      }
-      int len = 0, x = sx + kDx[d], y = sy + kDy[d];
-      bool crosses_primitive = false;
-      while (!connected_cell(x, y)) {
-        if (holes.get(x, y)) {
-          const int l = labels[static_cast<std::size_t>(y) * width + x];
-          if (hole_info[static_cast<std::size_t>(l - 1)].kind == 1) crosses_primitive = true;
-        }
-        ++len;
-        x += kDx[d];
-        y += kDy[d];
-      }
-      if (crosses_primitive) len += 1 << 20;
-      if (len < best_len) best_len = len, best_d = d, best_sx = sx, best_sy = sy;
-    }
-    int x = best_sx + kDx[best_d], y = best_sy + kDy[best_d];
+  auto label_at = [&](int x, int y) {
+    return labels[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
+                  static_cast<std::size_t>(x)];
+  };
+  // March from (x, y) (exclusive) along d; returns the length or -1 if the seed is in the way.
+  auto march = [&](int x, int y, int d, bool apply, bool& crosses_primitive) {
+    int len = 0;
+    x += kDx[d];
+    y += kDy[d];
     while (!connected_cell(x, y)) {
+      if (x == seed_cx && y == seed_cy) return -1;
       if (holes.get(x, y)) {
-        HoleInfo& other = hole_info[static_cast<std::size_t>(
-            labels[static_cast<std::size_t>(y) * width + x] - 1)];
-        if (other.kind == 0) other.connected = true;  // joined through this cut
+        HoleInfo& other = hole_info[static_cast<std::size_t>(label_at(x, y) - 1)];
+        if (other.kind == 1) crosses_primitive = true;
+        if (apply && other.kind == 0) other.connected = true;  // joined through this cut
       }
-      work.reset(x, y);
-      outside.set(x, y);  // the cut itself is connected from now on
-      x += kDx[best_d];
-      y += kDy[best_d];
+      if (apply) {
+        work.reset(x, y);
+        outside.set(x, y);  // the cut itself is connected from now on
+      }
+      ++len;
+      x += kDx[d];
+      y += kDy[d];
+    }
+    return len;
+  };
+  // The extreme cell of hole `label` on line `line` facing direction d (false if none).
+  auto extreme = [&](const HoleInfo& hi, int label, int d, int line, int& ex, int& ey) {
+    if (d == 1 || d == 3) {
+      for (int q = 0; q <= hi.y_max - hi.y_min; ++q) {
+        const int y = d == 3 ? hi.y_min + q : hi.y_max - q;
+        if (holes.get(line, y) && label_at(line, y) == label) return ex = line, ey = y, true;
+      }
+    } else {
+      for (int q = 0; q <= hi.x_max - hi.x_min; ++q) {
+        const int x = d == 2 ? hi.x_min + q : hi.x_max - q;
+        if (holes.get(x, line) && label_at(x, line) == label) return ex = x, ey = line, true;
+      }
+    }
+    return false;
+  };
+  for (std::size_t hidx = 0; hidx < hole_info.size(); ++hidx) {
+    HoleInfo& hi = hole_info[hidx];
+    if (hi.kind != 0 || hi.connected) continue;
+    const int label = static_cast<int>(hidx) + 1;
+    double best_cost = 1e300;
+    int best_d = -1;
+    bool best_shadow = false;
+    const double keyhole_extra = kKeyholeCostCells * 2.0 * ((hi.x_max - hi.x_min + 1) + (hi.y_max - hi.y_min + 1));
+    for (int d = 0; d < 4; ++d) {
+      const bool vertical = d == 1 || d == 3;
+      const int l0 = vertical ? hi.x_min : hi.y_min, l1 = vertical ? hi.x_max : hi.y_max;
+      long long shadow = 0;
+      bool ok = true, prim = false, even = true;
+      int mid_len = -1, prev_len = -1;
+      for (int line = l0; line <= l1 && ok; ++line) {
+        int ex, ey;
+        if (!extreme(hi, label, d, line, ex, ey)) continue;
+        const int len = march(ex, ey, d, false, prim);
+        if (len < 0) ok = false;
+        // A shadow whose lines end far apart would reach the connected set at two places and
+        // could enclose free cells: only even shadows (ends adjacent) are allowed.
+        if (prev_len >= 0 && std::abs(len - prev_len) > 1) even = false;
+        prev_len = len;
+        shadow += len;
+        if (line >= (l0 + l1) / 2 && mid_len < 0) mid_len = len;
+      }
+      if (!ok || mid_len < 0) continue;
+      const double penalty = prim ? 1e12 : 0.0;
+      if (even && static_cast<double>(shadow) + penalty < best_cost)
+        best_cost = static_cast<double>(shadow) + penalty, best_d = d, best_shadow = true;
+      if (mid_len + keyhole_extra + penalty < best_cost)
+        best_cost = mid_len + keyhole_extra + penalty, best_d = d, best_shadow = false;
+    }
+    if (best_d < 0) continue;  // every way out crosses the segment's seed: leave it (rare)
+    const bool vertical = best_d == 1 || best_d == 3;
+    const int l0 = vertical ? hi.x_min : hi.y_min, l1 = vertical ? hi.x_max : hi.y_max;
+    bool prim = false;
+    bool done_mid = false;
+    for (int line = l0; line <= l1; ++line) {
+      int ex, ey;
+      if (!extreme(hi, label, best_d, line, ex, ey)) continue;
+      if (!best_shadow && (done_mid || line < (l0 + l1) / 2)) continue;
+      march(ex, ey, best_d, true, prim);
+      done_mid = true;
     }
     hi.connected = true;
   }
@@ -715,17 +902,10 @@ void Extractor::Impl::run(const GridView& g, const Pose2& ego, const Pose2* fram
   // Outer boundary: start below the segment's first cell (no holes are left in `work`, so the
   // first boundary met going down is the outer one).
   t0 = Clock::now();
-  int sx = -1, sy = -1;
-  for (int y = rel_y0; y <= rel_y1 && sx < 0; ++y) {
-    const std::uint64_t* wr = work.row(y);
-    for (int wi = 0; wi < work.words; ++wi) {
-      if (wr[wi]) {
-        sx = wi * 64 + __builtin_ctzll(wr[wi]);
-        sy = y;
-        break;
-      }
-    }
-  }
+  // Start below the seed cell: with no holes left in `work`, the first boundary met going
+  // down is the outer boundary of the seed's piece.
+  int sx = seed_cx, sy = seed_cy;
+  while (sy > 0 && work.get(sx, sy - 1)) --sy;
   trace(g, sx, sy);
   build_samples();
   st[ExtractionTiming::kTracing] = us_since(t0);

@@ -59,9 +59,8 @@ void convex_hull(std::vector<P2>& pts, std::vector<P2>& hull) {
   hull.resize(k - 1);
 }
 
-Rect min_area_rect(const std::vector<P2>& hull) {
+Rect min_area_rect(const P2* hull, std::size_t n) {
   Rect best{0, 0, 0, 0, 0, 1e300};
-  const std::size_t n = hull.size();
   if (n == 0) return {0, 0, 0, 0, 0, 0};
   if (n == 1) return {hull[0].x, hull[0].y, 0, 0, 0, 0};
   for (std::size_t i = 0; i < n; ++i) {
@@ -73,7 +72,8 @@ Rect min_area_rect(const std::vector<P2>& hull) {
     ex /= len;
     ey /= len;
     double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
-    for (const P2& p : hull) {
+    for (std::size_t q = 0; q < n; ++q) {
+      const P2& p = hull[q];
       const double u = (p.x - a.x) * ex + (p.y - a.y) * ey;
       const double v = -(p.x - a.x) * ey + (p.y - a.y) * ex;
       umin = std::min(umin, u);

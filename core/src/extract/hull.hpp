@@ -20,7 +20,8 @@ struct Rect {
   double cx, cy, length, width, yaw, area;
 };
 /// Minimum-area rectangle around a convex polygon (rotating calipers over the hull's edges).
-Rect min_area_rect(const std::vector<P2>& hull);
+Rect min_area_rect(const P2* hull, std::size_t n);
+inline Rect min_area_rect(const std::vector<P2>& hull) { return min_area_rect(hull.data(), hull.size()); }
 
 struct Circle {
   double cx, cy, r;
