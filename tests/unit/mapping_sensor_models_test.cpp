@@ -179,6 +179,33 @@ TEST(RadarModelTest, EachScanIsPlacedWithTheEgoPoseAtItsOwnStamp) {
   EXPECT_GT(p_occ(m, target), single + 0.1);  // the second scan agreed, on the same cell
 }
 
+TEST(RadarModelTest, EvidenceDecaysTowardUnknownWithTheConfiguredTimeConstant) {
+  GridMapperOptions o;
+  o.grid.decay_time_constant_s = 0.5;
+  GridMapper m = make_mapper(o, {});
+  RadarScan s = narrow_radar();
+  s.stamp_ns = 0;
+  add_wall(s, 20.0, 0.25 * kDeg);
+  ASSERT_TRUE(m.insert_radar(s).ok());
+  const Vec2 wall(23.5, 0.0);
+  const LogOdds l0 = m.grid().log_odds_at(wall);
+  ASSERT_GT(l0, 0);
+  // Scans with no detections only advance time; 0.5 s later the evidence is ~exp(-1) of it.
+  RadarScan empty = narrow_radar();
+  for (StampNs t = 100 * kMs; t <= 500 * kMs; t += 100 * kMs) {
+    empty.stamp_ns = t;
+    ASSERT_TRUE(m.insert_radar(empty).ok());
+  }
+  const double ratio = static_cast<double>(m.grid().log_odds_at(wall)) / l0;
+  EXPECT_NEAR(ratio, std::exp(-1.0), 0.02);
+  // Without decay it stays.
+  GridMapper keep = make_mapper({}, {});
+  ASSERT_TRUE(keep.insert_radar(s).ok());
+  empty.stamp_ns = 900 * kMs;
+  ASSERT_TRUE(keep.insert_radar(empty).ok());
+  EXPECT_EQ(keep.grid().log_odds_at(wall), l0);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Stereo: a box on a flat ground plane, rendered analytically.
 
