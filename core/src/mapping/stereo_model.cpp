@@ -119,7 +119,10 @@ StereoUpdateStats StereoInverseModel::insert(const DisparityImage& image,
   const auto cam_gy = static_cast<float>((cam_y - origin.y()) / res);
   std::int32_t last_ground_idx = -1;
 
-  for (int v = 0; v < h; v += step) {
+  // Bottom-up: in each column the near ground comes before the obstacles. Ground before a
+  // column's first obstacle is covered by the column's free ray below; only ground seen beyond
+  // an obstacle (over a low one) needs its own cell update, which saves most per-pixel updates.
+  for (int v = ((h - 1) / step) * step; v >= 0; v -= step) {
     const std::uint16_t* row = image.data.data() + static_cast<std::ptrdiff_t>(v) * w;
     const float rx = row_dir_[3u * v], ry = row_dir_[3u * v + 1], rzv = row_dir_[3u * v + 2];
     for (int u = 0; u < w; u += step) {
@@ -135,13 +138,15 @@ StereoUpdateStats StereoInverseModel::insert(const DisparityImage& image,
       const float px = depth * (rx + cd[0]), py = depth * (ry + cd[1]);  // camera-relative
       const float dist2 = px * px + py * py;
       ColumnState& col = columns_[static_cast<std::size_t>(u)];
-      const std::int32_t idx =
-          grid.storage_index_from_cells(cam_gx + px * inv_res, cam_gy + py * inv_res);
       if (ground) {
         ++stats.points_ground;
-        // Neighbouring ground pixels often share a cell: skip the repeated stage.
-        if (idx >= 0 && idx != last_ground_idx) grid.stage(idx, miss);
-        last_ground_idx = idx;
+        if (col.obstacle_dist2 > 0.0f && dist2 > col.obstacle_dist2) {
+          const std::int32_t idx =
+              grid.storage_index_from_cells(cam_gx + px * inv_res, cam_gy + py * inv_res);
+          // Neighbouring ground pixels often share a cell: skip the repeated stage.
+          if (idx >= 0 && idx != last_ground_idx) grid.stage(idx, miss);
+          last_ground_idx = idx;
+        }
         if (col.ground_near_dist2 == 0.0f || dist2 < col.ground_near_dist2) {
           col.ground_near_dist2 = dist2;
           col.ground_near_x = px;
@@ -154,6 +159,8 @@ StereoUpdateStats StereoInverseModel::insert(const DisparityImage& image,
         }
       } else {
         ++stats.points_obstacle;
+        const std::int32_t idx =
+            grid.storage_index_from_cells(cam_gx + px * inv_res, cam_gy + py * inv_res);
         if (idx >= 0) {
           const int bucket = std::min(kDepthBuckets - 1, static_cast<int>(depth * depth_scale));
           grid.stage(idx, hit_by_depth_[static_cast<std::size_t>(bucket)]);
