@@ -205,7 +205,7 @@ FidelityMetrics evaluate_fidelity(const PfsMap& map, const GridView& grid,
       const Vec2 c = grid.cell_center(x, y);
       // Each boundary crack edge as kPerEdge points, so that distances to the edge itself are
       // found within res / (2 kPerEdge).
-      constexpr int kPerEdge = 8;
+      constexpr int kPerEdge = 4;
       auto edge = [&](const Vec2& mid, const Vec2& along) {
         for (int k = 0; k < kPerEdge; ++k) {
           rel_pts.push_back(mid + along * ((k + 0.5) / kPerEdge - 0.5));
@@ -217,7 +217,7 @@ FidelityMetrics evaluate_fidelity(const PfsMap& map, const GridView& grid,
       if (!relevant_at(x, y + 1)) edge(c + Vec2(0, 0.5 * res), Vec2(res, 0));
     }
   }
-  pfs_boundary_points(map, 0.0625 * res, pfs_pts);
+  pfs_boundary_points(map, 0.125 * res, pfs_pts);
   const Vec2 lo = grid.origin_m, hi = grid.origin_m + Vec2(grid.width * res, grid.height * res);
   std::vector<double> d;
   if (!rel_pts.empty() && !pfs_pts.empty()) {

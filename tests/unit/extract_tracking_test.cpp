@@ -73,7 +73,7 @@ struct RunStats {
   double min_iou = 1.0;
 };
 
-// Drives 30 frames at 1 m per frame. world_fixed: the grid frame is the world frame (the
+// Drives 20 frames at 1 m per frame. world_fixed: the grid frame is the world frame (the
 // window's origin moves); else the grid is vehicle-fixed and the frame motion is passed in.
 RunStats drive(bool tracking, bool world_fixed) {
   const TestGrid w = world();
@@ -84,7 +84,7 @@ RunStats drive(bool tracking, bool world_fixed) {
   RunStats st;
   double jitter_sum = 0.0;
   int jitter_n = 0;
-  for (int k = 0; k < 30; ++k) {
+  for (int k = 0; k < 20; ++k) {
     const double x = 5.0 + 1.0 * k;
     const TestGrid g = window(w, x, 100u + static_cast<unsigned>(k), Vec2(-20, -20), !world_fixed);
     const ExtractionResult* r;

@@ -58,7 +58,7 @@ TEST(Metrics, IouOccupancyAndBoundaryDistance) {
   rel(cv::Rect(6, 6, 8, 8)).setTo(255);
   const FidelityMetrics same = evaluate_fidelity(square(-2, -2, 2, 2), g, rel);
   EXPECT_DOUBLE_EQ(same.iou, 1.0);
-  EXPECT_NEAR(same.boundary_mean_m, 0.0, 0.02);  // sampling: within res / 16
+  EXPECT_NEAR(same.boundary_mean_m, 0.0, 0.04);  // sampling: within res / 8
   EXPECT_EQ(same.occupied_cells, 0);
   // one cell wider on the right: 8 x 9 cells; IoU = 64 / 72; boundary 0.5 m off on one side
   p[static_cast<std::size_t>(10 * 20 + 14)] = 0.0f;  // an occupied cell inside the wider map

@@ -758,7 +758,9 @@ void Extractor::Impl::fuse_prediction(int anchor, double res) {
   const double alpha = opt.tracking_forgetting * track_weight;
   const double gate = std::max(2.0, 0.6 / res);
   auto d2 = [&](int j, const FitSample& s) {
-    const P2& q = pred_poly[static_cast<std::size_t>(((j % np) + np) % np)];
+    if (j < 0) j += np;  // |j| stays within one turn of the window
+    if (j >= np) j -= np;
+    const P2& q = pred_poly[static_cast<std::size_t>(j)];
     return (q.x - s.x) * (q.x - s.x) + (q.y - s.y) * (q.y - s.y);
   };
   int j = 0;
@@ -769,7 +771,7 @@ void Extractor::Impl::fuse_prediction(int anchor, double res) {
       if (v < best) best = v, j = k;
     }
   }
-  constexpr int kWindow = 48;
+  constexpr int kWindow = 32;
   for (int q = 0; q < m; ++q) {
     FitSample& s = samples[static_cast<std::size_t>((anchor + q) % m)];
     int best_j = j;

@@ -55,7 +55,11 @@ void SplineFitter::reserve(int control_points, int degree, int max_samples) {
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) reg_(idx[a], idx[b]) += c[a] * c[b];
   }
-  llt_ = Eigen::LLT<Eigen::MatrixXd>(n_);
+  // Size the factorisation by factorising once (assigning a sized-but-empty LLT would copy its
+  // uninitialised status field).
+  A_.setIdentity(n_, n_);
+  llt_.compute(A_);
+  A_.setZero();
 }
 
 void SplineFitter::initial_parameters(const std::vector<FitSample>& s, int anchor,
