@@ -28,7 +28,7 @@ x-sim: &sim
   image: ${PFSD_IMAGE:-pfsd:latest}
   # Wait up to 30 s for this vehicle's pfsd, then play the 30 s scene in real time; the scene is
   # replayed from its start when it ends (restart), with stamps that keep running on.
-  command: ["sim", "--wait", "30"]
+  command: ["sim", "--transport", "udp", "--wait", "30"]
   restart: unless-stopped
   read_only: true
   tmpfs: [/tmp]
