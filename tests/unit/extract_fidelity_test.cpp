@@ -38,7 +38,7 @@ TEST(ExtractFidelity, SyntheticCity) {
                     block, street, shift, m.iou, 100.0 * m.occupied_fraction, m.boundary_mean_m,
                     m.boundary_p95_m);
         EXPECT_GT(m.iou, 0.90);
-        EXPECT_LT(m.occupied_fraction, 0.0035);
+        EXPECT_LT(m.occupied_fraction, 0.0025);
         EXPECT_LT(m.boundary_mean_m, 0.6);
         sum += m.iou;
         ++n;

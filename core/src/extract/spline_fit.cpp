@@ -5,6 +5,11 @@
 
 namespace pfs::extract_detail {
 
+// Extra inward push (cells) beyond the measured excess at a violated occupied-backed edge. Half a
+// cell trades ~0.5 % IoU for keeping the occupied fraction under 0.2 % on the synthetic city
+// (0.05 cell: IoU +0.005, occupied up to 0.27 %).
+constexpr double kPushMarginCells = 0.5;
+
 void bspline_basis(int p, double u, double* w, double* dw) {
   if (p == 2) {  // the default, written out
     w[0] = 0.5 * (1 - u) * (1 - u);
@@ -239,7 +244,7 @@ void SplineFitter::fit(const std::vector<FitSample>& s, const std::vector<HardCh
     }
     for (int i = 0; i < m; ++i) {
       if (push_[static_cast<std::size_t>(i)] > 0.0) {
-        offset_[static_cast<std::size_t>(i)] += push_[static_cast<std::size_t>(i)] + 0.05;
+        offset_[static_cast<std::size_t>(i)] += push_[static_cast<std::size_t>(i)] + kPushMarginCells;
       }
     }
   }
