@@ -15,7 +15,9 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // app.exit prints the message; CLI11's own codes (105, 106, ...) are not ours: a bad
+    // command line is kExitConfigError, --help stays 0.
+    return app.exit(e) == 0 ? pfsd::cli::kExitOk : pfsd::cli::kExitConfigError;
   } catch (const pfsd::ConfigError& e) {
     std::cerr << "pfs: configuration error: " << e.what() << '\n';
     return pfsd::cli::kExitConfigError;
