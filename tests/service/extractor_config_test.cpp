@@ -245,5 +245,15 @@ TEST(ExtractorConfig, MarkdownTableHasARowPerOption) {
   EXPECT_EQ(rows, static_cast<long>(extractor_option_descriptors().size()) + 2);
 }
 
+TEST(ExtractorConfig, DocsCarryTheGeneratedTable) {
+  // docs/pfs-extract.md holds the table verbatim; when an option changes, paste the table this
+  // test prints into the docs.
+  const std::string docs = pfsd::testing::read_file(PFS_SOURCE_DIR "/docs/pfs-extract.md");
+  const std::string table = extractor_options_markdown_table();
+  EXPECT_NE(docs.find(table), std::string::npos) << "docs/pfs-extract.md is out of date; the "
+                                                    "table is:\n"
+                                                 << table;
+}
+
 }  // namespace
 }  // namespace pfsd
