@@ -95,7 +95,7 @@ extractor:
   occupied_threshold: 0.3  # A cell is occupied when its free probability is at most this; must be below free_threshold.
   min_segment_area_m2: 0.5  # [m^2] Consistency check: an eroded segment smaller than this is not taken as the segment ahead.
   spline_curvature_share: 0.5  # Share of the control points placed by turning angle rather than by arc length.
-  spline_fit_iterations: 5  # Fit iterations (least squares, foot-point re-parameterisation, conservative push).
-  max_fit_samples: 1600  # Most boundary samples used by the fit (the traced boundary is subsampled); at least 2 * control_points.
+  spline_fit_iterations: 4  # Fit iterations (least squares, foot-point re-parameterisation, conservative push).
+  max_fit_samples: 600  # Most boundary samples used by the fit (the traced boundary is subsampled); at least 2 * control_points.
   tracking_forgetting: 0.5  # Weight of the previous frame's information after prediction (1 = no forgetting).
   max_absorbed_hole_area_m2: 0  # [m^2] Objects inside the free space that get no primitive are cut out of it by a keyhole in the outer boundary; those of at most this area are left inside the curve instead (not conservative; 0 keeps every occupied cell out).
