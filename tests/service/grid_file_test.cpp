@@ -253,7 +253,7 @@ TEST(GridFile, RealWillowMapMatchesItsPixels) {
   }
   EXPECT_EQ(free + occupied + unknown, g.width * g.height);  // trinary: nothing else
   EXPECT_GT(free, g.width * g.height / 10);
-  EXPECT_GT(occupied, 400);  // the walls are thin: 544 occupied cells
+  EXPECT_GT(occupied, 1000);
 }
 
 }  // namespace
