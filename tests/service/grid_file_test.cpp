@@ -239,13 +239,10 @@ TEST(GridFile, RealWillowMapMatchesItsPixels) {
       // The grid's row r is the image's row height-1-r; 205 is map_saver's unknown value.
       const int pixel = img.at<unsigned char>(g.height - 1 - r, c);
       const float f = g.view().at(c, r);
-      if (pixel == 205) {
-        EXPECT_FLOAT_EQ(f, 0.5F);
-      } else if (pixel >= 254) {
-        EXPECT_FLOAT_EQ(f, 1.0F);
-      } else if (pixel == 0) {
-        EXPECT_FLOAT_EQ(f, 0.0F);
-      }
+      // With thresholds 0.65 / 0.196: occupancy (255 - p) / 255 > 0.65 for p <= 89, < 0.196 for
+      // p >= 206 (205, map_saver's unknown, gives 0.19608 and stays unknown).
+      const float expected = pixel <= 89 ? 0.0F : pixel >= 206 ? 1.0F : 0.5F;
+      ASSERT_EQ(f, expected) << "pixel " << pixel << " at column " << c << ", grid row " << r;
       free += f == 1.0F;
       occupied += f == 0.0F;
       unknown += f == 0.5F;
@@ -253,7 +250,8 @@ TEST(GridFile, RealWillowMapMatchesItsPixels) {
   }
   EXPECT_EQ(free + occupied + unknown, g.width * g.height);  // trinary: nothing else
   EXPECT_GT(free, g.width * g.height / 10);
-  EXPECT_GT(occupied, 1000);
+  EXPECT_GT(occupied, 100);
+  EXPECT_GT(unknown, g.width * g.height / 10);
 }
 
 }  // namespace
