@@ -477,7 +477,7 @@ struct Daemon::Impl {
                   static_cast<unsigned long long>(radar_health.rejected_total() +
                                                   stereo_health.rejected_total() +
                                                   ego_health.rejected_total()),
-                  static_cast<unsigned long long>(stats.overruns),
+                  static_cast<unsigned long long>(stats.overruns.load()),
                   radar_health.stale(now) ? " [radar stale]" : "");
     return buf;
   }
@@ -486,7 +486,7 @@ struct Daemon::Impl {
     const double dt_s = last_status_mono_ns == 0
                             ? config.service.status_period_s
                             : static_cast<double>(mono_ns() - last_status_mono_ns) * 1e-9;
-    last_map_rate_hz = map_rate.update(stats.maps_published, now);
+    last_map_rate_hz = map_rate.update(stats.maps_published.load(), now);
     status_msg.header().stamp(to_msg_time(now));
     status_msg.header().frame_id(config.service.world_frame_id);
     status_msg.vehicle_id(static_cast<std::uint32_t>(config.service.vehicle_id));
@@ -583,8 +583,8 @@ struct Daemon::Impl {
       }
     }
     notifier.stopping();
-    spdlog::info("stopping: {} maps, {} V2V samples, {} overruns", stats.maps_published,
-                 stats.v2v_published, stats.overruns);
+    spdlog::info("stopping: {} maps, {} V2V samples, {} overruns", stats.maps_published.load(),
+                 stats.v2v_published.load(), stats.overruns.load());
     return 0;
   }
 };

@@ -2,6 +2,7 @@
 // extraction, encoding) -> DDS outputs, with Status, the debug grid and systemd notification.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 
@@ -10,14 +11,15 @@
 
 namespace pfsd {
 
-/// Counters a test or the status line can read after run() returned.
+/// Counters of the pipeline thread; atomics, so another thread (a test, a monitor) may read
+/// them while run() is going.
 struct DaemonStats {
-  std::uint64_t cycles = 0;
-  std::uint64_t maps_published = 0;
-  std::uint64_t v2v_published = 0;
-  std::uint64_t overruns = 0;
-  std::uint64_t reloads = 0;
-  std::uint64_t reloads_rejected = 0;
+  std::atomic<std::uint64_t> cycles{0};
+  std::atomic<std::uint64_t> maps_published{0};
+  std::atomic<std::uint64_t> v2v_published{0};
+  std::atomic<std::uint64_t> overruns{0};
+  std::atomic<std::uint64_t> reloads{0};
+  std::atomic<std::uint64_t> reloads_rejected{0};
 };
 
 class Daemon {
