@@ -94,6 +94,17 @@ class Participant {
   bool has_flow_controller_ = false;
 };
 
+/// Polls `done` every 5 ms until it holds (true) or the timeout passes (false).
+template <class Predicate>
+bool wait_until(Predicate done, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
 /// Counts matches and missed deadlines. Every writer has its own listener: Fast DDS 2.9.1
 /// crashes when a writer with a deadline has none and a participant listener takes the event.
 class WriterListener : public fdds::DataWriterListener {
@@ -148,12 +159,7 @@ class Writer {
 
   /// Waits until at least `n` readers matched or the timeout passed.
   bool wait_for_readers(int n, std::chrono::milliseconds timeout) const {
-    const auto end = std::chrono::steady_clock::now() + timeout;
-    while (matched() < n) {
-      if (std::chrono::steady_clock::now() > end) return false;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    return true;
+    return wait_until([&] { return matched() >= n; }, timeout);
   }
 
  private:
@@ -190,12 +196,7 @@ class Reader : private fdds::DataReaderListener {
   fdds::DataReader* get() const { return reader_; }
 
   bool wait_for_writers(int n, std::chrono::milliseconds timeout) const {
-    const auto end = std::chrono::steady_clock::now() + timeout;
-    while (matched() < n) {
-      if (std::chrono::steady_clock::now() > end) return false;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    return true;
+    return wait_until([&] { return matched() >= n; }, timeout);
   }
 
  private:
