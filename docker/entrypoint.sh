@@ -180,7 +180,8 @@ case "${1:-}" in
     render_config "$config"
     ;;
   render-scene)
-    render_scene "$(scene_file)"
+    src=$(scene_file)  # an assignment, so that set -e sees scene_file fail
+    render_scene "$src"
     ;;
   sim)
     shift
