@@ -300,6 +300,14 @@ class NotifySocket {
   int fd_ = -1;
 };
 
+// A sanitizer build runs pfsd several times slower; its time bounds (the watchdog interval, the
+// observation window, the stop deadline) are stretched alike, so the checks keep their meaning.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr int kSlowdown = 3;
+#else
+constexpr int kSlowdown = 1;
+#endif
+
 bool has_line(const std::string& message, const std::string& line) {
   std::istringstream in(message);
   std::string l;
@@ -356,7 +364,8 @@ TEST_F(InstallTest, InstalledPfsdHoldsTheUnitsNotifyContract) {
   std::vector<std::string> env = {"NOTIFY_SOCKET=" + (work / "notify.sock").string(),
                                   // WATCHDOG_PID is left unset: sd_watchdog_enabled() then
                                   // accepts the interval for whichever process reads it.
-                                  "WATCHDOG_USEC=200000", "PATH=/usr/bin:/bin"};
+                                  "WATCHDOG_USEC=" + std::to_string(200000 * kSlowdown),
+                                  "PATH=/usr/bin:/bin"};
   for (const char* keep : {"ASAN_OPTIONS", "UBSAN_OPTIONS", "LSAN_OPTIONS", "HOME"}) {
     if (const char* v = std::getenv(keep)) env.push_back(std::string(keep) + "=" + v);
   }
@@ -394,7 +403,7 @@ TEST_F(InstallTest, InstalledPfsdHoldsTheUnitsNotifyContract) {
   // WATCHDOG=1 from the pipeline loop every WATCHDOG_USEC/4 = 50 ms: over 1 s that is about 20;
   // systemd would kill the service after 200 ms without one.
   std::vector<Clock::time_point> kicks;
-  const auto watch_until = Clock::now() + std::chrono::seconds(1);
+  const auto watch_until = Clock::now() + std::chrono::seconds(1) * kSlowdown;
   while (Clock::now() < watch_until) {
     const auto m = notify.receive(std::chrono::milliseconds(50));
     if (m && has_line(*m, "WATCHDOG=1")) kicks.push_back(Clock::now());
@@ -407,7 +416,8 @@ TEST_F(InstallTest, InstalledPfsdHoldsTheUnitsNotifyContract) {
         longest_gap_ms,
         std::chrono::duration<double, std::milli>(kicks[i] - kicks[i - 1]).count());
   }
-  EXPECT_LT(longest_gap_ms, 200.0) << "a gap this long would have tripped systemd's watchdog";
+  EXPECT_LT(longest_gap_ms, 200.0 * kSlowdown)
+      << "a gap this long would have tripped systemd's watchdog";
 
   // SIGHUP: RELOADING=1, then READY=1 again (the unit's ExecReload).
   ASSERT_EQ(::kill(pid, SIGHUP), 0);
@@ -423,18 +433,20 @@ TEST_F(InstallTest, InstalledPfsdHoldsTheUnitsNotifyContract) {
   EXPECT_TRUE(ready_again);
 
   // SIGTERM: STOPPING=1 and a clean exit within a second.
+  const auto stop_deadline = std::chrono::milliseconds(1000) * kSlowdown;
   const auto term_at = Clock::now();
   ASSERT_EQ(::kill(pid, SIGTERM), 0);
   bool stopping = false;
-  while (!stopping && Clock::now() - term_at < std::chrono::seconds(1)) {
+  while (!stopping && Clock::now() - term_at < stop_deadline) {
     const auto m = notify.receive(std::chrono::milliseconds(20));
     stopping = m && has_line(*m, "STOPPING=1");
   }
   EXPECT_TRUE(stopping) << read_text(log);
   const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-      std::chrono::seconds(1) - (Clock::now() - term_at));
+      stop_deadline - (Clock::now() - term_at));
   const auto code = wait_exit(pid, std::max(left, std::chrono::milliseconds(0)));
-  ASSERT_TRUE(code.has_value()) << "pfsd did not exit within 1 s of SIGTERM";
+  ASSERT_TRUE(code.has_value()) << "pfsd did not exit within " << stop_deadline.count()
+                                << " ms of SIGTERM";
   EXPECT_EQ(*code, 0) << read_text(log);
 }
 
