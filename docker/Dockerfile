@@ -11,8 +11,10 @@
 
 FROM debian:12 AS build
 WORKDIR /src/pfsd
-COPY . .
+# The dependency layer first, so a source change does not reinstall the packages.
+COPY scripts/install-deps scripts/install-deps
 RUN scripts/install-deps
+COPY . .
 RUN scripts/build build
 RUN DESTDIR=/staging cmake --install build
 
