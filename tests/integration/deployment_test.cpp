@@ -24,7 +24,7 @@
 #include <map>
 #include <numbers>
 #include <optional>
-#include <regex>
+#include <cctype>
 #include <set>
 #include <sstream>
 #include <string>
@@ -201,8 +201,14 @@ TEST_F(InstallTest, PutsBinariesConfigurationDataAndUnitWhereTheDocsSay) {
   EXPECT_NE(unit.find("\nType=notify\n"), std::string::npos);
   EXPECT_NE(unit.find("\nUser=pfsd\n"), std::string::npos);
   // configure_file's @VAR@ (system-call sets such as @system-service have lower-case names).
-  EXPECT_FALSE(std::regex_search(unit, std::regex("@[A-Z_]+@")))
-      << "an unsubstituted @VAR@ is left in the unit";
+  // (A plain scan: std::regex trips a GCC 12 false -Wmaybe-uninitialized under the sanitizers.)
+  bool unsubstituted = false;
+  for (std::size_t at = unit.find('@'); at != std::string::npos; at = unit.find('@', at + 1)) {
+    std::size_t end = at + 1;
+    while (end < unit.size() && (std::isupper(static_cast<unsigned char>(unit[end])) || unit[end] == '_')) ++end;
+    if (end > at + 1 && end < unit.size() && unit[end] == '@') unsubstituted = true;
+  }
+  EXPECT_FALSE(unsubstituted) << "an unsubstituted @VAR@ is left in the unit";
 
   // The user the unit runs as is declared for systemd-sysusers.
   const std::string sysusers = read_text(staged_.at(l.sysusers_dir / "pfsd.conf"));

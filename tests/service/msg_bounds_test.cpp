@@ -2,7 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
-#include <regex>
+#include <cctype>
 #include <sstream>
 #include <string>
 
@@ -19,15 +19,22 @@ std::string read_idl(const std::string& name) {
   return s.str();
 }
 
-/// The bound N of `sequence<..., N> member;` or `string<N> member;` in an IDL text.
+/// The bound N of `sequence<..., N> member;` or `string<N> member;` in an IDL text. Plain
+/// string search: std::regex trips a GCC 12 false -Wmaybe-uninitialized under the sanitizers.
 std::size_t bound_of(const std::string& idl, const std::string& member) {
-  std::smatch m;
-  const std::regex seq("sequence<[^,>]+,\\s*([0-9]+)>\\s+" + member + ";");
-  if (std::regex_search(idl, m, seq)) return std::stoul(m[1]);
-  const std::regex str("string<([0-9]+)>\\s+" + member + ";");
-  if (std::regex_search(idl, m, str)) return std::stoul(m[1]);
-  ADD_FAILURE() << "no bounded member " << member;
-  return 0;
+  const std::string needle = "> " + member + ";";
+  const std::size_t end = idl.find(needle);
+  if (end == std::string::npos) {
+    ADD_FAILURE() << "no bounded member " << member;
+    return 0;
+  }
+  std::size_t begin = end;
+  while (begin > 0 && std::isdigit(static_cast<unsigned char>(idl[begin - 1]))) --begin;
+  if (begin == end) {
+    ADD_FAILURE() << "member " << member << " has no numeric bound";
+    return 0;
+  }
+  return std::stoul(idl.substr(begin, end - begin));
 }
 
 TEST(MsgBounds, MatchTheIdl) {
