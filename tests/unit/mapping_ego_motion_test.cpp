@@ -8,6 +8,7 @@
 #include <string>
 
 #include "pfs/mapping/ego_motion.hpp"
+#include "pfs/mapping/grid_mapper.hpp"
 
 namespace pfs {
 namespace {
@@ -158,12 +159,88 @@ TEST(EgoMotionBufferTest, HistoryIsBounded) {
 }
 
 TEST(EgoMotionBufferTest, QueriesOutsideTheHistoryAreReported) {
-  EgoMotionBuffer buf({});
+  EgoMotionOptions o;
+  o.max_extrapolation_s = 0.0;  // exact: nothing after the newest sample
+  EgoMotionBuffer buf(o);
   EXPECT_EQ(buf.pose_at(0).error, SampleError::kNoEgoMotion);
+  EXPECT_FALSE(buf.covers(0));
   ASSERT_EQ(buf.add(sample(kS, 1.0, 0.0)), SampleError::kNone);
   EXPECT_TRUE(buf.pose_at(kS).ok());
+  EXPECT_TRUE(buf.covers(kS));
   EXPECT_EQ(buf.pose_at(kS + 1).error, SampleError::kStampAfterEgoMotion);
+  EXPECT_FALSE(buf.covers(kS + 1));
   EXPECT_EQ(buf.pose_at(kS - 1).error, SampleError::kStampBeforeHistory);
+  EXPECT_FALSE(buf.covers(kS - 1));
+}
+
+TEST(EgoMotionBufferTest, ExtrapolatesOnTheNewestArcWithinTheHorizonOnly) {
+  EgoMotionOptions o;
+  o.max_extrapolation_s = 0.03;
+  EgoMotionBuffer buf(o);
+  const double v = 15.0, w = 0.4;
+  for (int i = 0; i <= 100; ++i) ASSERT_EQ(buf.add(sample(i * 10 * kMs, v, w)), SampleError::kNone);
+  // Constant turn: the extrapolated pose is the true one.
+  const StampNs t = 1000 * kMs + 25 * kMs;
+  const EgoPoseResult r = buf.pose_at(t);
+  ASSERT_TRUE(r.ok()) << to_string(r.error);
+  EXPECT_TRUE(buf.covers(t));
+  expect_pose_near(r.pose_in_world, closed_form({}, v, w, 1.025), 1e-9);
+  EXPECT_NEAR(r.extrapolated_s, 0.025, 1e-12);
+  EXPECT_DOUBLE_EQ(r.rates.speed_mps, v);
+  EXPECT_DOUBLE_EQ(r.rates.yaw_rate_radps, w);
+  // Inside the history nothing is extrapolated.
+  EXPECT_EQ(buf.pose_at(995 * kMs).extrapolated_s, 0.0);
+  // Exactly at the horizon still answers; one nanosecond more does not.
+  EXPECT_TRUE(buf.pose_at(1030 * kMs).ok());
+  EXPECT_EQ(buf.pose_at(1030 * kMs + 1).error, SampleError::kStampAfterEgoMotion);
+  EXPECT_FALSE(buf.covers(1030 * kMs + 1));
+}
+
+TEST(EgoMotionBufferTest, ExtrapolationUsesTheNewestRatesNotTheIntervalMean) {
+  // A step in speed: the mean rule integrates 5 m/s over the last interval, but what is in
+  // effect after the newest sample is its own 10 m/s.
+  EgoMotionBuffer buf({});
+  ASSERT_EQ(buf.add(sample(0, 0.0, 0.0)), SampleError::kNone);
+  ASSERT_EQ(buf.add(sample(100 * kMs, 10.0, 0.0)), SampleError::kNone);
+  const EgoPoseResult r = buf.pose_at(120 * kMs);
+  ASSERT_TRUE(r.ok());
+  EXPECT_NEAR(r.pose_in_world.x_m, 0.5 + 10.0 * 0.02, 1e-12);
+  EXPECT_DOUBLE_EQ(r.rates.speed_mps, 10.0);
+}
+
+TEST(EgoMotionBufferTest, ExtrapolationErrorAfterARateChangeIsBoundedByTheHorizon) {
+  // Accelerating at 3 m/s^2 and turning faster: the pose extrapolated 10 ms past the newest
+  // sample (one 100 Hz period) is within 0.5 mm of the pose integrated once the next sample is
+  // there, so a measurement placed with it lands in the same 0.1 m cell.
+  EgoMotionBuffer buf({});
+  for (int i = 0; i <= 100; ++i) {
+    ASSERT_EQ(buf.add(sample(i * 10 * kMs, 10.0 + 0.03 * i, 0.2 + 0.002 * i)), SampleError::kNone);
+  }
+  const EgoPoseResult early = buf.pose_at(1005 * kMs);
+  ASSERT_TRUE(early.ok());
+  ASSERT_GT(early.extrapolated_s, 0.0);
+  ASSERT_EQ(buf.add(sample(1010 * kMs, 10.0 + 0.03 * 101, 0.2 + 0.002 * 101)), SampleError::kNone);
+  const EgoPoseResult late = buf.pose_at(1005 * kMs);
+  ASSERT_TRUE(late.ok());
+  EXPECT_EQ(late.extrapolated_s, 0.0);
+  const double error_m = (early.pose_in_world.position() - late.pose_in_world.position()).norm();
+  EXPECT_GT(error_m, 0.0);  // it is an estimate, not the answer
+  EXPECT_LT(error_m, 5e-4);
+}
+
+TEST(EgoMotionBufferTest, NoExtrapolationAfterAGapRestart) {
+  // After a gap the history restarts with the new sample: extrapolation starts from it, never
+  // from the pose before the gap.
+  EgoMotionOptions o;
+  o.max_gap_s = 0.2;
+  EgoMotionBuffer buf(o);
+  ASSERT_EQ(buf.add(sample(0, 10.0, 0.0)), SampleError::kNone);
+  ASSERT_EQ(buf.add(sample(100 * kMs, 10.0, 0.0)), SampleError::kNone);
+  EXPECT_EQ(buf.pose_at(170 * kMs).error, SampleError::kStampAfterEgoMotion);
+  EXPECT_EQ(buf.add(sample(2 * kS, 10.0, 0.0)), SampleError::kStampGap);
+  const EgoPoseResult r = buf.pose_at(2 * kS + 20 * kMs);
+  ASSERT_TRUE(r.ok());
+  EXPECT_NEAR(r.pose_in_world.x_m, 1.0 + 0.2, 1e-12);
 }
 
 TEST(EgoMotionBufferTest, BadValuesAreRejected) {
@@ -191,6 +268,57 @@ TEST(EgoMotionOptionsTest, ValidateNamesTheField) {
   EgoMotionOptions g;
   g.max_gap_s = -1.0;
   EXPECT_THROW(g.validate(), std::invalid_argument);
+  for (double bad : {-0.01, 1.5, std::nan("")}) {
+    EgoMotionOptions x;
+    x.max_extrapolation_s = bad;
+    try {
+      x.validate();
+      ADD_FAILURE() << "no throw for " << bad;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("max_extrapolation_s"), std::string::npos);
+    }
+  }
+}
+
+TEST(GridMapperExtrapolationTest, AScanJustAfterTheNewestEgoMotionIsInsertedAtOnce) {
+  // The daemon's case: a radar scan stamped 4 ms after the newest 100 Hz ego-motion sample is
+  // inserted with the extrapolated pose instead of waiting for the next sample; one stamped
+  // beyond the horizon is still rejected and leaves the grid alone.
+  GridMapperOptions o;
+  o.ego_motion.max_extrapolation_s = 0.02;
+  GridMapper m(o);
+  for (int i = 0; i <= 100; ++i) ASSERT_EQ(m.add_ego_motion(sample(i * 10 * kMs, 10.0, 0.0)), SampleError::kNone);
+  RadarScan s;
+  s.mounting = {3.5, 0.0, 0.5, 0.0, 0.0, 0.0};
+  s.fov_azimuth_rad = 17.0 * M_PI / 180.0;
+  s.fov_elevation_rad = 0.1;
+  s.range_min_m = 0.5;
+  s.range_max_m = 200.0;
+  s.range_accuracy_m = 0.25;
+  s.azimuth_accuracy_rad = 0.01;
+  // Static targets: the Doppler of a target dead ahead is -10 m/s at 10 m/s ego speed.
+  for (int i = -5; i <= 5; ++i) {
+    s.detections.push_back({20.0, 0.02 * i, 0.0, -10.0 * std::cos(0.02 * i), 5.0});
+  }
+
+  s.stamp_ns = 1000 * kMs + 21 * kMs;  // beyond 20 ms
+  EXPECT_EQ(m.insert_radar(s).error, SampleError::kStampAfterEgoMotion);
+  cv::Mat p;
+  m.grid().to_free_probability(p);
+  EXPECT_EQ(cv::countNonZero(p != 0.5f), 0);
+
+  s.stamp_ns = 1000 * kMs + 4 * kMs;
+  const MapperUpdate u = m.insert_radar(s);
+  ASSERT_TRUE(u.ok()) << to_string(u.error);
+  EXPECT_GT(u.cells_changed, 0);
+  // The detections at 20 m ahead of the radar landed where the extrapolated pose (x = 10.04 m)
+  // puts them: world x = 10.04 + 3.5 + 20 = 33.54 m is occupied.
+  const OccupancyGrid& g = m.grid();
+  m.grid().to_free_probability(p);
+  const Vec2 origin = g.origin_in_world_m();
+  const int col = static_cast<int>(std::floor((33.54 - origin.x()) / g.resolution_m()));
+  const int row = static_cast<int>(std::floor((0.0 - origin.y()) / g.resolution_m()));
+  EXPECT_LT(p.at<float>(row, col), 0.5f);
 }
 
 }  // namespace

@@ -153,7 +153,8 @@ TEST(ValidationTest, BadDisparityImagesAreRejectedWithTheirReasonAndNeverReachTh
        SampleError::kInvalidDisparityScale},
       {"nan mounting", [](DisparityImage& i) { i.mounting.pitch_rad = std::nan(""); },
        SampleError::kNonFiniteMounting},
-      {"newer than ego-motion", [](DisparityImage& i) { i.stamp_ns = 1001 * kMs; },
+      {"newer than ego-motion beyond the extrapolation horizon",
+       [](DisparityImage& i) { i.stamp_ns = 1051 * kMs; },
        SampleError::kStampAfterEgoMotion},
   };
   GridMapper m = mapper();

@@ -17,6 +17,11 @@ void EgoMotionOptions::validate() const {
   require(history_size_samples <= 1'000'000, "history_size_samples", "must be <= 1000000");
   require(std::isfinite(max_gap_s) && max_gap_s > 0.0, "max_gap_s", "must be > 0");
   require(std::isfinite(max_future_s) && max_future_s >= 0.0, "max_future_s", "must be >= 0");
+  // A longer horizon would turn a lost ego-motion stream into invented motion; one second is
+  // already far beyond what a 100 Hz source needs.
+  require(std::isfinite(max_extrapolation_s) && max_extrapolation_s >= 0.0 &&
+              max_extrapolation_s <= 1.0,
+          "max_extrapolation_s", "must be in [0, 1]");
   require(interval_rule == EgoIntervalRule::kMean || interval_rule == EgoIntervalRule::kHoldNewer,
           "interval_rule", "unknown value");
   require(std::isfinite(max_speed_mps) && max_speed_mps > 0.0, "max_speed_mps", "must be > 0");
@@ -41,6 +46,13 @@ EgoMotionBuffer::EgoMotionBuffer(const EgoMotionOptions& options, const Pose2& s
   options_.validate();
   if (!is_finite(start_pose)) throw std::invalid_argument("start_pose: must be finite");
   ring_.resize(options_.history_size_samples);
+  max_extrapolation_ns_ = static_cast<std::uint64_t>(std::llround(options_.max_extrapolation_s * 1e9));
+}
+
+bool EgoMotionBuffer::within_horizon(StampNs latest_ns, StampNs stamp_ns) const {
+  return stamp_ns >= latest_ns && static_cast<std::uint64_t>(stamp_ns) -
+                                          static_cast<std::uint64_t>(latest_ns) <=
+                                      max_extrapolation_ns_;
 }
 
 const EgoMotionBuffer::Entry& EgoMotionBuffer::at(std::size_t i) const {
@@ -104,6 +116,12 @@ SampleError EgoMotionBuffer::add(const EgoMotion& sample, std::optional<StampNs>
   return SampleError::kNone;
 }
 
+bool EgoMotionBuffer::covers(StampNs stamp_ns) const {
+  if (count_ == 0 || stamp_ns < at(0).stamp_ns) return false;
+  const StampNs latest = at(count_ - 1).stamp_ns;
+  return stamp_ns <= latest || within_horizon(latest, stamp_ns);
+}
+
 EgoPoseResult EgoMotionBuffer::pose_at(StampNs stamp_ns) const {
   EgoPoseResult result;
   if (count_ == 0) {
@@ -114,8 +132,19 @@ EgoPoseResult EgoMotionBuffer::pose_at(StampNs stamp_ns) const {
     result.error = SampleError::kStampBeforeHistory;
     return result;
   }
-  if (stamp_ns > at(count_ - 1).stamp_ns) {
-    result.error = SampleError::kStampAfterEgoMotion;
+  const Entry& latest = at(count_ - 1);
+  if (stamp_ns > latest.stamp_ns) {
+    if (!within_horizon(latest.stamp_ns, stamp_ns)) {
+      result.error = SampleError::kStampAfterEgoMotion;
+      return result;
+    }
+    const double ahead_s = seconds_between(latest.stamp_ns, stamp_ns);
+    // The newest sample's own rates, not the interval rule's mean: no newer sample exists to
+    // average with, and these are the rates the vehicle reported last.
+    result.rates = {latest.speed_mps, latest.yaw_rate_radps};
+    result.pose_in_world =
+        integrate_ctrv(latest.pose, latest.speed_mps, latest.yaw_rate_radps, ahead_s);
+    result.extrapolated_s = ahead_s;
     return result;
   }
   // First entry with stamp >= stamp_ns.

@@ -23,6 +23,10 @@ struct EgoMotionOptions {
   std::size_t history_size_samples = 1024;  ///< bounded history (1024 = ~10 s at 100 Hz)
   double max_gap_s = 0.5;        ///< a larger gap is reported and not integrated
   double max_future_s = 0.05;    ///< tolerance for stamps ahead of the caller's clock
+  /// A query up to this far after the newest sample is answered by CTRV extrapolation with that
+  /// sample's rates, so a measurement need not wait for the next ego-motion sample (one period,
+  /// 10 ms at 100 Hz, of latency). Farther: kStampAfterEgoMotion. 0 = never extrapolate.
+  double max_extrapolation_s = 0.05;
   EgoIntervalRule interval_rule = EgoIntervalRule::kMean;
   double max_speed_mps = 100.0;      ///< |speed| above: sample rejected
   double max_yaw_rate_radps = 10.0;  ///< |yaw rate| above: sample rejected
@@ -43,6 +47,8 @@ struct EgoPoseResult {
                                            ///< kStampAfterEgoMotion
   Pose2 pose_in_world;
   EgoRates rates;
+  /// > 0: the stamp was this far after the newest sample and the pose is extrapolated.
+  double extrapolated_s = 0.0;
   bool ok() const { return error == SampleError::kNone; }
 };
 
@@ -72,8 +78,13 @@ class EgoMotionBuffer {
   /// for kStampGap: the sample becomes the new start of the history).
   SampleError add(const EgoMotion& sample, std::optional<StampNs> now_ns = std::nullopt);
 
-  /// The pose at any stamp within the history, interpolated on the CTRV arc.
+  /// The pose at any stamp within the history, interpolated on the CTRV arc; up to
+  /// options().max_extrapolation_s after the newest sample, extrapolated on the arc of the
+  /// newest sample's speed and yaw rate (they are what is in effect now).
   EgoPoseResult pose_at(StampNs stamp_ns) const;
+
+  /// True when pose_at(stamp_ns) can be answered now (inside the history or the horizon).
+  bool covers(StampNs stamp_ns) const;
 
   bool empty() const { return count_ == 0; }
   std::size_t size() const { return count_; }
@@ -93,6 +104,9 @@ class EgoMotionBuffer {
     double yaw_rate_radps = 0.0;
   };
   const Entry& at(std::size_t i) const;  ///< i = 0 oldest
+  /// stamp_ns - latest within [0, horizon]: compared in whole nanoseconds so a horizon of
+  /// 0.03 s admits exactly 30'000'000 ns (0.03 * 1e9 is not exact in double).
+  bool within_horizon(StampNs latest_ns, StampNs stamp_ns) const;
   EgoRates interval_rates(const Entry& older, const Entry& newer) const;
   void push(const Entry& e);
 
@@ -101,6 +115,7 @@ class EgoMotionBuffer {
   std::size_t head_ = 0;  ///< index of the oldest entry
   std::size_t count_ = 0;
   Pose2 restart_pose_;
+  std::uint64_t max_extrapolation_ns_ = 0;
 };
 
 }  // namespace pfs

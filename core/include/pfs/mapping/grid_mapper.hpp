@@ -34,7 +34,8 @@ struct MapperUpdate {
 };
 
 /// Owns the grid and everything that writes to it. Call in stamp order (the daemon's
-/// time-ordered queue); a measurement must not be newer than the latest ego-motion sample.
+/// time-ordered queue); a measurement may be at most ego_motion.max_extrapolation_s newer than
+/// the latest ego-motion sample (its pose is then extrapolated, see EgoMotionBuffer::pose_at).
 /// The grid recentres on the ego pose of each measurement not older than the last one.
 /// Allocation-free once warmed up (after the first image of the largest size).
 /// Thread-compatible: one pipeline thread owns it.
