@@ -334,3 +334,51 @@ TEST(ExtractPipeline, OtherDegreesAndCounts) {
 
 }  // namespace
 }  // namespace pfs
+
+namespace pfs {
+namespace {
+
+// Largest distance (m) by which the densely sampled curve leaves the grid's box.
+double distance_beyond_grid(const PfsMap& map, const TestGrid& g) {
+  std::vector<Vec2> pts;
+  sample_closed_bspline(map.control_points, map.degree, 32, pts);
+  double worst = 0.0;
+  const double x1 = g.origin.x() + g.width * g.res, y1 = g.origin.y() + g.height * g.res;
+  for (const Vec2& q : pts) {
+    const double ox = std::max({0.0, g.origin.x() - q.x(), q.x() - x1});
+    const double oy = std::max({0.0, g.origin.y() - q.y(), q.y() - y1});
+    worst = std::max(worst, std::hypot(ox, oy));
+  }
+  return worst;
+}
+
+// Cells beyond the grid edge are unobserved: the curve must never run past the edge, not even
+// where the free space reaches it (the fit alone overshoots corners by up to ~1.5 m).
+TEST(ExtractPipeline, CurveNeverLeavesTheGrid) {
+  {
+    const TestGrid g = small_grid(kFree);  // free everywhere: the edge is the whole boundary
+    for (int degree : {2, 3}) {
+      ExtractorOptions o = single_frame();
+      o.degree = degree;
+      Extractor ex(o);
+      const ExtractionResult& r = ex.extract(g.view(), Pose2{0, 0, 0.3});
+      ASSERT_TRUE(r.segment_found);
+      EXPECT_LE(distance_beyond_grid(r.map, g), 1e-9) << "degree " << degree;
+      const FidelityMetrics m = evaluate_fidelity(r.map, g.view(), ex.relevant_free_mask());
+      EXPECT_GT(m.iou, 0.97) << "degree " << degree;  // the limit costs little
+    }
+  }
+  {
+    const TestGrid g = testgrids::city_grid(20.0, 8.0, 0.0, 1u);  // streets run off every edge
+    ExtractorOptions o;  // tracking on: the tracked estimate obeys the limit too
+    Extractor ex(o);
+    for (int frame = 0; frame < 3; ++frame) {
+      const ExtractionResult& r = ex.extract(g.view(), Pose2{0.0, -10.0 + frame, M_PI / 2});
+      ASSERT_TRUE(r.segment_found);
+      EXPECT_LE(distance_beyond_grid(r.map, g), 1e-9) << "frame " << frame;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace pfs

@@ -78,25 +78,29 @@ struct TestGrid {
 /// `car_gap_m` is the free space between a block and its parked cars (a sidewalk): below the
 /// vehicle width the cars merge with the block into one object, above they are objects of
 /// their own.
+/// `grid_yaw_rad` rotates the whole street pattern about the grid centre; `cars` = false leaves
+/// the kerbs empty.
 inline TestGrid city_grid(double block_m = 24.0, double street_m = 10.0, double shift_m = 0.0,
                           unsigned seed = 1, double res = 0.16, int cells = 500,
-                          double car_gap_m = 0.3) {
+                          double car_gap_m = 0.3, double grid_yaw_rad = 0.0, bool cars = true) {
   TestGrid g(cells, cells, res, Vec2(-0.5 * cells * res, -0.5 * cells * res), kFree);
   const double pitch = block_m + street_m;
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const double half = 0.5 * cells * res;
-  for (int i = -3; i <= 3; ++i) {
-    for (int j = -3; j <= 3; ++j) {
-      const double cx = i * pitch + 0.5 * pitch + shift_m, cy = j * pitch + 0.5 * pitch;
+  const double gc = std::cos(grid_yaw_rad), gs = std::sin(grid_yaw_rad);
+  for (int i = -4; i <= 4; ++i) {
+    for (int j = -4; j <= 4; ++j) {
+      const double px = i * pitch + 0.5 * pitch + shift_m, py = j * pitch + 0.5 * pitch;
+      const double cx = gc * px - gs * py, cy = gs * px + gc * py;
       if (std::abs(cx) > half + pitch || std::abs(cy) > half + pitch) continue;
-      const double yaw = 0.06 * u(rng);
+      const double yaw = grid_yaw_rad + 0.06 * u(rng);
       const double bl = block_m * (1.0 + 0.08 * u(rng)), bw = block_m * (1.0 + 0.08 * u(rng));
       g.rotated_rect(cx, cy, bl, bw, yaw, kOcc);
       g.rotated_rect(cx, cy, bl - 2.0, bw - 2.0, yaw, kUnknown);
       // parked cars along one side of the block
       const double c = std::cos(yaw), s = std::sin(yaw);
-      for (int k = -2; k <= 2; k += 2) {
+      for (int k = -2; k <= 2 && cars; k += 2) {
         if (u(rng) < -0.3) continue;
         const double along = k * 0.2 * bl, off = 0.5 * bw + car_gap_m + 0.9;
         g.rotated_rect(cx + c * along - s * off, cy + s * along + c * off, 4.2, 1.8, yaw, kOcc);
@@ -106,7 +110,7 @@ inline TestGrid city_grid(double block_m = 24.0, double street_m = 10.0, double 
   // a few posts in the streets (objects surrounded by free space)
   for (int k = 0; k < 4; ++k) {
     const double px = (k - 1.5) * pitch + shift_m, py = 0.5 * street_m * u(rng) * 0.3;
-    g.disc(px, py, 0.35, kOcc);
+    g.disc(gc * px - gs * py, gs * px + gc * py, 0.35, kOcc);
   }
   return g;
 }

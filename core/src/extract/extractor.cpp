@@ -329,7 +329,9 @@ void Extractor::Impl::trace(const GridView& g, int sx, int sy) {
       case 2: ox = vx - 1; oy = vy; break;
       default: ox = vx - 1; oy = vy - 1; break;
     }
-    const bool hard = g.contains_cell(ox, oy) && g.at(ox, oy) <= occ;
+    // Cells beyond the grid edge are unobserved and must not be read as free: the edge is as
+    // hard a limit for the curve as an occupied cell (pushed off like one, then clamped below).
+    const bool hard = !g.contains_cell(ox, oy) || g.at(ox, oy) <= occ;
     if (edges.size() == edges.capacity()) break;  // cannot happen: capacity = all grid edges
     edges.push_back({static_cast<std::int16_t>(vx), static_cast<std::int16_t>(vy),
                      static_cast<std::uint8_t>(d), static_cast<std::uint8_t>(hard)});
@@ -949,6 +951,13 @@ void Extractor::Impl::run(const GridView& g, const Pose2& ego, const Pose2* fram
   fitter.initial_parameters(samples, anchor, opt.spline_curvature_share);
   if (use_track) fuse_prediction(anchor, res);
   fitter.fit(samples, checks, opt.spline_fit_iterations, nullptr, nullptr, cps_cell);
+  // Hard grid-edge limit: every curve point is a convex combination of control points, so
+  // control points clamped into the grid's box keep the whole curve inside the grid. The push
+  // above has already kept the fit off the edge, so the clamp moves little.
+  for (int j = 0; j < n; ++j) {
+    cps_cell(j, 0) = std::clamp(cps_cell(j, 0), 0.0, static_cast<double>(width));
+    cps_cell(j, 1) = std::clamp(cps_cell(j, 1), 0.0, static_cast<double>(height));
+  }
   if (opt.tracking) {
     track_weight = use_track ? 1.0 + opt.tracking_forgetting * track_weight : 1.0;
     for (int j = 0; j < n; ++j) {
