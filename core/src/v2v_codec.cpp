@@ -26,7 +26,12 @@ constexpr std::int64_t kMaxAbsSteps = std::int64_t{1} << 30;
 constexpr int kParamBits = 5;  // k0, k_pos, k_size fields
 constexpr int kMaxParamK = (1 << kParamBits) - 1;
 constexpr double kTwoPi = 2.0 * M_PI;
-constexpr int kPoseYawBits = 24;
+constexpr int kPoseYawBits = 22;  // pi / 2^22 = 7.5e-7 rad: 0.075 mm at 100 m
+// Header integers of variable size (vehicle id, pose position) are a 6-bit bit length L and then
+// L bits, so small values (the usual ids, an odometry frame near its origin) cost little.
+constexpr int kLengthBits = 6;
+constexpr int kMaxIdBits = 32;
+constexpr int kMaxPoseBits = 33;  // zigzag of an int32
 constexpr double kMaxPoseAbs_m = 2.2e6;  // coarse pre-check before the int32 millimetre check
 
 // Integer form of a map: lattice coordinates (x = i, y = j) and sizes in steps. Fixed-size, on
@@ -262,7 +267,29 @@ void residuals(const Quantised& q, int mode, bool couple, std::size_t i, std::ui
   u2 = zigzag(r2 - r1 * c.num / c.den);
 }
 
-// Writes (or counts) the bit stream after the fixed header: the one place that defines it.
+template <class Sink>
+void put_sized(Sink& s, std::uint64_t u) {
+  const int len = v2v_detail::bit_len(u);
+  s.put(static_cast<std::uint64_t>(len), kLengthBits);
+  s.put(u, len);
+}
+
+std::int64_t pose_mm(double v_m) { return std::llround(v_m / kV2vPoseUnit_m); }
+
+// Writes (or counts) the header fields after the format byte.
+template <class Sink>
+void put_header(Sink& s, std::uint32_t vehicle_id, StampNs stamp_ns, const Pose2& pose,
+                std::int64_t step_code) {
+  using v2v_detail::zigzag;
+  put_sized(s, vehicle_id);
+  s.put(static_cast<std::uint64_t>(stamp_ns), 64);
+  put_sized(s, zigzag(pose_mm(pose.x_m)));
+  put_sized(s, zigzag(pose_mm(pose.y_m)));
+  s.put(angle_code(pose.yaw_rad, kPoseYawBits), kPoseYawBits);
+  s.put(static_cast<std::uint64_t>(step_code), 8);
+}
+
+// Writes (or counts) the bit stream after the header: the one place that defines it.
 template <class Sink>
 void put_body(Sink& s, const Quantised& q, int degree, const Params& p) {
   using v2v_detail::put_rice;
@@ -421,16 +448,6 @@ Params choose_params(const Quantised& q) {
   return best;
 }
 
-void put_le(std::uint8_t* p, std::uint64_t v, int bytes) {
-  for (int i = 0; i < bytes; ++i) p[i] = static_cast<std::uint8_t>((v >> (8 * i)) & 0xFFu);
-}
-
-std::uint64_t get_le(const std::uint8_t* p, int bytes) {
-  std::uint64_t v = 0;
-  for (int i = bytes - 1; i >= 0; --i) v = (v << 8) | p[i];
-  return v;
-}
-
 std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
                         const V2vEncodeOptions& options, std::vector<std::uint8_t>& out,
                         V2vEncodeReport* report) {
@@ -452,39 +469,54 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
 
   Quantised q;
   Params params;
-  std::size_t total = 0;
-  std::int64_t code = first_code;
-  for (;;) {
-    const double step_m = static_cast<double>(code) * kV2vStepUnit_m;
-    quantise_map(map, step_m, q);
+  std::int64_t measured = 0;  // the step code q and params currently hold ...
+  std::size_t measured_total = 0;  // ... and the sample size they give
+  const auto size_at = [&](std::int64_t c) {
+    quantise_map(map, static_cast<double>(c) * kV2vStepUnit_m, q);
     params = choose_params(q);
+    measured = c;
     BitCounter counter;
+    put_header(counter, vehicle_id, map.stamp_ns, map.map_pose_in_world, c);
     put_body(counter, q, map.degree, params);
-    total = kV2vFixedBytes + (counter.bits() + 7) / 8 + kV2vCrcBytes;
-    if (total <= options.max_bytes) break;
-    if (code >= last_code) {
-      throw std::length_error("encode_v2v: map needs " + std::to_string(total) +
-                              " bytes at step " + std::to_string(step_m) + " m, more than max_bytes " +
-                              std::to_string(options.max_bytes) +
-                              (options.allow_coarsening ? " even at max_position_step_m"
-                                                        : " (coarsening disabled)"));
+    measured_total = kV2vFixedBytes + (counter.bits() + 7) / 8 + kV2vCrcBytes;
+    return measured_total;
+  };
+  const auto too_large = [&](std::size_t needed, std::int64_t c) {
+    return std::length_error(
+        "encode_v2v: map needs " + std::to_string(needed) + " bytes at step " +
+        std::to_string(static_cast<double>(c) * kV2vStepUnit_m) + " m, more than max_bytes " +
+        std::to_string(options.max_bytes) +
+        (options.allow_coarsening ? " even at max_position_step_m" : " (coarsening disabled)"));
+  };
+
+  std::int64_t code = first_code;
+  std::size_t total = size_at(code);
+  if (total > options.max_bytes) {
+    if (last_code <= first_code) throw too_large(total, first_code);
+    const std::size_t at_last = size_at(last_code);
+    if (at_last > options.max_bytes) throw too_large(at_last, last_code);
+    // The finest whole-millimetre step that fits, by bisection: the size falls with the step
+    // (nearly monotonically), so about 8 trial encodings find the smallest error the budget
+    // allows; only a step measured to fit is ever used.
+    std::int64_t lo = first_code, hi = last_code;  // lo does not fit, hi does
+    while (hi - lo > 1) {
+      const std::int64_t mid = lo + (hi - lo) / 2;
+      if (size_at(mid) <= options.max_bytes)
+        hi = mid;
+      else
+        lo = mid;
     }
-    const auto grown = static_cast<std::int64_t>(std::llround(static_cast<double>(code) * 1.25));
-    code = std::min(last_code, std::max(code + 1, grown));
+    code = hi;
+    if (measured != hi) size_at(hi);
+    total = measured_total;
   }
 
   const double step_m = static_cast<double>(code) * kV2vStepUnit_m;
   out.assign(total, 0);  // within capacity once warmed up: no allocation
   std::uint8_t* b = out.data();
   b[0] = kV2vFormatByte;
-  put_le(b + 1, vehicle_id, 4);
-  put_le(b + 5, static_cast<std::uint64_t>(map.stamp_ns), 8);
-  const Pose2& pose = map.map_pose_in_world;
-  put_le(b + 13, static_cast<std::uint64_t>(std::llround(pose.x_m / kV2vPoseUnit_m)), 4);
-  put_le(b + 17, static_cast<std::uint64_t>(std::llround(pose.y_m / kV2vPoseUnit_m)), 4);
-  put_le(b + 21, angle_code(pose.yaw_rad, kPoseYawBits), 3);
-  b[24] = static_cast<std::uint8_t>(code);
   BitWriter writer(std::span<std::uint8_t>(b + kV2vFixedBytes, total - kV2vFixedBytes - kV2vCrcBytes));
+  put_header(writer, vehicle_id, map.stamp_ns, map.map_pose_in_world, code);
   put_body(writer, q, map.degree, params);
   const std::uint16_t crc =
       v2v_detail::crc16(std::span<const std::uint8_t>(b, total - kV2vCrcBytes));
@@ -519,6 +551,38 @@ void clear_map(PfsMap& m) {
 V2vDecodeResult read_failure(const BitReader& r, std::string_view what) {
   return r.failed() ? fail(V2vDecodeError::kTruncated, what)
                     : fail(V2vDecodeError::kInvalidField, what);
+}
+
+// A put_sized value of at most max_bits bits.
+bool get_sized(BitReader& r, int max_bits, std::uint64_t& u) {
+  std::uint64_t len = 0;
+  if (!r.get(kLengthBits, len)) return false;
+  if (len > static_cast<std::uint64_t>(max_bits)) return false;
+  return r.get(static_cast<int>(len), u);
+}
+
+V2vDecodeResult decode_header(BitReader& r, V2vHeader& h) {
+  using v2v_detail::unzigzag;
+  std::uint64_t id = 0, stamp = 0, x = 0, y = 0, yaw = 0, step = 0;
+  if (!get_sized(r, kMaxIdBits, id)) return read_failure(r, "vehicle id");
+  if (!r.get(64, stamp)) return fail(V2vDecodeError::kTruncated, "bit stream ends in the stamp");
+  if (!get_sized(r, kMaxPoseBits, x) || !get_sized(r, kMaxPoseBits, y))
+    return read_failure(r, "reference pose position");
+  if (!r.get(kPoseYawBits, yaw) || !r.get(8, step))
+    return fail(V2vDecodeError::kTruncated, "bit stream ends in the header");
+  const std::int64_t x_mm = unzigzag(x), y_mm = unzigzag(y);
+  constexpr std::int64_t kMin = std::numeric_limits<std::int32_t>::min();
+  constexpr std::int64_t kMax = std::numeric_limits<std::int32_t>::max();
+  if (x_mm < kMin || x_mm > kMax || y_mm < kMin || y_mm > kMax)
+    return fail(V2vDecodeError::kOutOfRange, "reference pose beyond 2147 km");
+  if (step == 0) return fail(V2vDecodeError::kInvalidField, "position step 0");
+  h.vehicle_id = static_cast<std::uint32_t>(id);
+  h.stamp_ns = static_cast<StampNs>(stamp);
+  h.reference_pose_in_world.x_m = static_cast<double>(x_mm) * kV2vPoseUnit_m;
+  h.reference_pose_in_world.y_m = static_cast<double>(y_mm) * kV2vPoseUnit_m;
+  h.reference_pose_in_world.yaw_rad = angle_of_code(yaw, kPoseYawBits);
+  h.position_step_m = static_cast<double>(step) * kV2vStepUnit_m;
+  return {};
 }
 
 V2vDecodeResult decode_body(BitReader& r, double step_m, PfsMap& out) {
@@ -694,35 +758,26 @@ std::size_t encode_v2v(const PfsMap& map, std::uint32_t vehicle_id,
 V2vDecodeResult decode_v2v(std::span<const std::uint8_t> bytes, PfsMap& out, V2vHeader& header) {
   clear_map(out);
   header = V2vHeader{};
-  if (bytes.size() < kV2vMinBytes) return fail(V2vDecodeError::kTooShort, "shorter than 32 bytes");
+  if (bytes.size() < kV2vMinBytes) return fail(V2vDecodeError::kTooShort, "shorter than 20 bytes");
   if ((bytes[0] >> 4) != kV2vMagic) return fail(V2vDecodeError::kBadMagic, "first byte is not 0xB_");
   if ((bytes[0] & 0x0Fu) != kV2vVersion)
-    return fail(V2vDecodeError::kUnsupportedVersion, "format version is not 1");
+    return fail(V2vDecodeError::kUnsupportedVersion, "format version is not 2");
   const std::size_t size = bytes.size();
   const std::uint16_t crc = v2v_detail::crc16(bytes.first(size - kV2vCrcBytes));
   const auto stored = static_cast<std::uint16_t>((bytes[size - 2] << 8) | bytes[size - 1]);
   if (crc != stored) return fail(V2vDecodeError::kCrcMismatch, "CRC-16 mismatch");
 
-  const std::uint8_t* b = bytes.data();
-  const std::uint64_t step_code = b[24];
-  if (step_code == 0) return fail(V2vDecodeError::kInvalidField, "position step 0");
-  const double step_m = static_cast<double>(step_code) * kV2vStepUnit_m;
-
   BitReader reader(bytes.subspan(kV2vFixedBytes, size - kV2vFixedBytes - kV2vCrcBytes));
-  const V2vDecodeResult body = decode_body(reader, step_m, out);
+  V2vHeader h;
+  const V2vDecodeResult head = decode_header(reader, h);
+  if (!head.ok()) return head;
+  const V2vDecodeResult body = decode_body(reader, h.position_step_m, out);
   if (!body.ok()) {
     clear_map(out);
     return body;
   }
-  header.version = static_cast<std::uint8_t>(b[0] & 0x0Fu);
-  header.vehicle_id = static_cast<std::uint32_t>(get_le(b + 1, 4));
-  header.stamp_ns = static_cast<StampNs>(get_le(b + 5, 8));
-  header.reference_pose_in_world.x_m =
-      static_cast<double>(static_cast<std::int32_t>(get_le(b + 13, 4))) * kV2vPoseUnit_m;
-  header.reference_pose_in_world.y_m =
-      static_cast<double>(static_cast<std::int32_t>(get_le(b + 17, 4))) * kV2vPoseUnit_m;
-  header.reference_pose_in_world.yaw_rad = angle_of_code(get_le(b + 21, 3), kPoseYawBits);
-  header.position_step_m = step_m;
+  h.version = static_cast<std::uint8_t>(bytes[0] & 0x0Fu);
+  header = h;
   out.stamp_ns = header.stamp_ns;
   out.map_pose_in_world = header.reference_pose_in_world;
   return {};

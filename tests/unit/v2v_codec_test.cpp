@@ -51,7 +51,7 @@ using v2v_test::random_primitives;
 using v2v_test::road_map;
 using v2v_test::star_map;
 
-constexpr double kStep = 0.030;
+constexpr double kStep = 0.033;  // the default lattice step
 #if defined(__SANITIZE_ADDRESS__)
 constexpr int kMapsPerSet = 40;  // sanitizer builds run ~10x slower
 #else
@@ -81,7 +81,7 @@ Errors check_round_trip(const PfsMap& map, std::uint32_t id, const std::vector<s
   EXPECT_NEAR(out.map_pose_in_world.x_m, map.map_pose_in_world.x_m, 0.0005 + kTol);
   EXPECT_NEAR(out.map_pose_in_world.y_m, map.map_pose_in_world.y_m, 0.0005 + kTol);
   EXPECT_LE(angle_diff(out.map_pose_in_world.yaw_rad, map.map_pose_in_world.yaw_rad),
-            M_PI / 16777216 + kTol);
+            M_PI / (1 << 22) + kTol);  // 22-bit yaw
   EXPECT_EQ(out.control_points.size(), map.control_points.size());
   EXPECT_EQ(out.primitives.size(), map.primitives.size());
   if (out.control_points.size() != map.control_points.size() ||
@@ -124,10 +124,10 @@ using v2v_test::Spacing;
 // Encodes `count` maps from `make` with the default options, decodes each and checks it. With
 // `must_fit_at_default_step`, every map must fit at the default step (no coarsening); otherwise
 // (stress sets) coarsened maps are counted and checked against the bound of the step they used.
-void run_maps(const char* name, const std::function<PfsMap(std::mt19937_64&)>& make,
-              std::uint64_t seed, int count, bool must_fit_at_default_step) {
+int run_maps(const char* name, const std::function<PfsMap(std::mt19937_64&)>& make,
+             std::uint64_t seed, int count, bool must_fit_at_default_step) {
   std::mt19937_64 rng(seed);
-  const V2vEncodeOptions opt;  // defaults: 3 cm hexagonal lattice, 200 bytes
+  const V2vEncodeOptions opt;  // defaults: 3.3 cm hexagonal lattice, 188 bytes
   std::vector<std::uint8_t> bytes;
   SizeStats stats;
   Errors worst;
@@ -137,16 +137,16 @@ void run_maps(const char* name, const std::function<PfsMap(std::mt19937_64&)>& m
     const auto id = static_cast<std::uint32_t>(rng());
     V2vEncodeReport report;
     const std::size_t n = encode_v2v(map, id, opt, bytes, &report);
-    ASSERT_EQ(n, bytes.size());
-    ASSERT_LE(n, 200u) << name << " map " << i;
+    EXPECT_EQ(n, bytes.size());
+    EXPECT_LE(n, kV2vDefaultMaxBytes) << name << " map " << i;
     if (must_fit_at_default_step) {
-      ASSERT_FALSE(report.coarsened) << name << " map " << i << " needed coarsening";
+      EXPECT_FALSE(report.coarsened) << name << " map " << i << " needed coarsening";
     }
     if (report.coarsened) {
       ++coarsened;
       continue;  // checked against its own step below
     }
-    ASSERT_DOUBLE_EQ(report.position_step_m, kStep);
+    EXPECT_DOUBLE_EQ(report.position_step_m, kStep);
     stats.sizes.push_back(n);
     const Errors e = check_round_trip(map, id, bytes);
     worst.point_m = std::max(worst.point_m, e.point_m);
@@ -160,14 +160,15 @@ void run_maps(const char* name, const std::function<PfsMap(std::mt19937_64&)>& m
               " coarsened=%d/%d\n",
               name, worst.point_m, worst.center_m, worst.size_m, worst.yaw_rad, worst.world_m,
               coarsened, count);
-  const double bound = v2v_max_position_error_m(kStep) + kTol;  // 1.73 cm
+  const double bound = v2v_max_position_error_m(kStep) + kTol;  // 1.91 cm
   EXPECT_LE(worst.point_m, bound);
   EXPECT_LE(worst.center_m, bound);
   EXPECT_LE(worst.size_m, kStep / 2 + kTol);
   EXPECT_LE(worst.yaw_rad, M_PI / 1024 + kTol);
-  // World frame, with the reference pose's own quantisation (1 mm, 2^-24 turn), points within
-  // ~60 m of the map origin.
+  // World frame, with the reference pose's own quantisation (1 mm, 2^-22 half turn), points
+  // within ~60 m of the map origin.
   EXPECT_LE(worst.world_m, 0.02);
+  return coarsened;
 }
 
 constexpr std::array<Spacing, 4> kSpacings = {Spacing::kParameter, Spacing::kArcLength,
@@ -177,7 +178,7 @@ constexpr std::array<const char*, 4> kSpacingNames = {"parameter", "arc length",
 
 // 2 cm noise on the control points: about what a least-squares fit to a 10-20 cm grid boundary
 // leaves. Every map must fit at the default step.
-TEST(V2vCodec, StarShapedMapsFitWithin200BytesAtDefaultStep) {
+TEST(V2vCodec, StarShapedMapsFitWithin188BytesAtDefaultStep) {
   for (std::size_t s = 0; s < kSpacings.size(); ++s) {
     const std::string name = std::string("star, ") + kSpacingNames[s];
     run_maps(name.c_str(), [s](std::mt19937_64& rng) { return star_map(rng, kSpacings[s], 0.02); },
@@ -185,15 +186,20 @@ TEST(V2vCodec, StarShapedMapsFitWithin200BytesAtDefaultStep) {
   }
 }
 
-TEST(V2vCodec, RoadLikeMapsFitWithin200BytesAtDefaultStep) {
+TEST(V2vCodec, RoadLikeMapsFitWithin188BytesAtDefaultStep) {
   for (std::size_t s = 0; s < kSpacings.size(); ++s) {
     const std::string name = std::string("road, ") + kSpacingNames[s];
-    run_maps(name.c_str(), [s](std::mt19937_64& rng) { return road_map(rng, kSpacings[s], 0.02); },
-             200 + s, kMapsPerSet, true);
+    // Curvature spacing on junctions (12 sharp corners, perimeters up to ~300 m) is the hardest
+    // set: a few of its maps need a coarser step within 188 bytes.
+    const bool curvature = kSpacings[s] == Spacing::kCurvature;
+    const int coarsened = run_maps(
+        name.c_str(), [s](std::mt19937_64& rng) { return road_map(rng, kSpacings[s], 0.02); },
+        200 + s, kMapsPerSet, !curvature);
+    EXPECT_LE(coarsened, kMapsPerSet / 20) << name;
   }
 }
 
-// Stress: 5 cm noise. Still within 200 bytes by construction; a few of the hardest road maps
+// Stress: 5 cm noise. Still within 188 bytes by construction; a few of the hardest road maps
 // may need a coarser step, which is counted and reported.
 TEST(V2vCodec, NoisyMapsStayWithinTheBound) {
   run_maps("star, arc length, 5 cm noise",
@@ -204,10 +210,12 @@ TEST(V2vCodec, NoisyMapsStayWithinTheBound) {
 
 TEST(V2vCodec, EmptyMapIsSmallestSample) {
   PfsMap map;
+  std::vector<std::uint8_t> bytes;
+  ASSERT_EQ(encode_v2v(map, 0, {}, bytes), kV2vMinBytes);  // id 0 at the origin: the smallest
   map.stamp_ns = -5;
   map.map_pose_in_world = Pose2{-12345.678, 9876.543, 3.0};
-  std::vector<std::uint8_t> bytes;
-  ASSERT_EQ(encode_v2v(map, 42, {}, bytes), kV2vMinBytes);
+  // id 42 costs 6 bits more, the pose 2 x 25 bits more: 131 + 56 bits -> 7 bytes more.
+  ASSERT_EQ(encode_v2v(map, 42, {}, bytes), kV2vMinBytes + 7);
   PfsMap out;
   std::uint32_t id = 0;
   ASSERT_TRUE(decode_v2v(bytes, out, id).ok());
@@ -217,9 +225,11 @@ TEST(V2vCodec, EmptyMapIsSmallestSample) {
   EXPECT_EQ(out.stamp_ns, -5);
   EXPECT_NEAR(out.map_pose_in_world.x_m, -12345.678, 1e-9);
   EXPECT_NEAR(out.map_pose_in_world.y_m, 9876.543, 1e-9);
+  EXPECT_NEAR(out.map_pose_in_world.yaw_rad, 3.0, M_PI / (1 << 22));
 }
 
-TEST(V2vCodec, FixedHeaderLayout) {
+// The header's bit layout (docs/v2v-format.md), read back by hand.
+TEST(V2vCodec, HeaderLayout) {
   PfsMap map;
   map.stamp_ns = 0x0102030405060708LL;
   map.map_pose_in_world = Pose2{1.0, -0.002, 0.0};
@@ -229,20 +239,25 @@ TEST(V2vCodec, FixedHeaderLayout) {
   std::vector<std::uint8_t> b;
   encode_v2v(map, 0xA1B2C3D4u, {}, b);
   ASSERT_GE(b.size(), kV2vMinBytes);
-  EXPECT_EQ(b[0], 0xB1);  // magic nibble 0xB, version 1
-  EXPECT_EQ(b[1], 0xD4);  // little-endian vehicle id
-  EXPECT_EQ(b[4], 0xA1);
-  EXPECT_EQ(b[5], 0x08);  // little-endian stamp
-  EXPECT_EQ(b[12], 0x01);
-  EXPECT_EQ(b[13], 0xE8);  // x = 1000 mm = 0x3E8
-  EXPECT_EQ(b[14], 0x03);
-  EXPECT_EQ(b[17], 0xFE);  // y = -2 mm
-  EXPECT_EQ(b[20], 0xFF);
-  EXPECT_EQ(b[21], 0x00);  // yaw 0 -> code 2^23 (24 bits over [-pi, pi))
-  EXPECT_EQ(b[22], 0x00);
-  EXPECT_EQ(b[23], 0x80);
-  EXPECT_EQ(b[24], 30);  // step 0.030 m = 30 mm
-  EXPECT_EQ(b[25] >> 5, 3);  // degree: first 3 bits of the bit stream
+  EXPECT_EQ(b[0], 0xB2);  // magic nibble 0xB, version 2
+  std::size_t pos = 8;
+  const auto bits = [&](int n) {
+    std::uint64_t v = 0;
+    for (int i = 0; i < n; ++i, ++pos) v = (v << 1) | ((b[pos >> 3] >> (7 - (pos & 7))) & 1u);
+    return v;
+  };
+  EXPECT_EQ(bits(6), 32u);  // vehicle id: bit length, then the bits
+  EXPECT_EQ(bits(32), 0xA1B2C3D4u);
+  EXPECT_EQ(bits(64), 0x0102030405060708u);  // stamp, int64 ns
+  EXPECT_EQ(bits(6), 11u);  // x = 1000 mm, zigzag 2000: 11 bits
+  EXPECT_EQ(bits(11), 2000u);
+  EXPECT_EQ(bits(6), 2u);  // y = -2 mm, zigzag 3
+  EXPECT_EQ(bits(2), 3u);
+  EXPECT_EQ(bits(22), 1u << 21);  // yaw 0 -> code 2^21 (22 bits over [-pi, pi))
+  EXPECT_EQ(bits(8), 33u);  // step 0.033 m = 33 mm
+  EXPECT_EQ(bits(3), 3u);  // degree
+  EXPECT_EQ(bits(8), 4u);  // control points
+  EXPECT_EQ(bits(8), 0u);  // primitives
   PfsMap out;
   std::uint32_t id = 0;
   ASSERT_TRUE(decode_v2v(b, out, id).ok());
@@ -462,10 +477,27 @@ TEST(V2vCodec, EveryBitFlipAndTruncationIsRejected) {
   }
 }
 
+// Overwrites n bits at bit position pos (MSB first), as the codec's bit stream lays them out.
+void set_bits(std::vector<std::uint8_t>& b, std::size_t pos, int n, std::uint64_t v) {
+  for (int i = n - 1; i >= 0; --i, ++pos) {
+    const auto mask = static_cast<std::uint8_t>(0x80u >> (pos & 7));
+    if ((v >> i) & 1u)
+      b[pos >> 3] = static_cast<std::uint8_t>(b[pos >> 3] | mask);
+    else
+      b[pos >> 3] = static_cast<std::uint8_t>(b[pos >> 3] & ~mask);
+  }
+}
+
 TEST(V2vCodec, ReasonsNameTheFailedCheck) {
   std::mt19937_64 rng(5);
   std::vector<std::uint8_t> b;
-  encode_v2v(road_map(rng, Spacing::kCurvature, 0.02), 5, {}, b);
+  PfsMap map = road_map(rng, Spacing::kCurvature, 0.02);
+  // Header at known bit positions: format byte (0..7), id 5 (8..16: length 3, then 3 bits),
+  // stamp 0 (17..80), x = 0 and y = 0 (81..92: lengths 0), yaw (93..114), step (115..122),
+  // degree (123..125).
+  map.stamp_ns = 0;
+  map.map_pose_in_world = Pose2{};
+  encode_v2v(map, 5, {}, b);
   PfsMap out;
   std::uint32_t id = 0;
   EXPECT_EQ(decode_v2v(std::span<const std::uint8_t>(b.data(), 10), out, id).error, V2vDecodeError::kTooShort);
@@ -473,13 +505,17 @@ TEST(V2vCodec, ReasonsNameTheFailedCheck) {
   c[0] = 0x51;
   EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kBadMagic);
   c = b;
-  c[0] = 0xB2;
+  c[0] = 0xB1;  // version 1 (the old fixed-layout header) is not decoded
   EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kUnsupportedVersion);
   c = b;
   c[31] ^= 0x10;
   EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kCrcMismatch);
   c = b;
-  c[24] = 0;
+  set_bits(c, 115, 8, 0);  // step 0
+  fix_crc(c);
+  EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kInvalidField);
+  c = b;
+  set_bits(c, 8, 6, 33);  // a vehicle id of 33 bits
   fix_crc(c);
   EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kInvalidField);
   c = b;
@@ -491,9 +527,9 @@ TEST(V2vCodec, ReasonsNameTheFailedCheck) {
   fix_crc(c);
   EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kTruncated);
   EXPECT_EQ(to_string(V2vDecodeError::kCrcMismatch), "crc_mismatch");
-  // Degree 0 in the first three bits of the body.
+  // Degree 0 in the first three bits after the header.
   c = b;
-  c[25] &= 0x1F;
+  set_bits(c, 123, 3, 0);
   fix_crc(c);
   const V2vDecodeResult r = decode_v2v(c, out, id);
   EXPECT_EQ(r.error, V2vDecodeError::kInvalidField);

@@ -2,6 +2,7 @@
 // the DDS conversions.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string_view>
 #include <vector>
@@ -66,6 +67,36 @@ struct PfsMap {
   /// True when no free segment was found ahead: no boundary, no primitives.
   bool empty() const { return control_points.empty(); }
 };
+
+/// `in`'s geometry moved by `pose` into `out`: control points and primitive centres
+/// p -> pose.transform(p), rectangle yaws + pose.yaw_rad (wrapped to [-pi, pi)); circles have
+/// no orientation and keep theirs. Everything else is copied. With pose = map_pose_in_world this
+/// takes a map-frame map into the world frame; with pose.inverse() a world-frame map into the
+/// frame of `pose`. `out`'s vectors keep their capacity (no allocation once warmed up); `out`
+/// may be `in`.
+inline void transform_map(const PfsMap& in, const Pose2& pose, PfsMap& out) {
+  out.stamp_ns = in.stamp_ns;
+  out.map_pose_in_world = in.map_pose_in_world;
+  out.degree = in.degree;
+  out.control_points.resize(in.control_points.size());
+  for (std::size_t i = 0; i < in.control_points.size(); ++i)
+    out.control_points[i] = pose.transform(in.control_points[i]);
+  if (&out != &in) out.attributes.assign(in.attributes.begin(), in.attributes.end());
+  out.primitives.resize(in.primitives.size());
+  for (std::size_t i = 0; i < in.primitives.size(); ++i) {
+    Primitive q = in.primitives[i];
+    q.center_m = pose.transform(q.center_m);
+    if (q.kind == Primitive::Kind::kRectangle) q.yaw_rad = Pose2::wrap_angle(q.yaw_rad + pose.yaw_rad);
+    out.primitives[i] = q;
+  }
+}
+
+/// Same, returning the moved copy.
+inline PfsMap transformed(const PfsMap& map, const Pose2& pose) {
+  PfsMap out;
+  transform_map(map, pose, out);
+  return out;
+}
 
 /// Parameters a reader needs to interpret a PFS map, carried with the full map on DDS.
 struct PfsMapParameters {

@@ -37,6 +37,12 @@ struct Pose2 {
     const Vec2 p = transform(other.position());
     return {p.x(), p.y(), wrap_angle(yaw_rad + other.yaw_rad)};
   }
+  /// The inverse pose: the parent frame's pose in this pose's frame, so that
+  /// inverse().transform(p) == inverse_transform(p).
+  Pose2 inverse() const {
+    const Vec2 p = inverse_transform(Vec2::Zero());
+    return {p.x(), p.y(), wrap_angle(-yaw_rad)};
+  }
   /// The pose of `other` (given in the parent frame) expressed in this pose's frame.
   Pose2 between(const Pose2& other) const {
     const Vec2 p = inverse_transform(other.position());

@@ -1,6 +1,6 @@
 // V2V codec: a compact, self-contained byte string for one PFS map, small enough for CAN and
-// vehicle-to-vehicle links (worst case 70 control points + 5 primitives in at most 200 bytes
-// with a position error of at most 1.73 cm). The exact layout, the quantisation and the measured sizes are in docs/v2v-format.md.
+// vehicle-to-vehicle links (at most 188 bytes, so the DDS sample around it stays within 200,
+// with a position error of at most 1.91 cm unless a jagged map forces a coarser step). The exact layout, the quantisation and the measured sizes are in docs/v2v-format.md.
 //
 // A sample needs no earlier sample to be decoded (no temporal prediction), so a lost or
 // reordered datagram costs one map, never a chain of them.
@@ -19,8 +19,8 @@ namespace pfs {
 
 /// First byte of every sample: magic in the high nibble, format version in the low one.
 inline constexpr std::uint8_t kV2vMagic = 0xB;
-inline constexpr std::uint8_t kV2vVersion = 1;  ///< the only version this decoder knows
-inline constexpr std::uint8_t kV2vFormatByte = (kV2vMagic << 4) | kV2vVersion;  ///< 0xB1
+inline constexpr std::uint8_t kV2vVersion = 2;  ///< the only version this decoder knows
+inline constexpr std::uint8_t kV2vFormatByte = (kV2vMagic << 4) | kV2vVersion;  ///< 0xB2
 inline constexpr std::size_t kV2vMaxControlPoints = 255;  ///< 8-bit count field
 inline constexpr std::size_t kV2vMaxPrimitives = 255;     ///< 8-bit count field
 inline constexpr int kV2vMinDegree = 1;
@@ -31,26 +31,32 @@ inline constexpr double kV2vMinStep_m = kV2vStepUnit_m;
 inline constexpr double kV2vMaxStep_m = 255 * kV2vStepUnit_m;
 /// Largest map-frame coordinate or primitive size (after quantisation) a sample can carry.
 inline constexpr double kV2vMaxLocalCoordinate_m = 100000.0;
-/// The reference pose position is carried in millimetres as int32.
+/// The reference pose position is carried in millimetres (within the int32 range).
 inline constexpr double kV2vPoseUnit_m = 1e-3;
-/// Fixed part: format byte, vehicle id, stamp, pose x, y, yaw, step (25 bytes) + CRC-16.
-inline constexpr std::size_t kV2vFixedBytes = 25;
+/// Byte-aligned part: the format byte; everything else (header included) is one bit stream,
+/// followed by a CRC-16.
+inline constexpr std::size_t kV2vFixedBytes = 1;
 inline constexpr std::size_t kV2vCrcBytes = 2;
-/// Smallest valid sample: an empty map (19 bits of counts -> 3 bytes): 30 bytes.
-inline constexpr std::size_t kV2vMinBytes = kV2vFixedBytes + 3 + kV2vCrcBytes;
+/// Smallest valid sample: an empty map with vehicle id 0 at the world origin (112 header bits +
+/// 19 bits of counts -> 17 bytes): 20 bytes.
+inline constexpr std::size_t kV2vMinBytes = kV2vFixedBytes + 17 + kV2vCrcBytes;
 /// Rectangle yaw is carried in 10 bits over [-pi, pi): |error| <= pi / 1024. The reference
-/// pose's yaw in 24 bits: |error| <= pi / 2^24.
+/// pose's yaw in 22 bits: |error| <= pi / 2^22.
 inline constexpr int kV2vYawBits = 10;
+/// The payload budget of one rt/pfs/v2v sample: 200 bytes of serialised CDR minus the envelope's
+/// 12 (encapsulation, key, sequence length; docs/topics.md).
+inline constexpr std::size_t kV2vDefaultMaxBytes = 188;
 
 struct V2vEncodeOptions {
   /// Lattice constant of the hexagonal lattice that control points and primitive centres are
   /// rounded to (distance between neighbouring lattice points), and the grid step of sizes, in
-  /// the map frame. The decoded position error is at most step / sqrt(3) (1.73 cm at the
-  /// default), the size error step / 2 (1.5 cm). Rounded to 1 mm; must be within
+  /// the map frame. The decoded position error is at most step / sqrt(3) (1.91 cm at the
+  /// default, so that with the reference pose's own quantisation a point stays within 2 cm in
+  /// the world frame too), the size error step / 2 (1.65 cm). Rounded to 1 mm; must be within
   /// [kV2vMinStep_m, kV2vMaxStep_m].
-  double position_step_m = 0.030;
+  double position_step_m = 0.033;
   /// Upper bound on the whole byte string. The encoder never writes more.
-  std::size_t max_bytes = 200;
+  std::size_t max_bytes = kV2vDefaultMaxBytes;
   /// When the map does not fit into max_bytes at position_step_m: true = coarsen the step
   /// (x1.25 per try, up to max_position_step_m; the step used is in the sample), false = throw.
   bool allow_coarsening = true;
