@@ -351,7 +351,9 @@ void put_body(Sink& s, const Quantised& q, int degree, const Params& p) {
 }
 
 // Parameter search by exact bit cost. Each part is independent, so each is minimised alone.
-Params choose_params(const Quantised& q) {
+// quick = a smaller search (the best predictor by the proxy only), for the coarsening trials:
+// its size is never below the full search's, so a step that fits quickly also fits in full.
+Params choose_params(const Quantised& q, bool quick) {
   using v2v_detail::rice_bits;
   using v2v_detail::zigzag;
   Params best;
@@ -375,7 +377,8 @@ Params choose_params(const Quantised& q) {
   // what an ideally adapted Rice code spends); the best few then get the exact search over
   // initial k x adaptation speed. Keeps the encoder near 50 us without losing a byte on average.
   constexpr int kCombos = 2 * kModeCount;
-  constexpr int kFinalists = 3;
+  constexpr int kMaxFinalists = 3;
+  const int finalists = quick ? 1 : kMaxFinalists;
   std::array<std::size_t, kCombos> proxy{};
   for (int combo = 0; combo < kCombos; ++combo) {
     std::size_t sum = 0;
@@ -388,14 +391,14 @@ Params choose_params(const Quantised& q) {
   }
   std::array<int, kCombos> order{};
   for (int c = 0; c < kCombos; ++c) order[static_cast<std::size_t>(c)] = c;
-  std::partial_sort(order.begin(), order.begin() + kFinalists, order.end(), [&](int l, int r) {
+  std::partial_sort(order.begin(), order.begin() + kMaxFinalists, order.end(), [&](int l, int r) {
     const auto pl = proxy[static_cast<std::size_t>(l)], pr = proxy[static_cast<std::size_t>(r)];
     return pl != pr ? pl < pr : l < r;
   });
 
   std::array<std::uint64_t, kV2vMaxControlPoints> ux{}, uy{};
   std::size_t best_cp = std::numeric_limits<std::size_t>::max();
-  for (int f = 0; f < kFinalists; ++f) {
+  for (int f = 0; f < finalists; ++f) {
     const int combo = order[static_cast<std::size_t>(f)];
     const int mode = combo / 2;
     const bool couple = (combo & 1) != 0;
@@ -471,10 +474,12 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
   Params params;
   std::int64_t measured = 0;  // the step code q and params currently hold ...
   std::size_t measured_total = 0;  // ... and the sample size they give
-  const auto size_at = [&](std::int64_t c) {
+  bool measured_quick = false;
+  const auto size_at = [&](std::int64_t c, bool quick) {
     quantise_map(map, static_cast<double>(c) * kV2vStepUnit_m, q);
-    params = choose_params(q);
+    params = choose_params(q, quick);
     measured = c;
+    measured_quick = quick;
     BitCounter counter;
     put_header(counter, vehicle_id, map.stamp_ns, map.map_pose_in_world, c);
     put_body(counter, q, map.degree, params);
@@ -490,24 +495,42 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
   };
 
   std::int64_t code = first_code;
-  std::size_t total = size_at(code);
+  std::size_t total = size_at(code, false);
   if (total > options.max_bytes) {
     if (last_code <= first_code) throw too_large(total, first_code);
-    const std::size_t at_last = size_at(last_code);
-    if (at_last > options.max_bytes) throw too_large(at_last, last_code);
-    // The finest whole-millimetre step that fits, by bisection: the size falls with the step
-    // (nearly monotonically), so about 8 trial encodings find the smallest error the budget
-    // allows; only a step measured to fit is ever used.
-    std::int64_t lo = first_code, hi = last_code;  // lo does not fit, hi does
+    // Coarsening: the finest whole-millimetre step that fits. Every coded coordinate and size
+    // (about 2n + 3m of them) gets log2(ratio) bits cheaper when the step grows by `ratio`, so
+    // the excess predicts the step; measuring there (and again from there while it does not
+    // fit) brackets the answer, and a bisection inside the bracket finds it. About 4 trial
+    // encodings instead of 8-10 for a plain bisection; only a step measured to fit is used.
+    const double values = static_cast<double>(2 * q.n + 3 * q.m + 1);
+    std::int64_t lo = first_code;  // does not fit
+    std::size_t lo_total = total;
+    std::int64_t hi = 0;  // fits (0: none found yet)
+    while (hi == 0) {
+      const double excess_bits = 8.0 * static_cast<double>(lo_total - options.max_bytes);
+      const double ratio = std::exp2(excess_bits / values);
+      const auto guess = static_cast<std::int64_t>(std::ceil(static_cast<double>(lo) * ratio));
+      const std::int64_t c = std::clamp(guess, lo + 1, last_code);
+      const std::size_t t = size_at(c, true);
+      if (t <= options.max_bytes) {
+        hi = c;
+      } else if (c >= last_code) {
+        throw too_large(t, last_code);
+      } else {
+        lo = c;
+        lo_total = t;
+      }
+    }
     while (hi - lo > 1) {
       const std::int64_t mid = lo + (hi - lo) / 2;
-      if (size_at(mid) <= options.max_bytes)
+      if (size_at(mid, true) <= options.max_bytes)
         hi = mid;
       else
         lo = mid;
     }
     code = hi;
-    if (measured != hi) size_at(hi);
+    if (measured != hi || measured_quick) size_at(hi, false);  // <= the quick size: fits
     total = measured_total;
   }
 
