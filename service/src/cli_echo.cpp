@@ -22,6 +22,7 @@
 #include "pfsd/cli_common.hpp"
 #include "pfsd/conversions.hpp"
 #include "pfsd/dds.hpp"
+#include "pfsd/map_json.hpp"
 #include "pfsd/topics.hpp"
 
 namespace pfsd::cli {
@@ -82,49 +83,8 @@ class Json {
   bool first_ = true;
 };
 
-std::string points_json(const std::vector<pfs::Vec2>& pts) {
-  std::ostringstream s;
-  s.precision(10);
-  s << '[';
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    s << (i ? ", " : "") << '[' << pts[i].x() << ", " << pts[i].y() << ']';
-  }
-  s << ']';
-  return s.str();
-}
-
-std::string map_json(const pfs::PfsMap& map) {
-  Json j;
-  j.num("stamp_ns", map.stamp_ns);
-  j.raw("map_pose_in_world", "[" + std::to_string(map.map_pose_in_world.x_m) + ", " +
-                                 std::to_string(map.map_pose_in_world.y_m) + ", " +
-                                 std::to_string(map.map_pose_in_world.yaw_rad) + "]");
-  j.num("degree", map.degree);
-  j.raw("control_points", points_json(map.control_points));
-  std::string attrs = "[";
-  for (std::size_t i = 0; i < map.attributes.size(); ++i) {
-    attrs += (i ? ", \"" : "\"") + std::string(pfs::to_string(map.attributes[i])) + "\"";
-  }
-  j.raw("attributes", attrs + "]");
-  std::ostringstream prims;
-  prims.precision(10);
-  prims << '[';
-  for (std::size_t i = 0; i < map.primitives.size(); ++i) {
-    const auto& p = map.primitives[i];
-    prims << (i ? ", " : "");
-    if (p.kind == pfs::Primitive::Kind::kCircle) {
-      prims << "{\"kind\": \"circle\", \"center\": [" << p.center_m.x() << ", " << p.center_m.y()
-            << "], \"radius\": " << p.radius_m << '}';
-    } else {
-      prims << "{\"kind\": \"rectangle\", \"center\": [" << p.center_m.x() << ", "
-            << p.center_m.y() << "], \"length\": " << p.length_m << ", \"width\": " << p.width_m
-            << ", \"yaw\": " << p.yaw_rad << '}';
-    }
-  }
-  prims << ']';
-  j.raw("primitives", prims.str());
-  return j.done();
-}
+// Maps print as map_json.cpp writes them (one line), the format of `pfs extract --json`.
+std::string map_json(const pfs::PfsMap& map) { return map_to_json_line(map); }
 
 std::string to_json(const pfs_msgs::msg::PfsMap& msg) {
   pfs::PfsMap map;
@@ -136,19 +96,18 @@ std::string to_json(const pfs_msgs::msg::PfsMap& msg) {
   return j + ", \"inputs_stale\": " + (msg.inputs_stale() ? "true" : "false") + "}";
 }
 
+// The envelope is only the key; stamp, reference pose and step come from the decoded payload.
 std::string to_json(const pfs_msgs::msg::PfsMapV2V& msg) {
-  V2vEnvelope env;
-  if (auto r = from_msg(msg, env)) {
-    return Json().str("rejected", reason_name(r->reason)).str("detail", r->detail).done();
-  }
+  Json j;
+  j.num("vehicle_id", msg.vehicle_id()).num("payload_bytes", msg.payload().size());
   pfs::PfsMap map;
   pfs::V2vHeader header;
-  const auto res = pfs::decode_v2v(env.payload, map, header);
-  Json j;
-  j.num("vehicle_id", env.vehicle_id).num("payload_bytes", env.payload.size());
-  if (!res.ok()) return j.str("decode_error", res.message).done();
-  std::string m = map_json(map);
-  return j.num("position_step_m", header.position_step_m).raw("map", m).done();
+  if (auto r = decode_msg(msg, map, header)) {
+    return j.str("rejected", reason_name(r->reason)).str("detail", r->detail).done();
+  }
+  j.num("stamp_ns", header.stamp_ns).num("position_step_m", header.position_step_m);
+  j.num("max_position_error_m", pfs::v2v_max_position_error_m(header.position_step_m));
+  return j.raw("map", map_json(map)).done();
 }
 
 std::string to_json(const pfs_msgs::msg::Status& msg) {

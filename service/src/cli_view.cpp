@@ -82,13 +82,8 @@ int run_view(const ViewArgs& a) {
     if (!map_copy) continue;
     // Draw in the world frame: the map's geometry moved by its pose, over the grid (which is
     // world-aligned), or over an unknown 80 m square around the vehicle when there is no grid.
-    pfs::PfsMap world = *map_copy;
     const pfs::Pose2& pose = map_copy->map_pose_in_world;
-    for (auto& p : world.control_points) p = pose.transform(p);
-    for (auto& p : world.primitives) {
-      p.center_m = pose.transform(p.center_m);
-      p.yaw_rad += pose.yaw_rad;
-    }
+    const pfs::PfsMap world = pfs::transformed(*map_copy, pose);
     pfs::GridView view;
     if (grid_copy) {
       to_free(*grid_copy, free);

@@ -365,30 +365,55 @@ CheckResult from_msg(const pfs_msgs::msg::PfsMap& in, pfs::PfsMap& out,
 
 // --- V2V envelope ----------------------------------------------------------------------------
 
-void to_msg(const V2vEnvelope& in, pfs_msgs::msg::PfsMapV2V& out) {
-  if (in.payload.size() > bounds::kV2vPayloadBytes) {
-    throw std::invalid_argument("V2V payload of " + std::to_string(in.payload.size()) +
+void to_msg(std::uint32_t vehicle_id, std::span<const std::uint8_t> payload,
+            pfs_msgs::msg::PfsMapV2V& out) {
+  if (payload.size() > bounds::kV2vPayloadBytes) {
+    throw std::invalid_argument("V2V payload of " + std::to_string(payload.size()) +
                                 " bytes exceeds the bound of " +
                                 std::to_string(bounds::kV2vPayloadBytes));
   }
-  out.vehicle_id(in.vehicle_id);
-  out.stamp(to_msg_time(in.stamp_ns));
-  out.reference_pose().x(in.reference_pose.x_m);
-  out.reference_pose().y(in.reference_pose.y_m);
-  out.reference_pose().theta(in.reference_pose.yaw_rad);
-  out.payload().assign(in.payload.begin(), in.payload.end());
+  out.vehicle_id(vehicle_id);
+  out.payload().assign(payload.begin(), payload.end());
+}
+
+void to_msg(const V2vEnvelope& in, pfs_msgs::msg::PfsMapV2V& out) {
+  to_msg(in.vehicle_id, in.payload, out);
 }
 
 CheckResult from_msg(const pfs_msgs::msg::PfsMapV2V& in, V2vEnvelope& out) {
   if (auto r = check_count("payload", in.payload().size(), bounds::kV2vPayloadBytes)) return r;
-  if (auto r = from_msg_time(in.stamp(), out.stamp_ns)) return r;
-  const auto& rp = in.reference_pose();
-  if (!finite_all({rp.x(), rp.y(), rp.theta()})) {
-    return reject(RejectReason::kNonFinite, "non-finite reference pose");
-  }
   out.vehicle_id = in.vehicle_id();
-  out.reference_pose = {rp.x(), rp.y(), rp.theta()};
   out.payload.assign(in.payload().begin(), in.payload().end());
+  return std::nullopt;
+}
+
+// Empties a map but keeps its vectors' capacity (decode_msg runs per received sample).
+static void clear_keeping_capacity(pfs::PfsMap& map) {
+  map.stamp_ns = 0;
+  map.map_pose_in_world = pfs::Pose2{};
+  map.control_points.clear();
+  map.attributes.clear();
+  map.primitives.clear();
+}
+
+CheckResult decode_msg(const pfs_msgs::msg::PfsMapV2V& in, pfs::PfsMap& map,
+                       pfs::V2vHeader& header) {
+  if (auto r = check_count("payload", in.payload().size(), bounds::kV2vPayloadBytes)) {
+    clear_keeping_capacity(map);
+    header = pfs::V2vHeader{};
+    return r;
+  }
+  const pfs::V2vDecodeResult d = pfs::decode_v2v(in.payload(), map, header);
+  if (!d.ok()) {
+    return reject(RejectReason::kDecodeFailed,
+                  std::string(pfs::to_string(d.error)) + ": " + std::string(d.message));
+  }
+  if (header.vehicle_id != in.vehicle_id()) {
+    clear_keeping_capacity(map);
+    return reject(RejectReason::kOutOfRange,
+                  "key vehicle_id " + std::to_string(in.vehicle_id()) +
+                      " differs from the payload's " + std::to_string(header.vehicle_id));
+  }
   return std::nullopt;
 }
 

@@ -8,6 +8,10 @@
 #include <condition_variable>
 #include <mutex>
 #include <optional>
+#include <random>
+
+#include "../unit/v2v_test_maps.hpp"
+#include "pfs/v2v_codec.hpp"
 
 #include "builtin_interfaces/msg/TimePubSubTypes.h"
 #include "nav_msgs/msg/OccupancyGridPubSubTypes.h"
@@ -19,6 +23,7 @@
 #include "pfs_msgs/msg/StatusPubSubTypes.h"
 #include "pfsd/conversions.hpp"
 #include "pfsd/dds.hpp"
+#include "pfsd/msg_bounds.hpp"
 #include "pfsd/topics.hpp"
 
 namespace pfsd {
@@ -204,22 +209,29 @@ TEST_F(DdsRoundTrip, PfsMapReachesALateJoiner) {
 }
 
 TEST_F(DdsRoundTrip, V2vSampleThroughTheFlowController) {
-  V2vEnvelope env;
-  env.vehicle_id = 7;
-  env.stamp_ns = 9'000'000'001;
-  env.reference_pose = {12000.0, -3400.0, 1.2};
-  for (int i = 0; i < 180; ++i) env.payload.push_back(static_cast<uint8_t>(i * 13));
+  // A real encoded map: the envelope is only the key, everything else travels in the payload.
+  std::mt19937_64 rng(11);
+  const pfs::PfsMap map = pfs::v2v_test::road_map(rng, pfs::v2v_test::Spacing::kCurvature, 0.02);
+  std::vector<std::uint8_t> bytes;
+  pfs::V2vEncodeOptions eo;
+  eo.max_bytes = bounds::kV2vPayloadBytes;
+  pfs::encode_v2v(map, 7, eo, bytes);
   pfs_msgs::msg::PfsMapV2V msg;
-  to_msg(env, msg);
+  to_msg(7, bytes, msg);
   const auto got = round_trip<pfs_msgs::msg::PfsMapV2V, pfs_msgs::msg::PfsMapV2VPubSubType>(
       kDomainBase + 4, topics::kPfsV2v, profiles::kV2vWriter, profiles::kV2vReader, msg,
       dds::WriterTweaks{true, true});
-  V2vEnvelope back;
-  ASSERT_FALSE(from_msg(got, back).has_value());
-  EXPECT_EQ(back.vehicle_id, 7u);
-  EXPECT_EQ(back.stamp_ns, env.stamp_ns);
-  EXPECT_EQ(back.payload, env.payload);
-  EXPECT_DOUBLE_EQ(back.reference_pose.y_m, -3400.0);
+  EXPECT_EQ(got.payload(), msg.payload());
+  pfs::PfsMap back;
+  pfs::V2vHeader header;
+  ASSERT_FALSE(decode_msg(got, back, header).has_value());
+  EXPECT_EQ(header.vehicle_id, 7u);
+  EXPECT_EQ(back.stamp_ns, map.stamp_ns);
+  EXPECT_NEAR(back.map_pose_in_world.y_m, map.map_pose_in_world.y_m, 1e-3);
+  ASSERT_EQ(back.control_points.size(), map.control_points.size());
+  const double bound_m = pfs::v2v_max_position_error_m(header.position_step_m) + 1e-9;
+  for (std::size_t i = 0; i < back.control_points.size(); ++i)
+    EXPECT_LE((back.control_points[i] - map.control_points[i]).norm(), bound_m);
 }
 
 TEST_F(DdsRoundTrip, Status) {
@@ -278,7 +290,7 @@ TEST_F(DdsRoundTrip, OccupancyGrid) {
 }
 
 TEST_F(DdsRoundTrip, ASampleOverItsBoundNeverReachesCore) {
-  // The generated code does not check the bound of payload (sequence<octet, 255>). Whatever the
+  // The generated code does not check the bound of payload (sequence<octet, 188>). Whatever the
   // middleware then does with an oversize sample (Fast DDS refuses it, because its payload pool
   // is sized from the bound; another implementation might deliver it), our own checks stop it on
   // both sides: the writer-side conversion throws and the reader-side check rejects it.
@@ -293,7 +305,8 @@ TEST_F(DdsRoundTrip, ASampleOverItsBoundNeverReachesCore) {
   const auto rejection = from_msg(msg, back);
   ASSERT_TRUE(rejection.has_value());
   EXPECT_EQ(rejection->reason, RejectReason::kBoundExceeded);
-  EXPECT_NE(rejection->detail.find("255"), std::string::npos) << rejection->detail;
+  EXPECT_NE(rejection->detail.find(std::to_string(bounds::kV2vPayloadBytes)), std::string::npos)
+      << rejection->detail;
 
   const int domain = kDomainBase + 7;
   dds::Participant pub(options(domain, "pub", true));

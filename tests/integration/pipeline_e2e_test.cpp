@@ -91,7 +91,11 @@ class Peer {
                     [this](const pfs_msgs::msg::PfsMapV2V& m, const dds::fdds::SampleInfo&) {
                       std::lock_guard<std::mutex> lock(mutex_);
                       ++v2v_;
-                      v2v_by_stamp_[m.stamp().sec() * 1'000'000'000LL + m.stamp().nanosec()] = m;
+                      // The envelope is only the key: the stamp is inside the payload.
+                      pfs::PfsMap decoded;
+                      pfs::V2vHeader header;
+                      if (pfs::decode_v2v(m.payload(), decoded, header).ok())
+                        v2v_by_stamp_[header.stamp_ns] = m;
                     }),
         status_reader_(participant_, topics::kStatus, profiles::kStatusReader,
                        [this](const pfs_msgs::msg::Status& s, const dds::fdds::SampleInfo&) {
@@ -297,7 +301,7 @@ TEST_P(Scenes, MapsFlowAtTheRadarRateMatchTheGroundTruthAndTheV2vSampleDecodes) 
   // scans may be dropped by a full input queue, and that is counted, not hidden.
   EXPECT_GE(s.maps, s.scans * 7 / 10);
   EXPECT_GE(s.iou, c.min_iou);
-  EXPECT_LE(s.v2v_bytes, 200u);
+  EXPECT_LE(s.v2v_bytes, 188u);  // payload bound: the whole CDR sample within 200 bytes
   // Within 2 cm unless the codec had to coarsen its step to stay within 200 bytes; then
   // within the coarser step's bound (checked against the sample's own step in run_scene).
   EXPECT_LE(s.v2v_max_error_m, std::max(0.02, s.v2v_bound_m));

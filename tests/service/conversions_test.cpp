@@ -3,9 +3,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 
+#include <fastdds/rtps/common/SerializedPayload.h>
+
+#include "../unit/v2v_test_maps.hpp"
+#include "pfs/v2v_codec.hpp"
+#include "pfs_msgs/msg/PfsMapV2VPubSubTypes.h"
 #include "pfsd/msg_bounds.hpp"
 
 namespace pfsd {
@@ -183,6 +190,114 @@ TEST(Conversions, BoundedStringsAreNotSilentlyTruncated) {
   EXPECT_TRUE(assign_bounded(s, "short"));
   EXPECT_FALSE(assign_bounded(s, std::string(32, 'x')));
   EXPECT_EQ(std::string(s.c_str()), "short");
+}
+
+// --- V2V ------------------------------------------------------------------------------------
+
+// The real CDR bytes of a sample, as the writer hands them to RTPS (encapsulation included):
+// what a packet analyser sees as the DATA submessage's serialized payload.
+std::uint32_t serialized_bytes(pfs_msgs::msg::PfsMapV2V& msg) {
+  pfs_msgs::msg::PfsMapV2VPubSubType type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.m_typeSize);
+  EXPECT_TRUE(type.serialize(&msg, &payload));
+  // Read back: the bytes are the sample.
+  pfs_msgs::msg::PfsMapV2V back;
+  EXPECT_TRUE(type.deserialize(&payload, &back));
+  EXPECT_EQ(back.vehicle_id(), msg.vehicle_id());
+  EXPECT_EQ(back.payload(), msg.payload());
+  return payload.length;
+}
+
+TEST(Conversions, V2vSampleSerialisesWithin200Bytes) {
+  // The fullest payload the bound allows: 188 bytes, and 12 of CDR around it.
+  pfs_msgs::msg::PfsMapV2V msg;
+  to_msg(0xFFFFFFFFu, std::vector<std::uint8_t>(bounds::kV2vPayloadBytes, 0xA5), msg);
+  EXPECT_EQ(serialized_bytes(msg), 200u);
+  pfs_msgs::msg::PfsMapV2VPubSubType type;
+  EXPECT_LE(type.getSerializedSizeProvider(&msg)(), 200u);
+  EXPECT_LE(type.m_typeSize, 200u + 4u);  // the type's own maximum (+ Fast DDS's 4-byte slack)
+
+  // Worst-case maps (70 control points, 5 primitives, junction shapes) as the daemon encodes
+  // them: whatever they need, the serialised sample stays within 200 bytes.
+  std::mt19937_64 rng(6);
+  pfs::V2vEncodeOptions eo;
+  eo.max_bytes = bounds::kV2vPayloadBytes;
+  std::vector<std::uint8_t> bytes;
+  std::uint32_t largest = 0;
+  for (int i = 0; i < 50; ++i) {
+    const pfs::PfsMap map =
+        pfs::v2v_test::road_map(rng, pfs::v2v_test::Spacing::kCurvature, 0.05);
+    ASSERT_EQ(map.control_points.size(), 70u);
+    ASSERT_EQ(map.primitives.size(), 5u);
+    pfs::encode_v2v(map, 40000u + static_cast<std::uint32_t>(i), eo, bytes);
+    to_msg(40000u + static_cast<std::uint32_t>(i), bytes, msg);
+    const std::uint32_t n = serialized_bytes(msg);
+    EXPECT_EQ(n, 12u + bytes.size());
+    largest = std::max(largest, n);
+  }
+  EXPECT_LE(largest, 200u);
+}
+
+TEST(Conversions, V2vEnvelopeRoundTripsAndDecodes) {
+  std::mt19937_64 rng(3);
+  const pfs::PfsMap map = pfs::v2v_test::star_map(rng, pfs::v2v_test::Spacing::kArcLength, 0.02);
+  std::vector<std::uint8_t> bytes;
+  pfs::encode_v2v(map, 42, pfs::V2vEncodeOptions{}, bytes);
+  V2vEnvelope env;
+  env.vehicle_id = 42;
+  env.payload = bytes;
+  pfs_msgs::msg::PfsMapV2V msg;
+  to_msg(env, msg);
+  V2vEnvelope back;
+  ASSERT_FALSE(from_msg(msg, back).has_value());
+  EXPECT_EQ(back.vehicle_id, 42u);
+  EXPECT_EQ(back.payload, bytes);
+
+  // Stamp and pose come out of the payload, not the envelope.
+  pfs::PfsMap out;
+  pfs::V2vHeader header;
+  ASSERT_FALSE(decode_msg(msg, out, header).has_value());
+  EXPECT_EQ(header.vehicle_id, 42u);
+  EXPECT_EQ(out.stamp_ns, map.stamp_ns);
+  EXPECT_NEAR(out.map_pose_in_world.x_m, map.map_pose_in_world.x_m, 1e-3);
+  ASSERT_EQ(out.control_points.size(), map.control_points.size());
+  for (std::size_t i = 0; i < out.control_points.size(); ++i)
+    EXPECT_LE((out.control_points[i] - map.control_points[i]).norm(), 0.02);
+}
+
+TEST(Conversions, V2vRejections) {
+  std::mt19937_64 rng(4);
+  const pfs::PfsMap map = pfs::v2v_test::road_map(rng, pfs::v2v_test::Spacing::kArcLength, 0.02);
+  std::vector<std::uint8_t> bytes;
+  pfs::encode_v2v(map, 5, pfs::V2vEncodeOptions{}, bytes);
+  pfs_msgs::msg::PfsMapV2V msg;
+  pfs::PfsMap out;
+  pfs::V2vHeader header;
+
+  // A key that is not the payload's vehicle: a mis-keyed or forged sample.
+  to_msg(6, bytes, msg);
+  auto r = decode_msg(msg, out, header);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->reason, RejectReason::kOutOfRange);
+  EXPECT_TRUE(out.empty());
+
+  // A corrupted payload names the codec's reason.
+  to_msg(5, bytes, msg);
+  msg.payload()[10] ^= 0x10;
+  r = decode_msg(msg, out, header);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->reason, RejectReason::kDecodeFailed);
+  EXPECT_NE(r->detail.find("crc_mismatch"), std::string::npos) << r->detail;
+
+  // Over the bound: the writer refuses, the reader rejects before decoding.
+  EXPECT_THROW(to_msg(5, std::vector<std::uint8_t>(bounds::kV2vPayloadBytes + 1, 0), msg),
+               std::invalid_argument);
+  msg.payload().assign(bounds::kV2vPayloadBytes + 1, 0);
+  r = decode_msg(msg, out, header);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->reason, RejectReason::kBoundExceeded);
+  V2vEnvelope env;
+  EXPECT_EQ(from_msg(msg, env)->reason, RejectReason::kBoundExceeded);
 }
 
 }  // namespace

@@ -110,6 +110,28 @@ TEST(MapJson, MismatchedAttributesAreRejected) {
   pfs::PfsMap m = small_map();
   m.attributes.pop_back();
   EXPECT_THROW(map_to_json(m, timing(1.0)), std::invalid_argument);
+  EXPECT_THROW(map_to_json_line(m), std::invalid_argument);
+}
+
+// `pfs echo`'s form: the same boundary and primitives on one line, with stamp and pose.
+TEST(MapJson, OneLineFormCarriesStampAndPose) {
+  pfs::PfsMap m = small_map();
+  m.stamp_ns = 1700000000123456789;
+  m.map_pose_in_world = pfs::Pose2{12.5, -3.0, 0.25};
+  const std::string json = map_to_json_line(m);
+  EXPECT_EQ(json,
+            "{\"stamp_ns\": 1700000000123456789, \"map_pose_in_world\": [12.5, -3, 0.25], "
+            "\"boundary\": {\"degree\": 2, \"closed\": true, \"uniform\": true, "
+            "\"control_points\": [[0, 0], [2.5, -1], [3, 4]], "
+            "\"attributes\": [\"obstacle\", \"unknown\", \"obstacle\"]}, "
+            "\"primitives\": [{\"kind\": \"circle\", \"center\": [1, 1.5], \"radius\": 0.25}, "
+            "{\"kind\": \"rectangle\", \"center\": [2, 1], \"length\": 1.5, \"width\": 0.5, "
+            "\"yaw\": 0.125}]}");
+  EXPECT_EQ(json.find('\n'), std::string::npos);
+  const YAML::Node doc = YAML::Load(json);
+  EXPECT_EQ(doc["boundary"]["control_points"].size(), 3U);
+  m.primitives.clear();
+  EXPECT_NE(map_to_json_line(m).find("\"primitives\": []}"), std::string::npos);
 }
 
 }  // namespace

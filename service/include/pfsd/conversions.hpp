@@ -19,6 +19,7 @@
 #include "nav_msgs/msg/OccupancyGrid.h"
 #include "pfs/pfs_map.hpp"
 #include "pfs/sensor_data.hpp"
+#include "pfs/v2v_codec.hpp"
 #include "pfs_msgs/msg/DisparityImage.h"
 #include "pfs_msgs/msg/EgoMotion.h"
 #include "pfs_msgs/msg/PfsMap.h"
@@ -73,16 +74,26 @@ void to_msg(const pfs::PfsMap& in, const pfs::PfsMapParameters& params, bool inp
 CheckResult from_msg(const pfs_msgs::msg::PfsMap& in, pfs::PfsMap& out,
                      pfs::PfsMapParameters* params = nullptr);
 
-/// The V2V envelope around a codec payload (the codec itself lives in core).
+/// The V2V envelope around a codec payload (the codec itself lives in core): only the DDS key.
+/// The payload is self-contained (vehicle id, stamp and reference pose are inside it), so the
+/// serialised sample stays within 200 bytes (docs/topics.md).
 struct V2vEnvelope {
   std::uint32_t vehicle_id = 0;
-  pfs::StampNs stamp_ns = 0;
-  pfs::Pose2 reference_pose;
   std::vector<std::uint8_t> payload;
 };
 /// Throws std::invalid_argument when the payload exceeds its bound.
 void to_msg(const V2vEnvelope& in, pfs_msgs::msg::PfsMapV2V& out);
+/// Same from a payload span (no intermediate copy).
+void to_msg(std::uint32_t vehicle_id, std::span<const std::uint8_t> payload,
+            pfs_msgs::msg::PfsMapV2V& out);
+/// Structural check only (payload bound); decode_msg also decodes.
 CheckResult from_msg(const pfs_msgs::msg::PfsMapV2V& in, V2vEnvelope& out);
+/// Checks and decodes a received sample: payload bound, then pfs::decode_v2v (a failure is
+/// kDecodeFailed naming the codec's reason), then the key must equal the payload's vehicle id
+/// (kOutOfRange otherwise: a forged or mis-keyed sample). Decodes straight from the message's
+/// buffer; `map` and `header` are what decode_v2v gives (map cleared on any rejection).
+CheckResult decode_msg(const pfs_msgs::msg::PfsMapV2V& in, pfs::PfsMap& map,
+                       pfs::V2vHeader& header);
 
 /// A debug grid as nav_msgs/OccupancyGrid: occupancy 0..100, -1 unknown, row-major from the cell
 /// at the origin, rows along +y.

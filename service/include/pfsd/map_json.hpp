@@ -23,4 +23,10 @@ void write_map_json(std::ostream& out, const pfs::PfsMap& map,
 
 std::string map_to_json(const pfs::PfsMap& map, const pfs::ExtractionTiming& timing);
 
+/// The same map on one line, with stamp and pose instead of the timing (`pfs echo`):
+///   {"stamp_ns": s, "map_pose_in_world": [x, y, yaw], "boundary": {...}, "primitives": [...]}
+/// Throws like write_map_json.
+void write_map_json_line(std::ostream& out, const pfs::PfsMap& map);
+std::string map_to_json_line(const pfs::PfsMap& map);
+
 }  // namespace pfsd
