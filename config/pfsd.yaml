@@ -19,7 +19,7 @@ realtime:
 
 pipeline:
   cycle_budget_ms: 20  # [ms] a cycle (insert + extract + publish) longer than this is counted as an overrun
-  max_ego_wait_s: 0.05  # [s] how long a measurement waits for ego-motion covering its stamp
+  max_ego_wait_s: 0.05  # [s] how long a measurement waits for ego-motion covering its stamp (or its extrapolation horizon, ego_motion.max_extrapolation_s) before it is rejected
   radar_timeout_s: 0.5  # [s] radar silent longer than this is reported stale
   stereo_timeout_s: 0.5  # [s] stereo camera silent longer than this is reported stale
   ego_timeout_s: 0.2  # [s] ego-motion silent longer than this is reported stale
@@ -48,6 +48,7 @@ ego_motion:
   history_size_samples: 1024  # ego-motion samples kept (1024 = about 10 s at 100 Hz)
   max_gap_s: 0.5  # [s] a larger gap between samples is reported, not integrated
   max_future_s: 0.05  # [s] tolerance for stamps ahead of the wall clock
+  max_extrapolation_s: 0.05  # [s] a measurement up to this much newer than the newest ego-motion sample is placed with the CTRV-extrapolated pose at once instead of waiting; 0 = always wait
   max_speed_mps: 100  # [m/s] |speed| above this: sample rejected
   max_yaw_rate_radps: 10  # [rad/s] |yaw rate| above this: sample rejected
 

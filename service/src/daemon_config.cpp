@@ -57,7 +57,8 @@ const OptionTable<PipelineOptions>& pipeline_table() {
     t.real("cycle_budget_ms", &PipelineOptions::cycle_budget_ms, 0, 10000, "ms",
            "a cycle (insert + extract + publish) longer than this is counted as an overrun", true)
         .real("max_ego_wait_s", &PipelineOptions::max_ego_wait_s, 0, 5, "s",
-              "how long a measurement waits for ego-motion covering its stamp")
+              "how long a measurement waits for ego-motion covering its stamp (or its "
+              "extrapolation horizon, ego_motion.max_extrapolation_s) before it is rejected")
         .real("radar_timeout_s", &PipelineOptions::radar_timeout_s, 0, 60, "s",
               "radar silent longer than this is reported stale", true)
         .real("stereo_timeout_s", &PipelineOptions::stereo_timeout_s, 0, 60, "s",
@@ -124,6 +125,9 @@ const OptionTable<pfs::EgoMotionOptions>& ego_table() {
               "a larger gap between samples is reported, not integrated", true)
         .real("max_future_s", &pfs::EgoMotionOptions::max_future_s, 0, 60, "s",
               "tolerance for stamps ahead of the wall clock")
+        .real("max_extrapolation_s", &pfs::EgoMotionOptions::max_extrapolation_s, 0, 0.5, "s",
+              "a measurement up to this much newer than the newest ego-motion sample is placed "
+              "with the CTRV-extrapolated pose at once instead of waiting; 0 = always wait")
         .real("max_speed_mps", &pfs::EgoMotionOptions::max_speed_mps, 0, 200, "m/s",
               "|speed| above this: sample rejected", true)
         .real("max_yaw_rate_radps", &pfs::EgoMotionOptions::max_yaw_rate_radps, 0, 100, "rad/s",

@@ -1,22 +1,32 @@
 // End-to-end latency over DDS: the inner-city scene with a stereo camera is published in real
-// time (radar, stereo, 100 Hz ego-motion), pfsd runs in this process on its own thread (intra-
-// process delivery off, UDP loopback), and a subscriber measures, for every PfsMap, the time from
-// the publication of the radar scan it comes from (its stamp is the wall clock at publication)
-// to the map's reception. Also reports resident memory at the start and the end of the run.
+// time (two radars at 15.4 Hz each, the stereo camera at 30 Hz, 100 Hz ego-motion), pfsd runs
+// in this process on its own thread (intra-process delivery off, UDP loopback), and a
+// subscriber measures, for every PfsMap, the time from the publication of the radar scan it
+// comes from (its stamp is the wall clock at publication) to the map's reception. Counters also
+// split that time (DDS in, queue wait, processing, map write: pfsd's DaemonStats; DDS out: the
+// map's source timestamp to its reception), give the load average (the machine is shared), and
+// resident memory sampled every 10 s after a 5 s warm-up (start, end, max; the series on stdout).
 //
 //   build/tests/e2e_latency_bench                      # 20 s
 //   PFS_BENCH_SECONDS=600 build/tests/e2e_latency_bench   # the 10-minute memory check
+//   PFS_BENCH_FIFO=10 build/tests/e2e_latency_bench       # real time, as deployed: pfsd with
+//       realtime.fifo_priority 10 (its DDS threads at 9), and the sensor side and the subscriber
+//       (this thread and the bench's participant) on SCHED_FIFO 9 too, as sensor drivers and an
+//       ADAS consumer in a vehicle would be; the machine's other load stays at normal priority.
 //
 // Domain id 170.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <thread>
+#include <pthread.h>
+#include <sched.h>
 #include <unistd.h>
 
 #include "pfs/sim/simulator.hpp"
@@ -54,26 +64,43 @@ double percentile(std::vector<double> v, double p) {
   return v[k];
 }
 
+/// SCHED_FIFO for the calling thread (and the threads it creates from now on); false when the
+/// process may not.
+bool set_fifo(int priority) {
+  sched_param param{};
+  param.sched_priority = priority;
+  return pthread_setschedparam(pthread_self(), SCHED_FIFO, &param) == 0;
+}
+
 void BM_EndToEndLatency(benchmark::State& state) {
   const char* env = std::getenv("PFS_BENCH_SECONDS");
   const double seconds = env ? std::atof(env) : 20.0;
+  const char* fifo_env = std::getenv("PFS_BENCH_FIFO");
+  const int fifo_priority = fifo_env ? std::atoi(fifo_env) : 0;
   const int domain = 170;
   pfsd::dds::load_profiles(PFS_FIXTURE_DIR "/../../config/qos/pfsd_qos.xml");
   const auto cfg = std::filesystem::temp_directory_path() / "pfsd_latency_bench.yaml";
   std::ofstream(cfg) << "service:\n  domain_id: " << domain
                      << "\n  transport: loopback\n  qos_file: " PFS_FIXTURE_DIR
                         "/../../config/qos/pfsd_qos.xml\nv2v:\n  domain_id: "
-                     << domain << "\n";
+                     << domain << "\nrealtime:\n  fifo_priority: " << fifo_priority << "\n";
 
   for (auto _ : state) {
     pfs::sim::Scenario scenario =
         pfsd::load_scenario(pfsd::resolve_scenario("inner_city_stereo"));
+    for (auto& cam : scenario.cameras) cam.period_ns = 33'333'333;  // 30 Hz (the scene has 20)
     pfs::sim::SimulatorOptions so;
     so.track_coverage = false;
     pfsd::SignalFlags flags;
     pfsd::Daemon daemon(pfsd::load_daemon_config(cfg.string()), flags);
     std::thread pipeline([&] { daemon.run(); });
 
+    if (fifo_priority > 1 && !set_fifo(fifo_priority - 1)) {
+      state.SkipWithError("PFS_BENCH_FIFO: SCHED_FIFO not allowed");
+      flags.stop.store(true);
+      pipeline.join();
+      return;
+    }
     pfsd::dds::ParticipantOptions po;
     po.domain_id = domain;
     po.name = "latency.bench";
@@ -86,21 +113,30 @@ void BM_EndToEndLatency(benchmark::State& state) {
     pfsd::dds::Writer<pfs_msgs::msg::EgoMotion, pfs_msgs::msg::EgoMotionPubSubType> ego(
         participant, pfsd::topics::kEgoMotion, pfsd::profiles::kEgoMotionWriter);
     std::mutex m;
-    std::vector<double> latency_ms;
+    std::vector<double> latency_ms, dds_out_ms;
     latency_ms.reserve(100000);
+    dds_out_ms.reserve(100000);
     pfsd::dds::Reader<pfs_msgs::msg::PfsMap, pfs_msgs::msg::PfsMapPubSubType> maps(
         participant, pfsd::topics::kPfsMap, pfsd::profiles::kMapReader,
-        [&](const pfs_msgs::msg::PfsMap& msg, const pfsd::dds::fdds::SampleInfo&) {
+        [&](const pfs_msgs::msg::PfsMap& msg, const pfsd::dds::fdds::SampleInfo& info) {
+          const std::int64_t now = wall_ns();
           pfs::StampNs stamp = 0;
           pfsd::from_msg_time(msg.header().stamp(), stamp);
+          const auto written = static_cast<std::int64_t>(info.source_timestamp.seconds()) *
+                                   1'000'000'000 +
+                               info.source_timestamp.nanosec();
           std::lock_guard<std::mutex> lock(m);
-          latency_ms.push_back(static_cast<double>(wall_ns() - stamp) * 1e-6);
+          latency_ms.push_back(static_cast<double>(now - stamp) * 1e-6);
+          dds_out_ms.push_back(static_cast<double>(now - written) * 1e-6);
         });
     radar.wait_for_readers(1, std::chrono::seconds(10));
     maps.wait_for_writers(1, std::chrono::seconds(10));
 
     // Scenes are 20-60 s long: loop the scene, each lap stamped on the wall clock.
-    double rss_start = 0.0;
+    double load_start[3] = {0, 0, 0}, load_end[3] = {0, 0, 0};
+    getloadavg(load_start, 3);
+    double rss_start = 0.0, rss_max = 0.0;
+    auto next_rss = Clock::now() + std::chrono::seconds(5);
     const auto start = Clock::now();
     pfs_msgs::msg::RadarScan rmsg;
     pfs_msgs::msg::DisparityImage dmsg;
@@ -131,22 +167,48 @@ void BM_EndToEndLatency(benchmark::State& state) {
             disparity.write(dmsg);
             break;
         }
-        if (rss_start == 0.0 && std::chrono::duration<double>(Clock::now() - start).count() > 5) {
-          rss_start = rss_mb();  // after warm-up
+        if (Clock::now() >= next_rss) {  // after the warm-up, then every 10 s
+          const double rss = rss_mb();
+          if (rss_start == 0.0) rss_start = rss;
+          rss_max = std::max(rss_max, rss);
+          std::printf("rss t=%.0f s %.2f MB\n",
+                      std::chrono::duration<double>(Clock::now() - start).count(), rss);
+          std::fflush(stdout);
+          next_rss += std::chrono::seconds(10);
         }
       }
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
     const double rss_end = rss_mb();
+    getloadavg(load_end, 3);
     flags.stop.store(true);
     pipeline.join();
+    if (fifo_priority > 1) {
+      sched_param normal{};
+      pthread_setschedparam(pthread_self(), SCHED_OTHER, &normal);
+    }
     std::lock_guard<std::mutex> lock(m);
+    const pfsd::DaemonStats& st = daemon.stats();
+    const double parts = std::max<double>(1.0, static_cast<double>(st.latency_samples.load()));
+    auto mean_ms = [&](const std::atomic<std::int64_t>& sum_ns) {
+      return static_cast<double>(sum_ns.load()) * 1e-6 / parts;
+    };
     state.counters["maps"] = static_cast<double>(latency_ms.size());
     state.counters["latency_p50_ms"] = percentile(latency_ms, 0.5);
     state.counters["latency_p99_ms"] = percentile(latency_ms, 0.99);
+    state.counters["mean_dds_in_ms"] = mean_ms(st.dds_in_ns_sum);
+    state.counters["mean_queue_wait_ms"] = mean_ms(st.queue_wait_ns_sum);
+    state.counters["mean_processing_ms"] = mean_ms(st.processing_ns_sum);
+    state.counters["mean_map_write_ms"] = mean_ms(st.map_write_ns_sum);
+    state.counters["dds_out_p50_ms"] = percentile(dds_out_ms, 0.5);
+    state.counters["dds_out_p99_ms"] = percentile(dds_out_ms, 0.99);
+    state.counters["load1_start"] = load_start[0];
+    state.counters["load1_end"] = load_end[0];
     state.counters["rss_after_warmup_MB"] = rss_start;
     state.counters["rss_end_MB"] = rss_end;
-    state.counters["overruns"] = static_cast<double>(daemon.stats().overruns);
+    state.counters["rss_max_MB"] = std::max(rss_max, rss_end);
+    state.counters["overruns"] = static_cast<double>(st.overruns);
+    state.counters["fifo_priority"] = fifo_priority;
   }
 }
 BENCHMARK(BM_EndToEndLatency)->Iterations(1)->Unit(benchmark::kSecond);

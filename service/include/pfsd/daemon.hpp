@@ -20,6 +20,15 @@ struct DaemonStats {
   std::atomic<std::uint64_t> overruns{0};
   std::atomic<std::uint64_t> reloads{0};
   std::atomic<std::uint64_t> reloads_rejected{0};
+  /// Where the latency of the maps goes, summed in ns over `latency_samples` maps (mean =
+  /// sum / samples): the triggering sample's DDS publication to its arrival in pfsd (DDS in,
+  /// wall clocks of writer and pfsd), arrival to the start of its processing (queue wait),
+  /// processing (insert, extract, encode), and the PfsMap write call.
+  std::atomic<std::uint64_t> latency_samples{0};
+  std::atomic<std::int64_t> dds_in_ns_sum{0};
+  std::atomic<std::int64_t> queue_wait_ns_sum{0};
+  std::atomic<std::int64_t> processing_ns_sum{0};
+  std::atomic<std::int64_t> map_write_ns_sum{0};
 };
 
 class Daemon {
