@@ -159,5 +159,27 @@ void BM_EgoPoseAt(benchmark::State& state) {
 }
 BENCHMARK(BM_EgoPoseAt);
 
+// The daemon's common case since measurements no longer wait for ego-motion: a stamp a few ms
+// past the newest sample, answered by CTRV extrapolation (no search).
+void BM_EgoPoseExtrapolated(benchmark::State& state) {
+  EgoMotionBuffer buf({});
+  for (int i = 0; i < 1024; ++i) {
+    EgoMotion e;
+    e.stamp_ns = i * 10'000'000LL;
+    e.speed_mps = 10.0;
+    e.yaw_rate_radps = 0.1;
+    buf.add(e);
+  }
+  const StampNs latest = buf.latest_stamp_ns();
+  StampNs ahead = 0;
+  for (auto _ : state) {
+    ahead = (ahead + 1'234'567) % 10'000'000;
+    const EgoPoseResult r = buf.pose_at(latest + ahead);
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["extrapolated"] = buf.pose_at(latest + 5'000'000).extrapolated_s > 0.0;
+}
+BENCHMARK(BM_EgoPoseExtrapolated);
+
 }  // namespace
 }  // namespace pfs
