@@ -1,8 +1,10 @@
 # Fig. 4(b): a construction site. Delineator posts line both sides of an 11 m wide temporary
 # carriageway; four small obstacles stand inside it with room to drive round each of them, so a
 # PFS map shows them as primitives (two round, two rectangular), not as dents in the boundary.
+# Two corner radars (150 deg, 60 m, at the front corners looking 45 deg out), as on the paper's
+# test vehicle, watch the sides the narrow front beams only graze.
 name: construction_site
-description: "Construction site, delineator posts both sides, four small obstacles (radar 17 deg)"
+description: "Construction site, delineator posts both sides, four small obstacles (radar 17 deg + corner radars)"
 duration_s: 25
 vehicle: {length_m: 4.6, width_m: 1.85, rear_overhang_m: 1.0}
 
@@ -18,6 +20,22 @@ sensors:
       mounting: {x_m: 3.7, y_m: 0.0, z_m: 0.5}
       fov_azimuth_deg: 17
       range_max_m: 150
+    - name: front_left_corner
+      mounting: {x_m: 3.6, y_m: 0.8, z_m: 0.5, yaw_deg: 45}
+      fov_azimuth_deg: 150
+      range_max_m: 60
+      ray_spacing_deg: 0.5
+      azimuth_sigma_deg: 0.5
+      period_s: 0.065
+      phase_s: 0.016
+    - name: front_right_corner
+      mounting: {x_m: 3.6, y_m: -0.8, z_m: 0.5, yaw_deg: -45}
+      fov_azimuth_deg: 150
+      range_max_m: 60
+      ray_spacing_deg: 0.5
+      azimuth_sigma_deg: 0.5
+      period_s: 0.065
+      phase_s: 0.048
 
 world:
   circle_rows:

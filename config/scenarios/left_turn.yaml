@@ -2,8 +2,10 @@
 # centre lines). Buildings stand on three corners; the fourth (upper left) is a plaza behind a
 # line of bollards 1.5 m apart: the sensors see across it while the car turns, but no car fits
 # between the bollards, so that free space is unreachable and a PFS map must leave it out.
+# Two corner radars (150 deg, 60 m, at the front corners looking 45 deg out), as on the paper's
+# test vehicle, watch the sides the narrow front beams only graze.
 name: left_turn
-description: "Left turn at a crossroads, observed but unreachable plaza on the upper left (radar + stereo)"
+description: "Left turn at a crossroads, observed but unreachable plaza on the upper left (front + corner radars, stereo)"
 duration_s: 20.6
 vehicle: {length_m: 4.6, width_m: 1.85, rear_overhang_m: 1.0}
 
@@ -32,6 +34,22 @@ sensors:
       clutter_per_scan: 2
       period_s: 0.065
       phase_s: 0.0325
+    - name: front_left_corner
+      mounting: {x_m: 3.6, y_m: 0.8, z_m: 0.5, yaw_deg: 45}
+      fov_azimuth_deg: 150
+      range_max_m: 60
+      ray_spacing_deg: 0.5
+      azimuth_sigma_deg: 0.5
+      period_s: 0.065
+      phase_s: 0.016
+    - name: front_right_corner
+      mounting: {x_m: 3.6, y_m: -0.8, z_m: 0.5, yaw_deg: -45}
+      fov_azimuth_deg: 150
+      range_max_m: 60
+      ray_spacing_deg: 0.5
+      azimuth_sigma_deg: 0.5
+      period_s: 0.065
+      phase_s: 0.048
   stereo:
     - name: windscreen
       mounting: {x_m: 1.6, y_m: 0.15, z_m: 1.3, pitch_deg: 3}

@@ -2,8 +2,10 @@
 # inside a 16 m outer edge (a hedge) and round a 7 m island; four arms 11 m wide. The car enters
 # from the south arm with a 10 m right-hand entry curve, drives 385 deg counter-clockwise and
 # leaves by the east arm. Another car circulates ahead of it.
+# Two corner radars (150 deg, 60 m, at the front corners looking 45 deg out), as on the paper's
+# test vehicle, watch the sides the narrow front beams only graze.
 name: roundabout
-description: "Roundabout, entered from the south, driven all the way round, left to the east (radar + stereo)"
+description: "Roundabout, entered from the south, driven all the way round, left to the east (front + corner radars, stereo)"
 duration_s: 23.3
 vehicle: {length_m: 4.6, width_m: 1.85, rear_overhang_m: 1.0}
 
@@ -34,6 +36,22 @@ sensors:
       clutter_per_scan: 2
       period_s: 0.065
       phase_s: 0.0325
+    - name: front_left_corner
+      mounting: {x_m: 3.6, y_m: 0.8, z_m: 0.5, yaw_deg: 45}
+      fov_azimuth_deg: 150
+      range_max_m: 60
+      ray_spacing_deg: 0.5
+      azimuth_sigma_deg: 0.5
+      period_s: 0.065
+      phase_s: 0.016
+    - name: front_right_corner
+      mounting: {x_m: 3.6, y_m: -0.8, z_m: 0.5, yaw_deg: -45}
+      fov_azimuth_deg: 150
+      range_max_m: 60
+      ray_spacing_deg: 0.5
+      azimuth_sigma_deg: 0.5
+      period_s: 0.065
+      phase_s: 0.048
   stereo:
     - name: windscreen
       mounting: {x_m: 1.6, y_m: 0.15, z_m: 1.3, pitch_deg: 3}

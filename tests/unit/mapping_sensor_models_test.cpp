@@ -122,6 +122,64 @@ TEST(RadarModelTest, FreeToMaxRangeOnlyWhenTheOptionsSaySo) {
   }
 }
 
+TEST(RadarModelTest, ADetectionShadowsTheBeamWidthSoMissedRaysDoNotSeeThroughAWall) {
+  // A wall 20 m ahead, detections every 0.25 deg except two missed rays at the boresight.
+  RadarScan s = narrow_radar();
+  s.stamp_ns = 500 * kMs;
+  s.azimuth_accuracy_rad = 0.1 * kDeg;
+  add_wall(s, 20.0, 0.25 * kDeg);
+  std::erase_if(s.detections, [](const RadarDetection& d) { return std::abs(d.azimuth_rad) < 0.3 * kDeg; });
+  const Vec2 sensor(3.5, 0.0);
+  for (double width : {1.0 * kDeg, 0.0}) {
+    GridMapperOptions o;
+    o.radar.beam_half_width_rad = width;
+    GridMapper m = make_mapper(o, {});
+    ASSERT_TRUE(m.insert_radar(s).ok());
+    const LogOdds behind = m.grid().log_odds_at(sensor + Vec2(30.0, 0.0));
+    if (width > 0.0) {
+      EXPECT_EQ(behind, 0) << "the neighbours' beams hide what is behind the gap";
+      for (double x = 2.0; x <= 18.0; x += 0.5) EXPECT_LT(m.grid().log_odds_at(sensor + Vec2(x, 0.0)), 0) << x;
+    } else {
+      // Only the detections' azimuth sigma: the beams of the gap run on through the wall.
+      EXPECT_LT(behind, 0);
+    }
+  }
+}
+
+TEST(RadarModelTest, BeamsThatSawNothingAreWeaklyFreeAndAWallMissedNowAndThenStays) {
+  GridMapperOptions o;
+  o.radar.no_detection_miss_probability = 0.45;
+  GridMapper m = make_mapper(o, {});
+  RadarScan wall = narrow_radar();
+  add_wall(wall, 20.0, 0.25 * kDeg);
+  RadarScan empty = narrow_radar();
+  // One scan that saw nothing: exactly one weak free update on the boresight, to the range limit.
+  empty.stamp_ns = 10 * kMs;
+  ASSERT_TRUE(m.insert_radar(empty).ok());
+  const Vec2 sensor(3.5, 0.0);
+  EXPECT_EQ(m.grid().log_odds_at(sensor + Vec2(10.0, 0.0)), log_odds_from_probability(0.45));
+  EXPECT_EQ(m.grid().log_odds_at(sensor + Vec2(21.0, 0.0)), log_odds_from_probability(0.45));
+  // Weaker than the free evidence before a detection.
+  GridMapper d = make_mapper(o, {});
+  wall.stamp_ns = 10 * kMs;
+  ASSERT_TRUE(d.insert_radar(wall).ok());
+  EXPECT_LT(d.grid().log_odds_at(sensor + Vec2(10.0, 0.0)), m.grid().log_odds_at(sensor + Vec2(10.0, 0.0)));
+  // The wall is seen in one scan of four: it stays occupied, and more so over time.
+  const Vec2 on_wall = sensor + Vec2(20.0, 0.0);
+  double p_prev = 0.5;
+  for (int cycle = 0; cycle < 5; ++cycle) {
+    for (int k = 0; k < 4; ++k) {
+      RadarScan& scan = k == 0 ? wall : empty;
+      scan.stamp_ns = (20 + 40 * cycle + 10 * k) * kMs;
+      ASSERT_TRUE(m.insert_radar(scan).ok());
+    }
+    const double p = p_occ(m, on_wall);
+    EXPECT_GT(p, p_prev) << "cycle " << cycle;
+    p_prev = p;
+  }
+  EXPECT_GT(p_prev, 0.65);
+}
+
 TEST(RadarModelTest, StaticRangeRateOfARigidBody) {
   // Forward radar, straight driving: a static target ahead approaches at the speed.
   EXPECT_NEAR(static_range_rate_mps({3.5, 0, 0.5, 0, 0, 0}, {10.0, 0.0}, 0.0, 0.0), -10.0, 1e-12);
@@ -146,6 +204,8 @@ TEST(RadarModelTest, MovingTargetIsRemovedStaticWorldKept) {
   const Pose2 sensor = Pose2{5.0, 0.0, 0.0}.compose({3.5, 0.0, 0.0});  // pose at 0.5 s
   EXPECT_GT(p_occ(m, sensor.transform({30.0 * std::cos(0.05), 30.0 * std::sin(0.05)})), 0.65);
   EXPECT_LE(m.grid().log_odds_at(sensor.transform({15.0, 0.0})), 0);  // not occupied
+  // ... but it hides what is behind it.
+  EXPECT_EQ(m.grid().log_odds_at(sensor.transform({22.0, 0.0})), 0);
   // With removal off the car is mapped.
   GridMapperOptions keep;
   keep.radar.moving_range_rate_threshold_mps = 0.0;
@@ -182,6 +242,8 @@ TEST(RadarModelTest, EachScanIsPlacedWithTheEgoPoseAtItsOwnStamp) {
 TEST(RadarModelTest, EvidenceDecaysTowardUnknownWithTheConfiguredTimeConstant) {
   GridMapperOptions o;
   o.grid.decay_time_constant_s = 0.5;
+  // Empty scans here only advance time: no free evidence from beams that saw nothing.
+  o.radar.free_when_no_detection = false;
   GridMapper m = make_mapper(o, {});
   RadarScan s = narrow_radar();
   s.stamp_ns = 0;
@@ -199,7 +261,9 @@ TEST(RadarModelTest, EvidenceDecaysTowardUnknownWithTheConfiguredTimeConstant) {
   const double ratio = static_cast<double>(m.grid().log_odds_at(wall)) / l0;
   EXPECT_NEAR(ratio, std::exp(-1.0), 0.02);
   // Without decay it stays.
-  GridMapper keep = make_mapper({}, {});
+  GridMapperOptions no_decay;
+  no_decay.radar.free_when_no_detection = false;
+  GridMapper keep = make_mapper(no_decay, {});
   ASSERT_TRUE(keep.insert_radar(s).ok());
   empty.stamp_ns = 900 * kMs;
   ASSERT_TRUE(keep.insert_radar(empty).ok());
@@ -362,7 +426,9 @@ RadarScan fusion_scan() {
 }
 
 TEST(FusionTest, AgreeOneUnknownAndConflict) {
-  const GridMapperOptions o;
+  // Beams that saw nothing give no free evidence here, so the radar leaves the side unknown.
+  GridMapperOptions o;
+  o.radar.free_when_no_detection = false;
   GridMapper radar_only = make_mapper(o, {});
   GridMapper stereo_only = make_mapper(o, {});
   GridMapper both = make_mapper(o, {});
@@ -390,7 +456,7 @@ TEST(FusionTest, AgreeOneUnknownAndConflict) {
   ASSERT_LT(l(stereo_only, ground), 0);
   EXPECT_LT(p_occ(both, ground), std::min(p_occ(radar_only, ground), p_occ(stereo_only, ground)));
   // One unknown: the pole is outside the camera's view; the ground at (8, 2.5) is in no radar
-  // beam (no detection near that azimuth, and beams without one are not free by default).
+  // beam (no detection near that azimuth, and beams without one are not free in this setup).
   const Vec2 pole(8.0, -6.0), side(8.0, 2.5);
   ASSERT_EQ(l(stereo_only, pole), 0);
   ASSERT_GT(l(radar_only, pole), 0);

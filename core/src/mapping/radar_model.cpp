@@ -24,6 +24,13 @@ void RadarModelOptions::validate() const {
           "must be in (0, 1)");
   require(std::isfinite(no_detection_free_range_m) && no_detection_free_range_m >= 0.0,
           "no_detection_free_range_m", "must be >= 0 (0 = the scan's range_max_m)");
+  require(std::isfinite(beam_half_width_rad) && beam_half_width_rad >= 0.0 &&
+              beam_half_width_rad < 0.5,
+          "beam_half_width_rad", "must be in [0, 0.5)");
+  require(std::isfinite(no_detection_miss_probability) &&
+              no_detection_miss_probability >= miss_probability &&
+              no_detection_miss_probability < 0.5,
+          "no_detection_miss_probability", "must be in [miss_probability, 0.5)");
   require(std::isfinite(moving_range_rate_threshold_mps) && moving_range_rate_threshold_mps >= 0.0,
           "moving_range_rate_threshold_mps", "must be >= 0 (0 = keep moving targets)");
 }
@@ -49,6 +56,7 @@ RadarInverseModel::RadarInverseModel(const RadarModelOptions& options, const Occ
     : options_(options) {
   options_.validate();
   miss_delta_ = log_odds_from_probability(options_.miss_probability);
+  no_detection_miss_delta_ = log_odds_from_probability(options_.no_detection_miss_probability);
   const double k2 = options_.occupied_extent_sigma * options_.occupied_extent_sigma;
   hit_lut_scale_ = kHitLutSize / k2;
   hit_lut_.resize(kHitLutSize + 1);
@@ -104,7 +112,25 @@ RadarUpdateStats RadarInverseModel::insert(const RadarScan& scan, const Pose2& e
   const double threshold = options_.moving_range_rate_threshold_mps;
   const Vec2 o_center = o + Vec2(0.5 * res, 0.5 * res);
 
+  // A detection hides what lies behind it over the beam's width, and at least over its own
+  // azimuth uncertainty and bin.
+  const double shadow_half_width =
+      std::max({options_.beam_half_width_rad, sigma_az, 0.5 * step});
+
   for (const RadarDetection& d : scan.detections) {
+    const double ground_range = d.range_m * std::cos(d.elevation_rad);
+    // The detection shadows the bins within the beam's width: free evidence stops before it.
+    const double free_range = std::max(0.0, ground_range - options_.free_margin_sigma * sigma_r);
+    const int b_lo = std::max(
+        0, static_cast<int>(std::floor((d.azimuth_rad - shadow_half_width + half_fov) / step)));
+    const int b_hi = std::min(
+        n_bins - 1,
+        static_cast<int>(std::floor((d.azimuth_rad + shadow_half_width + half_fov) / step)));
+    for (int b = b_lo; b <= b_hi; ++b) {
+      float& f = bin_free_range_m_[static_cast<std::size_t>(b)];
+      if (f < 0.0f || free_range < f) f = static_cast<float>(free_range);
+    }
+    // A moving target is left to object tracking: it shadows (above) but is not mapped.
     if (threshold > 0.0) {
       const double rr_static = static_range_rate_mps(m, rates, d.azimuth_rad, d.elevation_rad);
       if (std::abs(d.range_rate_mps - rr_static) > threshold) {
@@ -113,7 +139,6 @@ RadarUpdateStats RadarInverseModel::insert(const RadarScan& scan, const Pose2& e
       }
     }
     ++stats.detections_used;
-    const double ground_range = d.range_m * std::cos(d.elevation_rad);
     const double theta = sensor.yaw_rad + d.azimuth_rad;
     const double ux = std::cos(theta), uy = std::sin(theta);
     const double px = s.x() + ground_range * ux, py = s.y() + ground_range * uy;
@@ -139,16 +164,6 @@ RadarUpdateStats RadarInverseModel::insert(const RadarScan& scan, const Pose2& e
                    hit_lut_[static_cast<std::size_t>(m2 * hit_lut_scale_)]);
       }
     }
-    // The detection shadows the bins within its azimuth sigma (at least its own bin).
-    const double free_range = std::max(0.0, ground_range - options_.free_margin_sigma * sigma_r);
-    const double hw = std::max(sigma_az, 0.5 * step);
-    const int b_lo = std::max(0, static_cast<int>(std::floor((d.azimuth_rad - hw + half_fov) / step)));
-    const int b_hi =
-        std::min(n_bins - 1, static_cast<int>(std::floor((d.azimuth_rad + hw + half_fov) / step)));
-    for (int b = b_lo; b <= b_hi; ++b) {
-      float& f = bin_free_range_m_[static_cast<std::size_t>(b)];
-      if (f < 0.0f || free_range < f) f = static_cast<float>(free_range);
-    }
   }
 
   // Free space along each bin's centre ray. Directions by rotation recurrence: two sin/cos per
@@ -159,11 +174,15 @@ RadarUpdateStats RadarInverseModel::insert(const RadarScan& scan, const Pose2& e
   const double range_min = scan.range_min_m;
   for (int b = 0; b < n_bins; ++b) {
     double f = bin_free_range_m_[static_cast<std::size_t>(b)];
-    if (f < 0.0) f = options_.free_when_no_detection ? free_range_no_detection : 0.0;
+    LogOdds delta = miss_delta_;
+    if (f < 0.0) {
+      f = options_.free_when_no_detection ? free_range_no_detection : 0.0;
+      delta = no_detection_miss_delta_;
+    }
     f = std::min(f, longest);
     if (f > range_min) {
       grid.stage_segment({s.x() + range_min * dx, s.y() + range_min * dy},
-                         {s.x() + f * dx, s.y() + f * dy}, miss_delta_);
+                         {s.x() + f * dx, s.y() + f * dy}, delta);
       ++stats.beams;
     }
     const double ndx = dx * cs - dy * sn;

@@ -1,5 +1,6 @@
 // Inverse sensor model of a radar (or any range/bearing detection list, e.g. a laser scan):
-// occupied evidence around each detection, free evidence along the beam up to it, nothing beyond.
+// occupied evidence around each detection, free evidence along the beam up to it, nothing beyond
+// it within the beam's width; weak free evidence along beams that saw nothing.
 #pragma once
 
 #include <cstdint>
@@ -21,11 +22,20 @@ struct RadarModelOptions {
   /// Lower bounds for the scan's accuracies, so a sensor reporting 0 still gets a footprint.
   double min_range_sigma_m = 0.05;
   double min_azimuth_sigma_rad = 0.002;
-  /// Beams in the FOV that saw nothing are free up to the maximum range. Off by default: a
-  /// radar's detection list is sparse, a missing detection is not proof of free space.
-  bool free_when_no_detection = false;
+  /// Half the angular width of a radar beam [rad]: a detection hides what lies behind it for
+  /// every direction within this of its azimuth (at least its azimuth sigma and one bin), so a
+  /// wall whose detections are a ray spacing apart, or miss a ray, still shadows all of it.
+  double beam_half_width_rad = 0.0175;
+  /// Beams in the FOV that no detection shadows are free up to the range below, with the weaker
+  /// no_detection_miss_probability: a radar that sees nothing within the range where it would
+  /// have seen an object is weak evidence of free space. Occupied evidence dominates (a hit is
+  /// worth several misses), so a wall missed now and then is not erased.
+  bool free_when_no_detection = true;
   /// Range limit of that free space [m]; 0 = the scan's range_max_m.
   double no_detection_free_range_m = 0.0;
+  /// Occupancy probability of a cell crossed by a beam that saw nothing, in
+  /// [miss_probability, 0.5).
+  double no_detection_miss_probability = 0.45;
   /// Drop detections whose ego-compensated range rate exceeds this [m/s]; 0 = keep all.
   double moving_range_rate_threshold_mps = 0.5;
 
@@ -47,8 +57,9 @@ double static_range_rate_mps(const MountingPose& mounting, const EgoRates& rates
                              double azimuth_rad, double elevation_rad);
 
 /// Radar inverse sensor model. The FOV is split into angular bins fine enough that neighbouring
-/// beams are at most one cell apart at the longest range; each detection claims the bins within
-/// its azimuth sigma and limits their free range. Buffers are sized in the constructor for the
+/// beams are at most one cell apart at the longest range; each detection (static or moving: a
+/// moving car hides what is behind it too) claims the bins within the beam's half width and
+/// limits their free range. Buffers are sized in the constructor for the
 /// widest FOV the grid can need (2 pi at the grid's half diagonal). Thread-compatible.
 class RadarInverseModel {
  public:
@@ -64,6 +75,7 @@ class RadarInverseModel {
  private:
   RadarModelOptions options_;
   LogOdds miss_delta_ = 0;
+  LogOdds no_detection_miss_delta_ = 0;
   double max_ray_length_m_ = 0.0;
   std::vector<LogOdds> hit_lut_;   ///< occupied log-odds by squared Mahalanobis distance bucket
   double hit_lut_scale_ = 0.0;     ///< buckets per unit of squared distance
