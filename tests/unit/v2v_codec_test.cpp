@@ -640,6 +640,22 @@ TEST(V2vCodec, NoAllocationOnceWarmedUp) {
   }
   g_count_allocations = false;
   EXPECT_EQ(g_allocations.load(), 0);
+
+  // The coarsening search too (a jagged map that does not fit at the default step).
+  std::normal_distribution<double> jitter(0.0, 1.0);
+  PfsMap jagged = map;
+  for (Vec2& p : jagged.control_points) p += Vec2(jitter(rng), jitter(rng));
+  V2vEncodeReport report;
+  encode_v2v(jagged, 1, {}, b, &report);
+  ASSERT_TRUE(report.coarsened);
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (int i = 0; i < 5; ++i) {
+    encode_v2v(jagged, 1, {}, b);
+    (void)decode_v2v(b, out, id);
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
 }
 
 }  // namespace
