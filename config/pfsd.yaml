@@ -59,8 +59,10 @@ radar_model:
   free_margin_sigma: 2  # [sigma] free evidence stops this many range sigma before a detection
   min_range_sigma_m: 0.05  # [m] lower bound of the range accuracy
   min_azimuth_sigma_rad: 0.002  # [rad] lower bound of the azimuth accuracy
-  free_when_no_detection: false  # beams in the field of view that saw nothing are free up to the range below
+  beam_half_width_rad: 0.0175  # [rad] a detection hides what lies behind it within this angle of its azimuth
+  free_when_no_detection: true  # beams in the field of view that no detection shadows are weakly free up to the range below
   no_detection_free_range_m: 0  # [m] range of that free space; 0 = the scan's range_max_m
+  no_detection_miss_probability: 0.45  # occupancy probability of a cell on a beam that saw nothing (at least miss_probability)
   moving_range_rate_threshold_mps: 0.5  # [m/s] drop detections whose ego-compensated range rate exceeds this; 0 = keep all
 
 stereo_model:

@@ -153,10 +153,14 @@ const OptionTable<pfs::RadarModelOptions>& radar_table() {
               "lower bound of the range accuracy", true)
         .real("min_azimuth_sigma_rad", &R::min_azimuth_sigma_rad, 0, 1, "rad",
               "lower bound of the azimuth accuracy", true)
+        .real("beam_half_width_rad", &R::beam_half_width_rad, 0, 0.5, "rad",
+              "a detection hides what lies behind it within this angle of its azimuth")
         .boolean("free_when_no_detection", &R::free_when_no_detection,
-                 "beams in the field of view that saw nothing are free up to the range below")
+                 "beams in the field of view that no detection shadows are weakly free up to the range below")
         .real("no_detection_free_range_m", &R::no_detection_free_range_m, 0, 1000, "m",
               "range of that free space; 0 = the scan's range_max_m")
+        .real("no_detection_miss_probability", &R::no_detection_miss_probability, 0, 0.5, "",
+              "occupancy probability of a cell on a beam that saw nothing (at least miss_probability)", true)
         .real("moving_range_rate_threshold_mps", &R::moving_range_rate_threshold_mps, 0, 100,
               "m/s", "drop detections whose ego-compensated range rate exceeds this; 0 = keep all");
     return t;

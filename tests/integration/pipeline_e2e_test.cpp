@@ -284,8 +284,9 @@ struct SceneCase {
   const char* scene;
   int domain;
   /// IoU floor. The target of the daemon issue is 0.85 for every scene; the floors are set a
-  /// margin below what the pipeline reaches today (docs/pfsd.md, "Fidelity on the shipped
-  /// scenes"), so a regression fails while the gap stays visible.
+  /// margin (about 0.06) below what the pipeline reaches today (docs/pfsd.md, "Fidelity on the
+  /// shipped scenes"; the offline run pfs::sim::evaluate_scene predicts these numbers to within
+  /// 0.01), so a regression fails while the gap stays visible.
   double min_iou;
 };
 
@@ -308,12 +309,12 @@ TEST_P(Scenes, MapsFlowAtTheRadarRateMatchTheGroundTruthAndTheV2vSampleDecodes) 
 }
 
 INSTANTIATE_TEST_SUITE_P(Shipped, Scenes,
-                         ::testing::Values(SceneCase{"country_road", 150, 0.15},
-                                           SceneCase{"construction_site", 151, 0.35},
-                                           SceneCase{"inner_city", 152, 0.7},
-                                           SceneCase{"inner_city_stereo", 153, 0.8},
-                                           SceneCase{"left_turn", 154, 0.5},
-                                           SceneCase{"roundabout", 155, 0.45}),
+                         ::testing::Values(SceneCase{"country_road", 150, 0.55},
+                                           SceneCase{"construction_site", 151, 0.78},
+                                           SceneCase{"inner_city", 152, 0.83},
+                                           SceneCase{"inner_city_stereo", 153, 0.84},
+                                           SceneCase{"left_turn", 154, 0.83},
+                                           SceneCase{"roundabout", 155, 0.75}),
                          [](const auto& p) { return std::string(p.param.scene); });
 
 TEST(Faults, MalformedSamplesAreCountedWhileMapsKeepFlowing) {
