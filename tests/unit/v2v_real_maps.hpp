@@ -42,7 +42,8 @@ inline void add_extracted(Extractor& ex, const testgrids::TestGrid& g, const Pos
 
 /// Willow windows (24 m x 24 m around poses on a 4 m lattice over the office) and city grids
 /// (4 layouts x 3 poses, clean and with 5 % noisy cells). Deterministic; about 1 s to build.
-inline std::vector<RealMap> real_extractor_maps() {
+/// `willow_stride` > 1 keeps every n-th Willow window only (sanitizer builds run ~10x slower).
+inline std::vector<RealMap> real_extractor_maps(int willow_stride = 1) {
   std::vector<RealMap> out;
   {
     const testgrids::TestGrid willow = testgrids::load_trinary_pgm(
@@ -55,7 +56,8 @@ inline std::vector<RealMap> real_extractor_maps() {
     int k = 0;
     for (double y = 6.0; y <= 56.0; y += 4.0) {
       for (double x = 6.0; x <= 52.0; x += 4.0) {
-        const double yaw = 0.7 * (k++ % 9);
+        const double yaw = 0.7 * (k % 9);
+        if (k++ % willow_stride != 0) continue;
         const int c0 = std::max(0, static_cast<int>((x - 12) / 0.1));
         const int r0 = std::max(0, static_cast<int>((y - 12) / 0.1));
         const int c1 = std::min(willow.width, static_cast<int>((x + 12) / 0.1));

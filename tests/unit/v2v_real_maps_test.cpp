@@ -52,8 +52,15 @@ std::size_t at(const std::vector<std::size_t>& sorted, double q) {
 }
 
 TEST(V2vRealMaps, ExtractorMapsFitTheBudgetWithinTheirStepsBound) {
+#if defined(__SANITIZE_ADDRESS__)
+  const std::vector<v2v_test::RealMap> corpus = v2v_test::real_extractor_maps(4);
+  ASSERT_GE(corpus.size(), 35u);
+  const bool full_corpus = false;
+#else
   const std::vector<v2v_test::RealMap> corpus = v2v_test::real_extractor_maps();
   ASSERT_GE(corpus.size(), 80u);
+  const bool full_corpus = true;
+#endif
   const V2vEncodeOptions opt;
   ASSERT_EQ(opt.max_bytes, kPayloadBudget);
   ASSERT_LE(v2v_max_position_error_m(opt.position_step_m), kMaxError_m);
@@ -107,7 +114,9 @@ TEST(V2vRealMaps, ExtractorMapsFitTheBudgetWithinTheirStepsBound) {
   // worse on real maps.
   EXPECT_LE(at(needed, 0.5), 214u);
   EXPECT_LE(needed.back(), 247u);
-  EXPECT_GE(within_2cm, 4u);
+  if (full_corpus) {
+    EXPECT_GE(within_2cm, 4u);
+  }
 }
 
 }  // namespace
