@@ -41,7 +41,7 @@ TEST(ExtractFidelity, SyntheticCity) {
                     block, street, shift, m.iou, 100.0 * m.occupied_fraction, m.boundary_mean_m,
                     m.boundary_p95_m);
         EXPECT_GT(m.iou, 0.89);
-        EXPECT_LT(m.occupied_fraction, 0.0025);
+        EXPECT_LT(m.occupied_fraction, 0.002);  // the target
         EXPECT_LT(m.boundary_mean_m, 0.6);
         sum += m.iou;
         ++n;
@@ -80,7 +80,7 @@ TEST(ExtractFidelity, RotatedAndVariedCities) {
                 c.block, c.street, c.yaw, c.cars ? 1 : 0, m.iou, 100.0 * m.occupied_fraction,
                 m.boundary_mean_m, m.boundary_p95_m);
     EXPECT_GT(m.iou, c.min_iou);
-    EXPECT_LT(m.occupied_fraction, 0.0025);
+    EXPECT_LT(m.occupied_fraction, 0.002);  // the target
     sum += m.iou;
   }
   std::printf("varied city mean IoU %.4f\n", sum / 4);
@@ -114,7 +114,7 @@ TEST(ExtractFidelity, KnownLimitEveryBlockOnTheOuterBoundary) {
     std::printf("known limit, rotated 0.8 rad: IoU %.4f occupied %.4f%%\n", m.iou,
                 100.0 * m.occupied_fraction);
     EXPECT_GT(m.iou, 0.90);
-    EXPECT_LT(m.occupied_fraction, 0.005);
+    EXPECT_LT(m.occupied_fraction, 0.0035);
   }
 }
 
@@ -146,7 +146,7 @@ TEST(ExtractFidelity, WillowGarageSlamMap) {
     std::printf("willow (%.0f, %.0f): IoU %.4f occupied %.4f%% boundary mean %.3f m p95 %.3f m\n",
                 c.x, c.y, m.iou, 100.0 * m.occupied_fraction, m.boundary_mean_m, m.boundary_p95_m);
     EXPECT_GT(m.iou, c.min_iou);
-    EXPECT_LT(m.occupied_fraction, 0.0025);
+    EXPECT_LT(m.occupied_fraction, 0.002);  // the target
     EXPECT_LT(m.boundary_p95_m, 0.6);
     sum += m.iou;
   }
@@ -176,7 +176,7 @@ TEST(ExtractFidelity, WillowGarageWholeMapStaysInsideTheGrid) {
   }
   const FidelityMetrics m = evaluate_fidelity(r.map, map.view(), ex.relevant_free_mask());
   // Far beyond the budget (a whole office for 70 control points): measured IoU 0.48, occupied
-  // 0.29 %; asserted so that neither gets worse (docs/extraction.md, known limits).
+  // 0.30 %; asserted so that neither gets worse (docs/extraction.md, known limits).
   std::printf("willow whole map: IoU %.4f occupied %.4f%%\n", m.iou, 100.0 * m.occupied_fraction);
   EXPECT_GT(m.iou, 0.45);
   EXPECT_LT(m.occupied_fraction, 0.004);

@@ -9,6 +9,11 @@ namespace pfs::extract_detail {
 // cell trades ~0.5 % IoU for keeping the occupied fraction under 0.2 % on the synthetic city
 // (0.05 cell: IoU +0.005, occupied up to 0.27 %).
 constexpr double kPushMarginCells = 0.5;
+// Push-and-solve rounds after the last foot-point iteration while a hard check is still
+// violated: the last plain solve is otherwise never checked. One round brings every test grid
+// but one known-limit case under 0.2 % occupied for ~0.1 % IoU; more rounds (or a smaller
+// margin) make the tracked curve jitter as much as the single-frame one (docs/extraction.md).
+constexpr int kVerifyRounds = 1;
 
 void bspline_basis(int p, double u, double* w, double* dw) {
   if (p == 2) {  // the default, written out
@@ -149,10 +154,10 @@ void SplineFitter::evaluate(const Eigen::MatrixXd& cps, double t, double& x, dou
 }
 
 void SplineFitter::solve(const std::vector<FitSample>& s, const Eigen::MatrixXd* prior_Y,
-                         const Eigen::MatrixXd* prior_y, Eigen::MatrixXd& cps) {
+                         const Eigen::MatrixXd* prior_y, Eigen::MatrixXd& cps, bool rhs_only) {
   const int m = static_cast<int>(s.size());
   rhs_.setZero();
-  std::fill(band_.begin(), band_.end(), 0.0);
+  if (!rhs_only) std::fill(band_.begin(), band_.end(), 0.0);
   const int bw = p_ + 1;
   double w[8], dw[8];
   double* rx = rhs_.data();
@@ -171,10 +176,20 @@ void SplineFitter::solve(const std::vector<FitSample>& s, const Eigen::MatrixXd*
       const double wa = q.w * w[a];
       rx[ia] += wa * qx;
       ry[ia] += wa * qy;
+      if (rhs_only) {
+        if (++ia == n_) ia = 0;
+        continue;
+      }
       double* b = band_.data() + static_cast<std::ptrdiff_t>(ia) * bw;
       for (int d = 0; a + d <= p_; ++d) b[d] += wa * w[a + d];
       if (++ia == n_) ia = 0;
     }
+  }
+  if (rhs_only) {  // same parameters and weights: the factorised matrix still holds
+    if (prior_y) rhs_ += *prior_y;
+    cps = rhs_;
+    llt_.solveInPlace(cps);
+    return;
   }
   A_.setZero();
   for (int i = 0; i < n_; ++i) {
@@ -200,11 +215,13 @@ void SplineFitter::fit(const std::vector<FitSample>& s, const std::vector<HardCh
                        const Eigen::MatrixXd* prior_y, Eigen::MatrixXd& cps) {
   const int m = static_cast<int>(s.size());
   push_.assign(static_cast<std::size_t>(m), 0.0);
-  for (int it = 0; it < iterations; ++it) {
-    solve(s, prior_Y, prior_y, cps);
-    if (it + 1 == iterations) break;
-    // Foot points: one Gauss-Newton step per iteration on |C(t) - p|^2.
-    for (int i = 0; i < m; ++i) {
+  for (int it = 0; it < iterations + kVerifyRounds; ++it) {
+    // A verification round moves only the push offsets, i.e. the right-hand side.
+    solve(s, prior_Y, prior_y, cps, it >= iterations);
+    if (it + 1 == iterations + kVerifyRounds) break;
+    // Foot points: one Gauss-Newton step per iteration on |C(t) - p|^2 (not in the
+    // verification rounds, which only push).
+    for (int i = 0; i < m && it + 1 < iterations; ++i) {
       const FitSample& q = s[static_cast<std::size_t>(i)];
       double& t = t_[static_cast<std::size_t>(i)];
       double x, y, dx, dy;
@@ -242,11 +259,14 @@ void SplineFitter::fit(const std::vector<FitSample>& s, const std::vector<HardCh
         push_[near] = std::max(push_[near], e);
       }
     }
+    bool violated = false;
     for (int i = 0; i < m; ++i) {
       if (push_[static_cast<std::size_t>(i)] > 0.0) {
         offset_[static_cast<std::size_t>(i)] += push_[static_cast<std::size_t>(i)] + kPushMarginCells;
+        violated = true;
       }
     }
+    if (!violated && it + 1 >= iterations) break;  // verified: the last solve stands
   }
 }
 

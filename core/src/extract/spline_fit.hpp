@@ -40,7 +40,9 @@ class SplineFitter {
   void initial_parameters(const std::vector<FitSample>& samples, int anchor,
                           double curvature_share);
 
-  /// Fits, `iterations` times: least squares (+ prior) -> foot points -> push. The prior is
+  /// Fits, `iterations` times: least squares (+ prior) -> foot points -> push; then, while a
+  /// hard check is still violated, up to kVerifyRounds (spline_fit.cpp) push-and-solve rounds
+  /// with the parameters kept. The prior is
   /// (Y, y) in information form, already weighted; pass nullptr for none. The result is in
   /// `control_points` (n x 2); `info_matrix()`/`info_vector()` hold the fused system of the
   /// last solve (the posterior in information form).
@@ -57,8 +59,10 @@ class SplineFitter {
                 double* dy) const;
 
  private:
+  /// rhs_only: the parameters and weights are those of the previous solve (only the push
+  /// offsets moved), so its factorisation is reused.
   void solve(const std::vector<FitSample>& samples, const Eigen::MatrixXd* prior_Y,
-             const Eigen::MatrixXd* prior_y, Eigen::MatrixXd& cps);
+             const Eigen::MatrixXd* prior_y, Eigen::MatrixXd& cps, bool rhs_only);
 
   int n_ = 0, p_ = 2;
   std::vector<double> t_, offset_, cum_, push_;
