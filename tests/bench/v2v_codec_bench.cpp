@@ -34,12 +34,12 @@ void BM_V2vEncode(benchmark::State& state) {
 }
 BENCHMARK(BM_V2vEncode);
 
-void BM_V2vDecode(benchmark::State& state) {
-  const auto maps = worst_case_maps();
+// Decodes the samples of `maps` round robin.
+void decode_loop(benchmark::State& state, const std::vector<const pfs::PfsMap*>& maps) {
   std::vector<std::vector<std::uint8_t>> samples;
-  for (const auto& m : maps) {
+  for (const pfs::PfsMap* m : maps) {
     samples.emplace_back();
-    pfs::encode_v2v(m, 7, {}, samples.back());
+    pfs::encode_v2v(*m, 7, {}, samples.back());
   }
   pfs::PfsMap out;
   std::uint32_t id = 0;
@@ -49,6 +49,13 @@ void BM_V2vDecode(benchmark::State& state) {
     benchmark::DoNotOptimize(r);
     benchmark::DoNotOptimize(out.control_points.data());
   }
+}
+
+void BM_V2vDecode(benchmark::State& state) {
+  const auto maps = worst_case_maps();
+  std::vector<const pfs::PfsMap*> ptrs;
+  for (const auto& m : maps) ptrs.push_back(&m);
+  decode_loop(state, ptrs);
 }
 BENCHMARK(BM_V2vDecode);
 
@@ -75,19 +82,9 @@ void BM_V2vEncodeRealMaps(benchmark::State& state) {
 BENCHMARK(BM_V2vEncodeRealMaps);
 
 void BM_V2vDecodeRealMaps(benchmark::State& state) {
-  std::vector<std::vector<std::uint8_t>> samples;
-  for (const auto& m : real_maps()) {
-    samples.emplace_back();
-    pfs::encode_v2v(m.map, 7, {}, samples.back());
-  }
-  pfs::PfsMap out;
-  std::uint32_t id = 0;
-  std::size_t i = 0;
-  for (auto _ : state) {
-    const auto r = pfs::decode_v2v(samples[i++ % samples.size()], out, id);
-    benchmark::DoNotOptimize(r);
-    benchmark::DoNotOptimize(out.control_points.data());
-  }
+  std::vector<const pfs::PfsMap*> ptrs;
+  for (const auto& m : real_maps()) ptrs.push_back(&m.map);
+  decode_loop(state, ptrs);
 }
 BENCHMARK(BM_V2vDecodeRealMaps);
 

@@ -624,6 +624,20 @@ TEST(V2vCodec, RandomAndMutatedInputsNeverCrash) {
   std::printf("\n");
 }
 
+// Heap allocations of `rounds` encode + decode round trips of an already warmed-up map.
+long allocations_of_round_trips(const PfsMap& map, int rounds, std::vector<std::uint8_t>& b,
+                                PfsMap& out) {
+  std::uint32_t id = 0;
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (int i = 0; i < rounds; ++i) {
+    encode_v2v(map, 1, {}, b);
+    (void)decode_v2v(b, out, id);
+  }
+  g_count_allocations = false;
+  return g_allocations.load();
+}
+
 TEST(V2vCodec, NoAllocationOnceWarmedUp) {
   std::mt19937_64 rng(8);
   const PfsMap map = road_map(rng, Spacing::kCurvature, 0.02);
@@ -632,14 +646,7 @@ TEST(V2vCodec, NoAllocationOnceWarmedUp) {
   std::uint32_t id = 0;
   encode_v2v(map, 1, {}, b);
   ASSERT_TRUE(decode_v2v(b, out, id).ok());
-  g_allocations = 0;
-  g_count_allocations = true;
-  for (int i = 0; i < 20; ++i) {
-    encode_v2v(map, 1, {}, b);
-    (void)decode_v2v(b, out, id);
-  }
-  g_count_allocations = false;
-  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(allocations_of_round_trips(map, 20, b, out), 0);
 
   // The coarsening search too (a jagged map that does not fit at the default step).
   std::normal_distribution<double> jitter(0.0, 1.0);
@@ -648,14 +655,7 @@ TEST(V2vCodec, NoAllocationOnceWarmedUp) {
   V2vEncodeReport report;
   encode_v2v(jagged, 1, {}, b, &report);
   ASSERT_TRUE(report.coarsened);
-  g_allocations = 0;
-  g_count_allocations = true;
-  for (int i = 0; i < 5; ++i) {
-    encode_v2v(jagged, 1, {}, b);
-    (void)decode_v2v(b, out, id);
-  }
-  g_count_allocations = false;
-  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(allocations_of_round_trips(jagged, 5, b, out), 0);
 }
 
 }  // namespace
