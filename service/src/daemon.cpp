@@ -147,7 +147,6 @@ struct Daemon::Impl {
   pfs::PfsMap map_out;
   pfs_msgs::msg::PfsMap map_msg;
   std::vector<std::uint8_t> v2v_bytes;
-  V2vEnvelope v2v_envelope;
   pfs_msgs::msg::PfsMapV2V v2v_msg;
   OccupancyGridData grid_data;
   nav_msgs::msg::OccupancyGrid grid_msg;
@@ -209,7 +208,6 @@ struct Daemon::Impl {
     const auto h = static_cast<std::size_t>(config.mapping.grid.height_cells());
     grid_data.data.resize(w * h);
     v2v_bytes.reserve(256);
-    v2v_envelope.payload.reserve(256);
     map_out.control_points.reserve(bounds::kControlPoints);
     map_out.attributes.reserve(bounds::kControlPoints);
     map_out.primitives.reserve(bounds::kPrimitives);
@@ -278,13 +276,12 @@ struct Daemon::Impl {
             [this](const pfs_msgs::msg::PfsMapV2V& msg, const dds::fdds::SampleInfo&) {
               // Other vehicles' samples: checked and counted (the map fusion of V2V maps is not
               // part of pfsd; consumers subscribe to rt/pfs/v2v themselves).
-              V2vEnvelope env;
               pfs::PfsMap decoded;
-              std::uint32_t id = 0;
-              if (from_msg(msg, env).has_value() ||
-                  !pfs::decode_v2v(env.payload, decoded, id).ok()) {
+              pfs::V2vHeader header;
+              if (decode_msg(msg, decoded, header).has_value()) {
                 ++v2v_rejected;
-              } else if (id != static_cast<std::uint32_t>(config.service.vehicle_id)) {
+              } else if (header.vehicle_id !=
+                         static_cast<std::uint32_t>(config.service.vehicle_id)) {
                 ++v2v_received;
               }
             });
@@ -470,21 +467,17 @@ struct Daemon::Impl {
     if (v2v_writer) {
       pfs::V2vEncodeOptions eo;
       eo.position_step_m = config.v2v.position_step_m;
-      eo.max_bytes = 200;
+      eo.max_bytes = bounds::kV2vPayloadBytes;  // the whole CDR sample within 200 bytes
       try {
         pfs::encode_v2v(map_out, static_cast<std::uint32_t>(config.service.vehicle_id), eo,
                         v2v_bytes);
-        v2v_envelope.vehicle_id = static_cast<std::uint32_t>(config.service.vehicle_id);
-        v2v_envelope.stamp_ns = stamp_ns;
-        v2v_envelope.reference_pose = frame;
-        v2v_envelope.payload.assign(v2v_bytes.begin(), v2v_bytes.end());
-        to_msg(v2v_envelope, v2v_msg);
+        to_msg(static_cast<std::uint32_t>(config.service.vehicle_id), v2v_bytes, v2v_msg);
         if (v2v_writer->write(v2v_msg)) {
           ++stats.v2v_published;
           last_v2v_bytes = v2v_bytes.size();
           v2v_bytes_total += v2v_bytes.size();
         }
-      } catch (const std::invalid_argument& e) {
+      } catch (const std::logic_error& e) {  // invalid_argument, or length_error: no fit
         spdlog::error("V2V encoding failed: {}", e.what());
       }
     }
