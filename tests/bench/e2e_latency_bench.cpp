@@ -9,6 +9,8 @@
 //
 //   build/tests/e2e_latency_bench                      # 20 s
 //   PFS_BENCH_SECONDS=600 build/tests/e2e_latency_bench   # the 10-minute memory check
+//   PFS_BENCH_EXTRAPOLATION_S=0 build/tests/e2e_latency_bench  # before: scans wait for
+//       the ego-motion sample after them (ego_motion.max_extrapolation_s = 0)
 //   PFS_BENCH_FIFO=10 build/tests/e2e_latency_bench       # real time, as deployed: pfsd with
 //       realtime.fifo_priority 10 (its DDS threads at 9), and the sensor side and the subscriber
 //       (this thread and the bench's participant) on SCHED_FIFO 9 too, as sensor drivers and an
@@ -77,13 +79,16 @@ void BM_EndToEndLatency(benchmark::State& state) {
   const double seconds = env ? std::atof(env) : 20.0;
   const char* fifo_env = std::getenv("PFS_BENCH_FIFO");
   const int fifo_priority = fifo_env ? std::atoi(fifo_env) : 0;
+  const char* extrapolation_env = std::getenv("PFS_BENCH_EXTRAPOLATION_S");
+  const double extrapolation_s = extrapolation_env ? std::atof(extrapolation_env) : 0.05;
   const int domain = 170;
   pfsd::dds::load_profiles(PFS_FIXTURE_DIR "/../../config/qos/pfsd_qos.xml");
   const auto cfg = std::filesystem::temp_directory_path() / "pfsd_latency_bench.yaml";
   std::ofstream(cfg) << "service:\n  domain_id: " << domain
                      << "\n  transport: loopback\n  qos_file: " PFS_FIXTURE_DIR
                         "/../../config/qos/pfsd_qos.xml\nv2v:\n  domain_id: "
-                     << domain << "\nrealtime:\n  fifo_priority: " << fifo_priority << "\n";
+                     << domain << "\nrealtime:\n  fifo_priority: " << fifo_priority
+                     << "\nego_motion:\n  max_extrapolation_s: " << extrapolation_s << "\n";
 
   for (auto _ : state) {
     pfs::sim::Scenario scenario =
@@ -113,9 +118,12 @@ void BM_EndToEndLatency(benchmark::State& state) {
     pfsd::dds::Writer<pfs_msgs::msg::EgoMotion, pfs_msgs::msg::EgoMotionPubSubType> ego(
         participant, pfsd::topics::kEgoMotion, pfsd::profiles::kEgoMotionWriter);
     std::mutex m;
-    std::vector<double> latency_ms, dds_out_ms;
-    latency_ms.reserve(100000);
-    dds_out_ms.reserve(100000);
+    // Storage for every map of the run, touched now: vectors that grew during the run would
+    // add their pages to the resident memory being measured.
+    const auto max_maps = static_cast<std::size_t>(std::max(60.0, seconds) * 40.0);
+    std::vector<double> latency_ms(max_maps, 0.0), dds_out_ms(max_maps, 0.0),
+        window_ms(max_maps, 0.0);
+    std::size_t maps_received = 0, window_start = 0;
     pfsd::dds::Reader<pfs_msgs::msg::PfsMap, pfs_msgs::msg::PfsMapPubSubType> maps(
         participant, pfsd::topics::kPfsMap, pfsd::profiles::kMapReader,
         [&](const pfs_msgs::msg::PfsMap& msg, const pfsd::dds::fdds::SampleInfo& info) {
@@ -126,8 +134,10 @@ void BM_EndToEndLatency(benchmark::State& state) {
                                    1'000'000'000 +
                                info.source_timestamp.nanosec();
           std::lock_guard<std::mutex> lock(m);
-          latency_ms.push_back(static_cast<double>(now - stamp) * 1e-6);
-          dds_out_ms.push_back(static_cast<double>(now - written) * 1e-6);
+          if (maps_received == latency_ms.size()) return;
+          latency_ms[maps_received] = static_cast<double>(now - stamp) * 1e-6;
+          dds_out_ms[maps_received] = static_cast<double>(now - written) * 1e-6;
+          ++maps_received;
         });
     radar.wait_for_readers(1, std::chrono::seconds(10));
     maps.wait_for_writers(1, std::chrono::seconds(10));
@@ -171,8 +181,30 @@ void BM_EndToEndLatency(benchmark::State& state) {
           const double rss = rss_mb();
           if (rss_start == 0.0) rss_start = rss;
           rss_max = std::max(rss_max, rss);
-          std::printf("rss t=%.0f s %.2f MB\n",
-                      std::chrono::duration<double>(Clock::now() - start).count(), rss);
+          // Latency of the maps since the last sample, so a disturbance can be placed in time.
+          double p50 = 0.0, p99 = 0.0, worst = 0.0;
+          std::size_t n = 0;
+          {
+            std::lock_guard<std::mutex> lock(m);
+            n = maps_received - window_start;
+            std::copy(latency_ms.begin() + static_cast<std::ptrdiff_t>(window_start),
+                      latency_ms.begin() + static_cast<std::ptrdiff_t>(maps_received),
+                      window_ms.begin());
+            window_start = maps_received;
+          }
+          if (n > 0) {
+            const auto end = window_ms.begin() + static_cast<std::ptrdiff_t>(n);
+            std::sort(window_ms.begin(), end);
+            p50 = window_ms[(n - 1) / 2];
+            p99 = window_ms[static_cast<std::size_t>(0.99 * static_cast<double>(n - 1) + 0.5)];
+            worst = window_ms[n - 1];
+          }
+          double load[3] = {0, 0, 0};
+          getloadavg(load, 3);
+          std::printf("t=%.0f s rss %.2f MB, %zu maps, latency p50 %.2f p99 %.2f max %.2f ms, "
+                      "load %.2f\n",
+                      std::chrono::duration<double>(Clock::now() - start).count(), rss, n, p50,
+                      p99, worst, load[0]);
           std::fflush(stdout);
           next_rss += std::chrono::seconds(10);
         }
@@ -193,7 +225,9 @@ void BM_EndToEndLatency(benchmark::State& state) {
     auto mean_ms = [&](const std::atomic<std::int64_t>& sum_ns) {
       return static_cast<double>(sum_ns.load()) * 1e-6 / parts;
     };
-    state.counters["maps"] = static_cast<double>(latency_ms.size());
+    latency_ms.resize(maps_received);
+    dds_out_ms.resize(maps_received);
+    state.counters["maps"] = static_cast<double>(maps_received);
     state.counters["latency_p50_ms"] = percentile(latency_ms, 0.5);
     state.counters["latency_p99_ms"] = percentile(latency_ms, 0.99);
     state.counters["mean_dds_in_ms"] = mean_ms(st.dds_in_ns_sum);
@@ -209,6 +243,7 @@ void BM_EndToEndLatency(benchmark::State& state) {
     state.counters["rss_max_MB"] = std::max(rss_max, rss_end);
     state.counters["overruns"] = static_cast<double>(st.overruns);
     state.counters["fifo_priority"] = fifo_priority;
+    state.counters["max_extrapolation_s"] = extrapolation_s;
   }
 }
 BENCHMARK(BM_EndToEndLatency)->Iterations(1)->Unit(benchmark::kSecond);
