@@ -180,6 +180,55 @@ TEST(RadarModelTest, BeamsThatSawNothingAreWeaklyFreeAndAWallMissedNowAndThenSta
   EXPECT_GT(p_prev, 0.65);
 }
 
+TEST(RadarModelTest, AWideFanIsFreeEverywhereInsideAlthoughNearBeamsStartLate) {
+  // Near the sensor only every 2^k-th beam is cast; no cell inside the fan may be left out.
+  GridMapper m = make_mapper({}, {});
+  RadarScan s = narrow_radar();
+  s.stamp_ns = 500 * kMs;
+  s.fov_azimuth_rad = 150.0 * kDeg;
+  s.range_max_m = 35.0;
+  RadarDetection d;  // one detection on the boresight: stronger free before it, shadow behind
+  d.range_m = 10.0;
+  s.detections.push_back(d);
+  RadarDetection near;  // a near one whose short beams the beams beside it cannot lean on
+  near.range_m = 3.0;
+  near.azimuth_rad = 30.0 * kDeg;
+  s.detections.push_back(near);
+  ASSERT_TRUE(m.insert_radar(s).ok());
+  const Vec2 sensor(3.5, 0.0);
+  const LogOdds weak = log_odds_from_probability(0.45);
+  const LogOdds strong = log_odds_from_probability(0.4);
+  const OccupancyGrid& g = m.grid();
+  const auto l_of = [&](int c, int r) { return g.log_odds(c, r); };
+  int checked = 0;
+  for (int r = 0; r < g.height(); ++r) {
+    for (int c = 0; c < g.width(); ++c) {
+      const Vec2 p = g.cell_center_in_world(c, r) - sensor;
+      const double range = p.norm(), az = std::atan2(p.y(), p.x());
+      const double margin_rad = 0.2 / std::max(range, 0.2);  // a cell's half diagonal
+      if (range < 1.0 || range > 34.5 || std::abs(az) > 75.0 * kDeg - margin_rad) continue;
+      const bool shadow = std::abs(az) < 1.0 * kDeg + margin_rad;  // beam width of the detection
+      if (shadow && range > 9.0) continue;  // footprint and what it hides
+      const bool near_shadow = std::abs(az - 30.0 * kDeg) < 1.0 * kDeg + margin_rad;
+      if (near_shadow && range > 2.0) continue;
+      if (near_shadow) {  // before the near detection: free, the beam's or the neighbours'
+        EXPECT_LE(l_of(c, r), weak);
+        ++checked;
+        continue;
+      }
+      const LogOdds l = g.log_odds(c, r);
+      if (std::abs(az) < 1.0 * kDeg - margin_rad && range < 9.0) {
+        EXPECT_EQ(l, strong) << "az " << az / kDeg << " r " << range;
+      } else if (!shadow) {
+        EXPECT_EQ(l, weak) << "az " << az / kDeg << " r " << range;
+      }
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 50000);
+  for (double x = 11.0; x <= 30.0; x += 0.5) EXPECT_EQ(m.grid().log_odds_at(sensor + Vec2(x, 0.0)), 0);
+}
+
 TEST(RadarModelTest, StaticRangeRateOfARigidBody) {
   // Forward radar, straight driving: a static target ahead approaches at the speed.
   EXPECT_NEAR(static_range_rate_mps({3.5, 0, 0.5, 0, 0, 0}, {10.0, 0.0}, 0.0, 0.0), -10.0, 1e-12);

@@ -1,6 +1,7 @@
 #include "pfs/mapping/radar_model.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include "mounting.hpp"
@@ -72,6 +73,7 @@ RadarInverseModel::RadarInverseModel(const RadarModelOptions& options, const Occ
   const auto max_bins = static_cast<std::size_t>(
       std::ceil(2.0 * M_PI * max_ray_length_m_ / grid.resolution_m()) + 2.0);
   bin_free_range_m_.assign(max_bins, -1.0f);
+  bin_delta_.assign(max_bins, 0);
 }
 
 RadarUpdateStats RadarInverseModel::insert(const RadarScan& scan, const Pose2& ego_pose_in_world,
@@ -166,22 +168,46 @@ RadarUpdateStats RadarInverseModel::insert(const RadarScan& scan, const Pose2& e
     }
   }
 
-  // Free space along each bin's centre ray. Directions by rotation recurrence: two sin/cos per
-  // scan instead of two per beam.
+  // Each bin's free range and evidence.
+  for (int b = 0; b < n_bins; ++b) {
+    float& f = bin_free_range_m_[static_cast<std::size_t>(b)];
+    LogOdds delta = miss_delta_;
+    if (f < 0.0f) {
+      f = options_.free_when_no_detection ? static_cast<float>(free_range_no_detection) : 0.0f;
+      delta = no_detection_miss_delta_;
+    }
+    f = static_cast<float>(std::min(static_cast<double>(f), longest));
+    bin_delta_[static_cast<std::size_t>(b)] = delta;
+  }
+  // Free space along each bin's centre ray. The bins are one cell apart at the longest range,
+  // so near the sensor they crowd into the same cells: a bin whose index is an odd multiple of
+  // 2^k is needed only beyond longest / 2^(k+1), where the bins at multiples of 2^(k+1) drift
+  // more than a cell apart. It starts there when both of those neighbours reach that far with
+  // evidence at least as strong (then they and their own neighbours cover the cells before);
+  // otherwise it starts at range_min. Directions by rotation recurrence: two sin/cos per scan
+  // instead of two per beam.
   const double a0 = sensor.yaw_rad - half_fov + 0.5 * step;
   double dx = std::cos(a0), dy = std::sin(a0);
   const double cs = std::cos(step), sn = std::sin(step);
   const double range_min = scan.range_min_m;
   for (int b = 0; b < n_bins; ++b) {
-    double f = bin_free_range_m_[static_cast<std::size_t>(b)];
-    LogOdds delta = miss_delta_;
-    if (f < 0.0) {
-      f = options_.free_when_no_detection ? free_range_no_detection : 0.0;
-      delta = no_detection_miss_delta_;
+    const auto ub = static_cast<std::size_t>(b);
+    const double f = bin_free_range_m_[ub];
+    const LogOdds delta = bin_delta_[ub];
+    double start = range_min;
+    if (b > 0) {
+      const int half_gap = 1 << std::countr_zero(static_cast<unsigned>(b));
+      const double needed_from = longest / (2.0 * half_gap);
+      if (needed_from > range_min && b + half_gap < n_bins) {
+        const auto lo = static_cast<std::size_t>(b - half_gap);
+        const auto hi = static_cast<std::size_t>(b + half_gap);
+        if (bin_free_range_m_[lo] >= needed_from && bin_free_range_m_[hi] >= needed_from &&
+            bin_delta_[lo] <= delta && bin_delta_[hi] <= delta)
+          start = needed_from;
+      }
     }
-    f = std::min(f, longest);
-    if (f > range_min) {
-      grid.stage_segment({s.x() + range_min * dx, s.y() + range_min * dy},
+    if (f > start) {
+      grid.stage_segment({s.x() + start * dx, s.y() + start * dy},
                          {s.x() + f * dx, s.y() + f * dy}, delta);
       ++stats.beams;
     }

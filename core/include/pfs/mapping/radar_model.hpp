@@ -80,6 +80,7 @@ class RadarInverseModel {
   std::vector<LogOdds> hit_lut_;   ///< occupied log-odds by squared Mahalanobis distance bucket
   double hit_lut_scale_ = 0.0;     ///< buckets per unit of squared distance
   std::vector<float> bin_free_range_m_;  ///< per angular bin; < 0 = no detection
+  std::vector<LogOdds> bin_delta_;       ///< per angular bin: its free evidence
 };
 
 }  // namespace pfs
