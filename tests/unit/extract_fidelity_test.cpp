@@ -49,7 +49,7 @@ TEST(ExtractFidelity, SyntheticCity) {
     }
   }
   std::printf("city mean IoU %.4f\n", sum / n);
-  EXPECT_GT(sum / n, 0.918);
+  EXPECT_GT(sum / n, 0.924);
 }
 
 // Tougher city layouts: street grids rotated against the cell axes (blocks cut by the grid edge
@@ -113,7 +113,7 @@ TEST(ExtractFidelity, KnownLimitEveryBlockOnTheOuterBoundary) {
         run(g, Pose2{sx + 10 * std::sin(yaw), sy - 10 * std::cos(yaw), M_PI / 2 + yaw}, o);
     std::printf("known limit, rotated 0.8 rad: IoU %.4f occupied %.4f%%\n", m.iou,
                 100.0 * m.occupied_fraction);
-    EXPECT_GT(m.iou, 0.90);
+    EXPECT_GT(m.iou, 0.905);
     EXPECT_LT(m.occupied_fraction, 0.0035);
   }
 }

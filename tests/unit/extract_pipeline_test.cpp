@@ -167,6 +167,44 @@ TEST(ExtractPipeline, MorePrimitivesThanBudgetStayConservative) {
   EXPECT_GT(m.iou, 0.9);
 }
 
+// A block with one car parked 0.3 m off its facade is one object (the gap is narrower than the
+// vehicle) that is not convex: one rectangle around both gives away the free strip along the
+// rest of the facade. With a primitive to spare it gets two rectangles, which still cover every
+// occupied cell.
+TEST(ExtractPipeline, NonConvexObjectGetsTwoRectanglesWhenAPrimitiveIsSpare) {
+  TestGrid g = small_grid();
+  g.rect(-20, -9, 20, 9, kFree);
+  g.rect(-3, -3, 7, 3, kOcc);        // block
+  g.rect(-3.1, 3.3, 1.1, 5.1, kOcc);  // car
+  double iou_one = 0.0;
+  for (const int budget : {1, 5}) {
+    ExtractorOptions o = single_frame();
+    o.max_primitives = budget;
+    Extractor ex(o);
+    const ExtractionResult& r = ex.extract(g.view(), Pose2{-17, 0, 0});
+    ASSERT_TRUE(r.segment_found);
+    const FidelityMetrics m = evaluate_fidelity(r.map, g.view(), ex.relevant_free_mask());
+    EXPECT_EQ(m.occupied_cells, 0) << "budget " << budget;
+    cv::Mat pfs;
+    rasterize_pfs_free(r.map, g.view(), pfs);
+    for (double x = -2.9; x <= 6.9; x += 0.2)
+      for (double y = -2.9; y <= 2.9; y += 0.2) EXPECT_FALSE(pfs_free_at(pfs, g, x, y));
+    for (double x = -3.0; x <= 1.0; x += 0.2)
+      for (double y = 3.4; y <= 5.0; y += 0.2) EXPECT_FALSE(pfs_free_at(pfs, g, x, y));
+    if (budget == 1) {
+      ASSERT_EQ(r.map.primitives.size(), 1u);
+      iou_one = m.iou;
+      EXPECT_FALSE(pfs_free_at(pfs, g, 5, 4));  // the strip along the facade is given away
+    } else {
+      ASSERT_EQ(r.map.primitives.size(), 2u);
+      for (const Primitive& p : r.map.primitives)
+        EXPECT_EQ(p.kind, Primitive::Kind::kRectangle);
+      EXPECT_TRUE(pfs_free_at(pfs, g, 5, 4));
+      EXPECT_GT(m.iou, iou_one + 0.01);
+    }
+  }
+}
+
 TEST(ExtractPipeline, AreasBehindAWallAreUnreachable) {
   TestGrid g = straight_road();
   g.rect(-20, 4.4, 20, 20, kFree);  // a big free area behind the left guardrail

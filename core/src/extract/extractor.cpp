@@ -47,17 +47,80 @@ constexpr std::size_t kMaxCandidates = 24;  // holes considered for primitives
 constexpr double kMergeGapM = 4.0;          // objects farther apart never share a primitive
 constexpr double kFoldCostCells = 10.0;     // estimated free cells lost per perimeter cell
 constexpr double kKeyholeCostCells = 10.0;  // same, for the detour into a keyhole
+constexpr double kMinSplitGainCells = 150.0;  // least gain for a second rectangle
 
 struct Group {
   bool alive = false, folded = false, circle_wins = false;
   double area = 0.0;       // cells of its holes
   double prim_area = 0.0;  // cells of its primitive
+  double given = 0.0;      // relevant cells whose centre is in its primitive (counted exactly)
+  bool split = false;      // covered by two rectangles ra, rb instead of one primitive
+  double split_gain = 0.0;  // relevant cells the split gives back
+  Rect ra{}, rb{};
   double perimeter = 0.0;  // of its hull, cells
   int x_min = 0, x_max = 0, y_min = 0, y_max = 0;
   std::size_t hull_n = 0;
   Rect rc{};
   Circle ci{};
 };
+
+// Relevant cells of row y whose centre x + 0.5 lies in [xa, xb] (cell units).
+long long count_row(const BitGrid& b, int y, double xa, double xb) {
+  const int lo = std::max(0, static_cast<int>(std::ceil(xa - 0.5)));
+  const int hi = std::min(b.width - 1, static_cast<int>(std::floor(xb - 0.5)));
+  if (hi < lo) return 0;
+  const std::uint64_t* r = b.row(y);
+  const int w0 = lo >> 6, w1 = hi >> 6;
+  long long n = 0;
+  for (int wi = w0; wi <= w1; ++wi) {
+    std::uint64_t m = ~std::uint64_t{0};
+    if (wi == w0) m &= ~std::uint64_t{0} << (lo & 63);
+    if (wi == w1 && (hi & 63) != 63) m &= (std::uint64_t{1} << ((hi & 63) + 1)) - 1;
+    n += __builtin_popcountll(r[wi] & m);
+  }
+  return n;
+}
+
+// Free cells a primitive gives away: relevant cells whose centre it contains (the metric's rule).
+long long given_away(const BitGrid& b, const Circle& c) {
+  const int ya = std::max(0, static_cast<int>(std::floor(c.cy - c.r - 0.5)));
+  const int yb = std::min(b.height - 1, static_cast<int>(std::ceil(c.cy + c.r)));
+  long long n = 0;
+  for (int y = ya; y <= yb; ++y) {
+    const double dy = y + 0.5 - c.cy;
+    if (std::abs(dy) > c.r) continue;
+    const double h = std::sqrt(c.r * c.r - dy * dy);
+    n += count_row(b, y, c.cx - h, c.cx + h);
+  }
+  return n;
+}
+
+long long given_away(const BitGrid& b, const Rect& rc) {
+  const double ux = std::cos(rc.yaw), uy = std::sin(rc.yaw);
+  const double hl = 0.5 * rc.length, hw = 0.5 * rc.width;
+  const double reach = hl * std::abs(uy) + hw * std::abs(ux);  // half extent in y
+  const int ya = std::max(0, static_cast<int>(std::floor(rc.cy - reach - 0.5)));
+  const int yb = std::min(b.height - 1, static_cast<int>(std::ceil(rc.cy + reach)));
+  // |(x - cx)·a + d| <= h narrows [lo, hi] (a point is inside when both slabs hold).
+  auto slab = [](double a, double d, double h, double cx, double& lo, double& hi) {
+    if (std::abs(a) < 1e-12) {
+      if (std::abs(d) > h) hi = lo - 1.0;
+      return;
+    }
+    const double t1 = (-h - d) / a + cx, t2 = (h - d) / a + cx;
+    lo = std::max(lo, std::min(t1, t2));
+    hi = std::min(hi, std::max(t1, t2));
+  };
+  long long n = 0;
+  for (int y = ya; y <= yb; ++y) {
+    const double dy = y + 0.5 - rc.cy;
+    double lo = -1e300, hi = 1e300;
+    slab(ux, dy * uy, hl, rc.cx, lo, hi);
+    slab(-uy, dy * ux, hw, rc.cx, lo, hi);
+    if (hi >= lo) n += count_row(b, y, lo, hi);
+  }
+  return n;
+}
 
 // Classification by fill ratio: roundness = area / circle area, rectangularity = area /
 // rectangle area; the higher one wins, which is also the primitive that gives away less space.
@@ -154,6 +217,7 @@ struct Extractor::Impl {
   std::vector<int> cand, group_of;
   std::vector<Group> groups;
   std::vector<double> cost;
+  std::vector<double> bins;  // split search: per bin along an axis, extents of cell centres
   std::vector<P2> circle_scratch;
   void evaluate_group(Group& gr, std::size_t offset) {
     evaluate_hull(gr, hull_pool.data() + offset, circle_scratch);
@@ -217,6 +281,9 @@ void Extractor::Impl::prepare(const GridView& g) {
   group_of.assign(kMaxCandidates, 0);
   groups.assign(kMaxCandidates, Group{});
   cost.assign(kMaxCandidates * kMaxCandidates, 0.0);
+  // 2 axes x 3 arrays (per bin, prefix, suffix) x 4 extents, bins along a rectangle side, which
+  // is at most the grid's diagonal.
+  bins.assign(24 * (static_cast<std::size_t>(width + height) + 8), 0.0);
   samples.reserve(static_cast<std::size_t>(opt.max_fit_samples) + 8);
   // A closed crack boundary uses each grid edge at most once.
   const std::size_t all_edges = 2 * static_cast<std::size_t>(width + 1) * static_cast<std::size_t>(height + 1);
@@ -595,6 +662,118 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     }
     --alive;
   }
+  // Two rectangles for one object: an object that is not convex (a block with a row of parked
+  // cars, a C-shaped room) is split by a line parallel to a side of its rectangle into two
+  // parts, each covered by its own rectangle in the same frame (the cells' corners bound them,
+  // so every cell of the object stays covered). The split position minimises the two areas;
+  // the gain is counted exactly (relevant cells given away by one primitive minus by two).
+  // Splits are made, largest gain first, only while a primitive is spare: folding another object
+  // to free one (by the merge loop's estimate) lost more than the split gained on the city.
+  auto try_split = [&](std::size_t gi) {
+    Group& gr = groups[gi];
+    const Rect base = gr.rc;
+    const double cs = std::cos(base.yaw), sn = std::sin(base.yaw);
+    const double h = 0.5 * (std::abs(cs) + std::abs(sn));
+    const std::size_t stride = static_cast<std::size_t>(width + height) + 8;
+    const int nb[2] = {static_cast<int>(std::ceil(base.length)) + 3,
+                       static_cast<int>(std::ceil(base.width)) + 3};
+    double* bin[2] = {bins.data(), bins.data() + 12 * stride};  // [axis]: 4 x stride per array
+    for (int ax = 0; ax < 2; ++ax) {
+      for (int k = 0; k < nb[ax]; ++k) {
+        double* e = bin[ax] + 4 * k;
+        e[0] = 1e300, e[1] = -1e300, e[2] = 1e300, e[3] = -1e300;  // along min/max, across
+      }
+    }
+    const double off[2] = {0.5 * base.length + 1.0, 0.5 * base.width + 1.0};
+    auto add = [&](int ax, double a, double q) {
+      const int k = std::clamp(static_cast<int>(std::floor(a + off[ax])), 0, nb[ax] - 1);
+      double* e = bin[ax] + 4 * k;
+      e[0] = std::min(e[0], a), e[1] = std::max(e[1], a);
+      e[2] = std::min(e[2], q), e[3] = std::max(e[3], q);
+    };
+    for (std::size_t c = 0; c < nc; ++c) {
+      if (group_of[c] != static_cast<int>(gi)) continue;
+      const HoleInfo& hi = hole_info[static_cast<std::size_t>(cand[c])];
+      flood_fill(holes, hi.seed_x, hi.seed_y, false, comp, stack, [&](int ry, int rx0, int rx1) {
+        const double yc = ry + 0.5 - base.cy;
+        for (int x = rx0; x <= rx1; ++x) {
+          const double xc = x + 0.5 - base.cx;
+          const double u = xc * cs + yc * sn, v = -xc * sn + yc * cs;
+          add(0, u, v);
+          add(1, v, u);
+        }
+      });
+    }
+    for (int y = gr.y_min; y <= gr.y_max; ++y) {  // undo the fills into comp
+      std::uint64_t* cr = comp.row(y);
+      const std::uint64_t* hr = holes.row(y);
+      for (int wi = gr.x_min >> 6; wi <= gr.x_max >> 6; ++wi) cr[wi] &= ~hr[wi];
+    }
+    auto combine = [](double* d, const double* a, const double* b) {
+      d[0] = std::min(a[0], b[0]), d[1] = std::max(a[1], b[1]);
+      d[2] = std::min(a[2], b[2]), d[3] = std::max(a[3], b[3]);
+    };
+    auto rect_of = [&](int ax, const double* e) {
+      // along in [e0 - h, e1 + h], across in [e2 - h, e3 + h], in the frame of `base`
+      const double ac = 0.5 * (e[0] + e[1]), qc = 0.5 * (e[2] + e[3]);
+      const double la = e[1] - e[0] + 2.0 * h, lq = e[3] - e[2] + 2.0 * h;
+      const double uc = ax == 0 ? ac : qc, vc = ax == 0 ? qc : ac;
+      Rect r{base.cx + uc * cs - vc * sn, base.cy + uc * sn + vc * cs, ax == 0 ? la : lq,
+             ax == 0 ? lq : la, base.yaw, la * lq};
+      return r;
+    };
+    gr.split_gain = 0.0;
+    for (int ax = 0; ax < 2; ++ax) {
+      double* e = bin[ax];
+      double* pre = e + 4 * stride;
+      double* suf = e + 8 * stride;
+      const int n = nb[ax];
+      std::copy(e, e + 4, pre);
+      for (int k = 1; k < n; ++k) combine(pre + 4 * k, pre + 4 * (k - 1), e + 4 * k);
+      std::copy(e + 4 * (n - 1), e + 4 * n, suf + 4 * (n - 1));
+      for (int k = n - 2; k >= 0; --k) combine(suf + 4 * k, suf + 4 * (k + 1), e + 4 * k);
+      double best = 1e300;
+      int bk = -1;
+      for (int k = 0; k + 1 < n; ++k) {
+        const double* a = pre + 4 * k;
+        const double* b = suf + 4 * (k + 1);
+        if (a[1] < a[0] || b[1] < b[0]) continue;  // one side empty
+        const double area = (a[1] - a[0] + 2 * h) * (a[3] - a[2] + 2 * h) +
+                            (b[1] - b[0] + 2 * h) * (b[3] - b[2] + 2 * h);
+        if (area < best) best = area, bk = k;
+      }
+      if (bk < 0) continue;
+      const Rect ra = rect_of(ax, pre + 4 * bk), rb = rect_of(ax, suf + 4 * (bk + 1));
+      const double gain = gr.given - static_cast<double>(given_away(relevant, ra)) -
+                          static_cast<double>(given_away(relevant, rb));
+      if (gain > gr.split_gain) gr.split_gain = gain, gr.ra = ra, gr.rb = rb;
+    }
+  };
+  int used = 0;
+  for (std::size_t c = 0; c < nc; ++c) {
+    groups[c].split = false;
+    groups[c].split_gain = 0.0;
+    if (groups[c].alive) ++used;
+  }
+  if (used < kmax) {
+    for (std::size_t c = 0; c < nc; ++c) {
+      Group& gr = groups[c];
+      if (!gr.alive) continue;
+      gr.given = static_cast<double>(gr.circle_wins ? given_away(relevant, gr.ci)
+                                                    : given_away(relevant, gr.rc));
+      if (gr.given > kMinSplitGainCells) try_split(c);
+    }
+    while (used < kmax) {
+      std::size_t bs = nc;
+      for (std::size_t c = 0; c < nc; ++c)
+        if (groups[c].alive && !groups[c].split && groups[c].split_gain > kMinSplitGainCells &&
+            (bs == nc || groups[c].split_gain > groups[bs].split_gain))
+          bs = c;
+      if (bs == nc) break;
+      groups[bs].split = true;
+      ++used;
+    }
+  }
   for (HoleInfo& hi : hole_info) hi.kind = 0;
   for (std::size_t c = 0; c < nc; ++c) {
     const Group& gr = groups[static_cast<std::size_t>(group_of[c])];
@@ -603,7 +782,11 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
   for (std::size_t c = 0; c < nc; ++c) {
     const Group& gr = groups[c];
     if (!gr.alive) continue;
-    if (gr.circle_wins) {
+    if (gr.split) {
+      for (const Rect& r : {gr.ra, gr.rb})
+        prims.push_back(Primitive::rectangle(g.origin_m + Vec2(r.cx * res, r.cy * res),
+                                             r.length * res, r.width * res, r.yaw));
+    } else if (gr.circle_wins) {
       prims.push_back(Primitive::circle(g.origin_m + Vec2(gr.ci.cx * res, gr.ci.cy * res),
                                         gr.ci.r * res));
     } else {
