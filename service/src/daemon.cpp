@@ -105,13 +105,6 @@ class ScopedFifo {
   sched_param old_param_{};
 };
 
-pfs::Primitive to_frame(const pfs::Primitive& p, const pfs::Pose2& frame) {
-  pfs::Primitive q = p;
-  q.center_m = frame.inverse_transform(p.center_m);
-  q.yaw_rad = pfs::Pose2::wrap_angle(p.yaw_rad - frame.yaw_rad);
-  return q;
-}
-
 }  // namespace
 
 struct Daemon::Impl {
@@ -437,16 +430,9 @@ struct Daemon::Impl {
     }
     // Into the map frame: the ego pose at the measurement's stamp.
     const pfs::Pose2& frame = pose.pose_in_world;
+    pfs::transform_map(result->map, frame.inverse(), map_out);  // keeps map_out's capacity
     map_out.stamp_ns = stamp_ns;
     map_out.map_pose_in_world = frame;
-    map_out.degree = result->map.degree;
-    map_out.control_points.clear();
-    for (const auto& p : result->map.control_points) {
-      map_out.control_points.push_back(frame.inverse_transform(p));
-    }
-    map_out.attributes.assign(result->map.attributes.begin(), result->map.attributes.end());
-    map_out.primitives.clear();
-    for (const auto& p : result->map.primitives) map_out.primitives.push_back(to_frame(p, frame));
 
     const std::int64_t now = wall_ns();
     const bool stale = inputs_stale(now);

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "pfs/metrics.hpp"
+#include "pfs/pfs_map.hpp"
 #include "pfs/sim/simulator.hpp"
 #include "pfs/v2v_codec.hpp"
 #include "pfs_msgs/msg/DisparityImagePubSubTypes.h"
@@ -244,12 +245,7 @@ SceneScore run_scene(const std::string& scene, int domain, double duration_s, do
   g.origin_m = truth_pose.position() - pfs::Vec2(40.0, 40.0);
   cv::Mat truth;
   sim.ground_truth(g, truth);
-  pfs::PfsMap world = map;
-  for (auto& p : world.control_points) p = truth_pose.transform(p);
-  for (auto& p : world.primitives) {
-    p.center_m = truth_pose.transform(p.center_m);
-    p.yaw_rad += truth_pose.yaw_rad;
-  }
+  const pfs::PfsMap world = pfs::transformed(map, truth_pose);
   std::vector<float> dummy(static_cast<std::size_t>(g.width * g.height), 0.5f);
   pfs::GridView view{dummy.data(), g.width, g.height, g.width, g.resolution_m, g.origin_m};
   cv::Mat pfs_free;
