@@ -151,6 +151,7 @@ struct Daemon::Impl {
   RateMeter map_rate, radar_rate, stereo_rate, ego_rate;
   double last_map_rate_hz = 0.0;
   std::size_t last_v2v_bytes = 0;
+  pfs::StampNs last_v2v_stamp_ns = 0;  // stamp of the last V2V sample sent, 0 = none yet
   std::uint64_t v2v_bytes_total = 0;
   std::uint64_t v2v_bytes_at_last_status = 0;
   std::int64_t last_status_mono_ns = 0;
@@ -408,6 +409,17 @@ struct Daemon::Impl {
     if (radar_health.stale(wall_ns())) publish_map(slot.sample.stamp_ns, slot, start_wall, t0);
   }
 
+  /// A V2V link is thinner than the vehicle's network: maps come at the radar rate (30 Hz with
+  /// two radars), V2V samples at most at v2v.max_rate_hz, judged by map stamp so the choice does
+  /// not depend on processing time. A stamp before the last one (a restarted source) sends at once.
+  bool v2v_due(pfs::StampNs stamp_ns) const {
+    if (config.v2v.max_rate_hz <= 0.0 || last_v2v_stamp_ns == 0) return true;
+    const auto min_interval_ns = static_cast<pfs::StampNs>(1e9 / config.v2v.max_rate_hz);
+    // 1 ms slack: a 10 Hz limit must not skip a map stamped 99.99 ms after the last sample.
+    return stamp_ns < last_v2v_stamp_ns ||
+           stamp_ns - last_v2v_stamp_ns >= min_interval_ns - 1'000'000;
+  }
+
   bool inputs_stale(std::int64_t now) const {
     return radar_health.stale(now) || stereo_health.stale(now) || ego_health.stale(now);
   }
@@ -450,7 +462,7 @@ struct Daemon::Impl {
                            write_end);
     }
 
-    if (v2v_writer) {
+    if (v2v_writer && v2v_due(stamp_ns)) {
       pfs::V2vEncodeOptions eo;
       eo.position_step_m = config.v2v.position_step_m;
       eo.max_bytes = bounds::kV2vPayloadBytes;  // the whole CDR sample within 200 bytes
@@ -459,6 +471,7 @@ struct Daemon::Impl {
                         v2v_bytes);
         to_msg(static_cast<std::uint32_t>(config.service.vehicle_id), v2v_bytes, v2v_msg);
         if (v2v_writer->write(v2v_msg)) {
+          last_v2v_stamp_ns = stamp_ns;
           ++stats.v2v_published;
           last_v2v_bytes = v2v_bytes.size();
           v2v_bytes_total += v2v_bytes.size();

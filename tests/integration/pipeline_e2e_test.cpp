@@ -44,13 +44,16 @@ std::int64_t wall_ns() {
       .count();
 }
 
-std::string write_config(const std::string& name, int domain, const std::string& extra = "") {
+/// `v2v_rate_hz` 0 (a V2V sample for every map) lets the scene test find the sample of any map.
+std::string write_config(const std::string& name, int domain, const std::string& extra = "",
+                         double v2v_rate_hz = 0.0) {
   const auto path = std::filesystem::temp_directory_path() / ("pfsd_e2e_" + name + ".yaml");
   std::ofstream(path) << "service:\n  domain_id: " << domain
                       << "\n  transport: loopback\n  vehicle_id: 5\n  status_period_s: 0.2\n"
                       << "  qos_file: " << PFS_SOURCE_DIR << "/config/qos/pfsd_qos.xml\n"
                       << "pipeline:\n  check_future_stamps: false\n  cycle_budget_ms: 1000\n"
-                      << "v2v:\n  domain_id: " << domain << "\n"
+                      << "v2v:\n  domain_id: " << domain << "\n  max_rate_hz: " << v2v_rate_hz
+                      << "\n"
                       << extra;
   return path.string();
 }
@@ -137,6 +140,13 @@ class Peer {
   int maps() {
     std::lock_guard<std::mutex> lock(mutex_);
     return maps_;
+  }
+  /// Stamps of the decodable V2V samples received, in order.
+  std::vector<pfs::StampNs> v2v_stamps() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<pfs::StampNs> out;
+    for (const auto& [stamp, m] : v2v_by_stamp_) out.push_back(stamp);
+    return out;
   }
   std::optional<pfs_msgs::msg::PfsMap> last_map() {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -370,6 +380,32 @@ TEST(Faults, MalformedSamplesAreCountedWhileMapsKeepFlowing) {
   EXPECT_GE(rejected["rt/sensors/radar/scan:bad_pose"], 5u);
   EXPECT_GE(rejected["rt/vehicle/ego_motion:bad_stamp"], 5u);
   EXPECT_GE(rejected["rt/sensors/stereo/disparity:size_mismatch"], 5u);
+}
+
+TEST(V2v, RateLimitThinsTheLinkWhileMapsFlowAtTheRadarRate) {
+  init_profiles();
+  const int domain = 163;
+  pfs::sim::Scenario scenario = load_scenario(resolve_scenario("inner_city"));
+  scenario.start_stamp_ns = wall_ns();
+  pfs::sim::Simulator sim(scenario, pfs::sim::SimulatorOptions{});
+  DaemonThread pfsd(write_config("v2v_rate", domain, "", 5.0));
+  Peer peer(domain);
+  ASSERT_TRUE(peer.wait_matched());
+  const double duration_s = 4.0;
+  const int scans = play(sim, peer, 2.0, duration_s);
+  std::this_thread::sleep_for(300ms);
+  const auto stamps = peer.v2v_stamps();
+  std::printf("[ v2v rate ] %d scans, %d maps, %zu V2V samples\n", scans, peer.maps(),
+              stamps.size());
+  ASSERT_GT(scans, 40);  // two radars at about 15 Hz
+  EXPECT_GE(peer.maps(), scans * 7 / 10);
+  // 5 Hz over 4 s of stamps: at most 21 samples; a scan every ~33 ms means none is much later
+  // than 200 ms after the last, so at least ~3.5 Hz arrive.
+  EXPECT_LE(stamps.size(), static_cast<std::size_t>(duration_s * 5.0) + 1);
+  EXPECT_GE(stamps.size(), static_cast<std::size_t>(duration_s * 3.5));
+  for (std::size_t i = 1; i < stamps.size(); ++i) {
+    EXPECT_GE(stamps[i] - stamps[i - 1], 199'000'000) << "samples " << i - 1 << " and " << i;
+  }
 }
 
 TEST(Faults, SilentRadarIsStaleAndRecoversAndALateJoinerGetsTheLatestMap) {

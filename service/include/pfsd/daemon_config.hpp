@@ -44,7 +44,8 @@ struct V2vOptions {
   std::string participant_profile = "pfsd.v2v_participant";
   int bandwidth_bytes_per_s = 10000;        ///< flow controller limit of the V2V writer
   int max_message_size = 1400;              ///< must be equal on every vehicle
-  double position_step_m = 0.02;            ///< quantisation of the codec
+  double position_step_m = 0.033;           ///< hexagonal lattice step of the codec (error step/sqrt 3)
+  double max_rate_hz = 10.0;                ///< at most this many samples per second; 0 = every map
   bool subscribe = true;                    ///< count other vehicles' samples in Status
 };
 
