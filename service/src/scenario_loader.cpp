@@ -269,6 +269,9 @@ void read_sensors(YamlMap s, pfs::sim::Scenario& sc) {
     o.rcs_sigma_dbsm = m.get_double("rcs_sigma_dbsm", o.rcs_sigma_dbsm, 0.0, 50.0);
     o.ray_spacing_rad = m.get_double("ray_spacing_deg", o.ray_spacing_rad / kDegToRad, 0.01, 10.0) * kDegToRad;
     o.detection_probability = m.get_double("detection_probability", o.detection_probability, 0.0, 1.0);
+    o.full_detection_range_fraction =
+        m.get_double("full_detection_range_fraction", o.full_detection_range_fraction, 0.01, 1.0);
+    o.reference_rcs_dbsm = m.get_double("reference_rcs_dbsm", o.reference_rcs_dbsm, -100.0, 100.0);
     o.clutter_per_scan = m.get_double("clutter_per_scan", o.clutter_per_scan, 0.0, 1000.0);
     o.min_object_height_m = m.get_double("min_object_height_m", o.min_object_height_m, 0.0, 100.0);
     o.max_detections = static_cast<int>(m.get_int("max_detections", o.max_detections, 0, 100000));

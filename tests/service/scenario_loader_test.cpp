@@ -254,6 +254,21 @@ TEST_F(MalformedScene, GoodBaseLoads) {
   fs::remove(fs::temp_directory_path() / "pfs_good_scene.yaml");
 }
 
+TEST_F(MalformedScene, RadarDetectionFallOffKeysLoadAndAreChecked) {
+  std::string text = kGood;
+  text.replace(text.find("{fov_azimuth_deg: 17}"), 21,
+               "{fov_azimuth_deg: 17, full_detection_range_fraction: 0.5, reference_rcs_dbsm: 5}");
+  const fs::path good = fs::temp_directory_path() / "pfs_falloff_scene.yaml";
+  std::ofstream(good) << text;
+  const auto sc = load_scenario(good.string());
+  fs::remove(good);
+  ASSERT_EQ(sc.radars.size(), 1u);
+  EXPECT_DOUBLE_EQ(sc.radars[0].full_detection_range_fraction, 0.5);
+  EXPECT_DOUBLE_EQ(sc.radars[0].reference_rcs_dbsm, 5.0);
+  text.replace(text.find("0.5,"), 3, "1.5");
+  EXPECT_EQ(load_error(text).key(), "sensors.radars[0].full_detection_range_fraction");
+}
+
 TEST_F(MalformedScene, UnknownKeyNamesFileLineAndKey) {
   std::string text = kGood;
   text.replace(text.find("radius_m"), 8, "radius");

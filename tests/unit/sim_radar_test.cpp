@@ -165,6 +165,64 @@ TEST(SimRadar, DetectionListIsCappedToNearest) {
   EXPECT_GE(near, 5);  // the post's echoes survive the cap before the far wall's
 }
 
+TEST(SimRadar, DetectionProbabilityFallsWithRangeAsTheRadarEquation) {
+  RadarSimOptions o;  // 150 m, full detection of a -10 dBsm target to 45 m
+  EXPECT_DOUBLE_EQ(radar_detection_probability(o, 10.0, -10.0), 0.9);
+  EXPECT_DOUBLE_EQ(radar_detection_probability(o, 45.0, -10.0), 0.9);
+  EXPECT_NEAR(radar_detection_probability(o, std::sqrt(45.0 * 150.0), -10.0), 0.45, 1e-9);
+  EXPECT_DOUBLE_EQ(radar_detection_probability(o, 150.0, -10.0), 0.0);
+  // 40 dB more RCS is a target 10 times nearer: 150 m then counts as 15 m.
+  EXPECT_DOUBLE_EQ(radar_detection_probability(o, 150.0, 30.0), 0.9);
+  EXPECT_NEAR(radar_detection_probability(o, 100.0, 30.0),
+              radar_detection_probability(o, 10.0, -10.0), 1e-12);
+  // No-return beams vouch for free space only as far as P_d >= 0.9.
+  EXPECT_DOUBLE_EQ(radar_free_evidence_range_m(o), 45.0);
+  o.detection_probability = 1.0;
+  EXPECT_NEAR(radar_detection_probability(o, radar_free_evidence_range_m(o), -10.0), 0.9, 1e-9);
+  o.full_detection_range_fraction = 1.0;
+  EXPECT_DOUBLE_EQ(radar_free_evidence_range_m(o), 150.0);
+}
+
+TEST(SimRadar, FarWeakTargetsAreMissedMoreOften) {
+  RadarSimOptions o = quiet_radar();
+  World w;  // a -10 dBsm wall: the reference target
+  w.polylines.push_back({{Vec2(100.0, -40.0), Vec2(100.0, 40.0)}, false, 2.0, 0.2, -10.0});
+  SceneGeometry g(w);
+  RadarModel radar(o, 3);
+  RadarScan scan;
+  const double n_rays = std::ceil(o.fov_azimuth_rad / o.ray_spacing_rad);
+  double hits = 0.0;
+  for (int i = 0; i < 200; ++i) {
+    radar.simulate(g, at_origin(), i, scan, nullptr);
+    hits += static_cast<double>(scan.detections.size());
+  }
+  const double expected = radar_detection_probability(o, 100.0 - o.mounting.x_m, -10.0);
+  EXPECT_LT(expected, 0.6);
+  EXPECT_NEAR(hits / (200 * n_rays), expected, 0.05);
+}
+
+TEST(SimRadar, GroundTruthCoverageOfANoReturnBeamEndsWhereDetectionIsNoLongerSure) {
+  RadarSimOptions o = quiet_radar();  // detection_probability 1: vouches to about 60 m
+  SceneGeometry empty(World{});
+  RadarModel radar(o, 1);
+  RadarScan scan;
+  CoverageMap coverage(Vec2(-10.0, -40.0), Vec2(200.0, 40.0), 0.5);
+  radar.simulate(empty, at_origin(), 0, scan, &coverage);
+  const double vouched_m = radar_free_evidence_range_m(o);
+  ASSERT_GT(vouched_m, 45.0);
+  ASSERT_LT(vouched_m, 70.0);
+  const double sensor_x = o.mounting.x_m;
+  EXPECT_TRUE(coverage.covered(Vec2(sensor_x + vouched_m - 2.0, 0.0)));
+  EXPECT_FALSE(coverage.covered(Vec2(sensor_x + vouched_m + 2.0, 0.0)));
+  EXPECT_FALSE(coverage.covered(Vec2(140.0, 0.0)));
+  // A detected wall beyond that range: seen up to it.
+  SceneGeometry wall(wall_at_x(100.0));
+  coverage.clear();
+  for (int i = 0; i < 20; ++i) radar.simulate(wall, at_origin(), i, scan, &coverage);
+  EXPECT_TRUE(coverage.covered(Vec2(95.0, 0.0)));
+  EXPECT_FALSE(coverage.covered(Vec2(102.0, 0.0)));
+}
+
 TEST(SimGeometry, RaySegmentAndCircleIntersections) {
   EXPECT_NEAR(intersect_segment(Vec2(0, 0), Vec2(1, 0), Vec2(5, -1), Vec2(5, 1)), 5.0, 1e-12);
   EXPECT_TRUE(std::isinf(intersect_segment(Vec2(0, 0), Vec2(-1, 0), Vec2(5, -1), Vec2(5, 1))));

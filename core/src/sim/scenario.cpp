@@ -111,6 +111,9 @@ void validate(const Scenario& sc) {
     positive(f + ".ray_spacing", r.ray_spacing_rad);
     if (r.fov_azimuth_rad / r.ray_spacing_rad > 100000.0) fail(f + ".ray_spacing", "gives more than 100000 rays");
     probability(f + ".detection_probability", r.detection_probability);
+    if (!(r.full_detection_range_fraction > 0.0 && r.full_detection_range_fraction <= 1.0))
+      fail(f + ".full_detection_range_fraction", "must be within (0, 1]");
+    finite(f + ".reference_rcs_dbsm", r.reference_rcs_dbsm);
     if (!(r.clutter_per_scan >= 0.0 && r.clutter_per_scan <= 1000.0)) fail(f + ".clutter_per_scan", "must be within [0, 1000]");
     non_negative(f + ".min_object_height_m", r.min_object_height_m);
     if (r.max_detections < 0 || r.max_detections > 100000) fail(f + ".max_detections", "must be within [0, 100000]");

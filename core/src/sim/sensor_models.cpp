@@ -22,7 +22,28 @@ Vec2 point_velocity(const EgoState& ego, const Vec2& p_world) {
          ego.yaw_rate_radps * Vec2(-r.y(), r.x());
 }
 
+constexpr double kVouchProbability = 0.9;
+
 }  // namespace
+
+double radar_detection_probability(const RadarSimOptions& o, double range_m, double rcs_dbsm) {
+  const double full_m = o.full_detection_range_fraction * o.range_max_m;
+  // Range at which the reference target has the same SNR.
+  const double equivalent_m = range_m * std::pow(10.0, (o.reference_rcs_dbsm - rcs_dbsm) / 40.0);
+  if (equivalent_m <= full_m) return o.detection_probability;
+  if (equivalent_m >= o.range_max_m) return 0.0;
+  return o.detection_probability * std::log(o.range_max_m / equivalent_m) /
+         std::log(o.range_max_m / full_m);
+}
+
+double radar_free_evidence_range_m(const RadarSimOptions& o) {
+  const double full_m = o.full_detection_range_fraction * o.range_max_m;
+  if (o.detection_probability <= kVouchProbability || o.full_detection_range_fraction >= 1.0)
+    return full_m;
+  // p * ln(max / R) / ln(max / full) = 0.9
+  return o.range_max_m *
+         std::pow(full_m / o.range_max_m, kVouchProbability / o.detection_probability);
+}
 
 Eigen::Matrix3d rotation_of(const MountingPose& m) {
   const Eigen::Matrix3d rz = Eigen::AngleAxisd(m.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
@@ -38,6 +59,11 @@ RadarModel::RadarModel(const RadarSimOptions& options, std::uint64_t seed)
   if (!(options.fov_azimuth_rad > 0.0 && options.fov_azimuth_rad < 2.0 * M_PI))
     throw std::invalid_argument("radar: fov_azimuth must be in (0, 360) deg");
   if (!(options.ray_spacing_rad > 0.0)) throw std::invalid_argument("radar: ray_spacing must be > 0");
+  if (!(options.full_detection_range_fraction > 0.0 && options.full_detection_range_fraction <= 1.0))
+    throw std::invalid_argument("radar: full_detection_range_fraction must be in (0, 1]");
+  if (!std::isfinite(options.reference_rcs_dbsm))
+    throw std::invalid_argument("radar: reference_rcs_dbsm must be finite");
+  free_evidence_range_m_ = radar_free_evidence_range_m(options);
   const auto n = static_cast<std::size_t>(
       std::min(100000.0, std::max(1.0, std::ceil(options.fov_azimuth_rad / options.ray_spacing_rad))));
   const Eigen::Matrix3d r = rotation_of(options.mounting);
@@ -84,9 +110,12 @@ void RadarModel::simulate(const SceneGeometry& geometry, const EgoState& ego, St
   for (std::size_t i = 0; i < ray_dir_vehicle_.size(); ++i) {
     const Vec2 dir = rotate(rotate(ray_dir_vehicle_[i], cj, sj), c, s);
     const RayHit hit = geometry.cast(sensor, dir, o.range_max_m, o.min_object_height_m);
-    fan_ends_.push_back(sensor + dir * (hit.hit() ? hit.range_m : o.range_max_m));
+    // Seen: up to a detection; without one, no farther than a missed object could hide.
+    const double vouched_m = std::min(hit.hit() ? hit.range_m : o.range_max_m, free_evidence_range_m_);
+    fan_ends_.push_back(sensor + dir * vouched_m);
     if (!hit.hit() || hit.range_m < o.range_min_m) continue;
-    if (!random_.bernoulli(o.detection_probability)) continue;
+    if (!random_.bernoulli(radar_detection_probability(o, hit.range_m, hit.rcs_dbsm))) continue;
+    fan_ends_.back() = sensor + dir * hit.range_m;
     const Vec2 v_target = geometry.velocity_of(hit.mover);
     RadarDetection d;
     // A real radar reports only what lies in its field of view and range window, so the noise

@@ -16,13 +16,23 @@
 
 namespace pfs::sim {
 
+/// Detection probability of a target of `rcs_dbsm` at `range_m` (see RadarSimOptions: flat up
+/// to the full-detection range of the reference target, then linear in SNR dB to 0).
+double radar_detection_probability(const RadarSimOptions& options, double range_m, double rcs_dbsm);
+
+/// How far a beam that detected nothing vouches for free space [m]: the range up to which the
+/// reference target would still be detected with probability >= 0.9 (or with the radar's
+/// detection_probability, when that is lower: then the full-detection range). Beyond it a radar
+/// that saw nothing cannot tell free space from an object it missed.
+double radar_free_evidence_range_m(const RadarSimOptions& options);
+
 /// Rotation of a mounting pose: R = Rz(yaw) * Ry(pitch) * Rx(roll) (sensor frame -> vehicle).
 Eigen::Matrix3d rotation_of(const MountingPose& m);
 
 /// Radar by ray casting: one ray every ray_spacing_rad across the opening angle (the fan shifted
 /// by a random part of a spacing each scan), in the horizontal plane through the sensor. A ray that hits an object (at least
 /// min_object_height_m tall) within [range_min, range_max] gives a detection with probability
-/// detection_probability, with Gaussian range/azimuth/Doppler/RCS noise; clutter (stationary
+/// radar_detection_probability (falling with range and rising with RCS), with Gaussian range/azimuth/Doppler/RCS noise; clutter (stationary
 /// false targets, uniform in range and azimuth) is added per scan. range_rate is the raw
 /// Doppler, (v_target - v_sensor) . line of sight, positive receding.
 class RadarModel {
@@ -31,7 +41,8 @@ class RadarModel {
   RadarModel(const RadarSimOptions& options, std::uint64_t seed);
 
   /// Fills `scan` for the vehicle state `ego` (geometry already at the stamp's time). When
-  /// `coverage` is given, marks what the rays saw.
+  /// `coverage` is given, marks what the rays saw: up to a detection, or else up to the nearer
+  /// of the ray's first object and radar_free_evidence_range_m.
   void simulate(const SceneGeometry& geometry, const EgoState& ego, StampNs stamp_ns,
                 RadarScan& scan, CoverageMap* coverage);
   const RadarSimOptions& options() const { return options_; }
@@ -42,6 +53,7 @@ class RadarModel {
   std::vector<double> ray_azimuth_rad_;  // in the sensor frame
   std::vector<Vec2> ray_dir_vehicle_;    // horizontal unit directions in the vehicle frame
   std::vector<Vec2> fan_ends_;           // coverage scratch
+  double free_evidence_range_m_ = 0.0;
 };
 
 /// Stereo camera by ray casting one ray per pixel against the ground plane and the objects,

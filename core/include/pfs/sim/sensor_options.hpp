@@ -23,7 +23,13 @@ struct RadarSimOptions {
   double range_rate_sigma_mps = 0.1;        ///< 1-sigma Doppler noise
   double rcs_sigma_dbsm = 2.0;
   double ray_spacing_rad = 0.25 * kDegToRad;  ///< angular spacing of the cast rays
-  double detection_probability = 0.9;         ///< per ray that hits an object
+  double detection_probability = 0.9;         ///< per ray that hits a near or strong object
+  /// Radar equation (SNR ~ RCS / R^4): a target of reference_rcs_dbsm is detected with
+  /// detection_probability up to full_detection_range_fraction * range_max_m, and less beyond,
+  /// linearly in SNR (dB) down to 0 at range_max_m. A target of RCS s behaves like the reference
+  /// target at range R * 10^((reference_rcs_dbsm - s) / 40). 1 = no fall-off (within range).
+  double full_detection_range_fraction = 0.3;
+  double reference_rcs_dbsm = -10.0;  ///< a pedestrian-sized target
   double clutter_per_scan = 1.0;              ///< mean number of false detections (Poisson)
   double min_object_height_m = 0.1;           ///< lower objects give no echo and do not occlude
   int max_detections = 256;                   ///< a scan keeps at most this many (nearest first)
