@@ -290,7 +290,7 @@ struct SceneCase {
   const char* scene;
   int domain;
   /// IoU floor. The target of the daemon issue is 0.85 for every scene; the floors are set a
-  /// margin (about 0.06) below what the pipeline reaches today (docs/pfsd.md, "Fidelity on the
+  /// margin (about 0.05) below what the pipeline reaches today (docs/pfsd.md, "Fidelity on the
   /// shipped scenes"; the offline run pfs::sim::evaluate_scene predicts these numbers to within
   /// 0.01), so a regression fails while the gap stays visible.
   double min_iou;
@@ -309,7 +309,7 @@ TEST_P(Scenes, MapsFlowAtTheRadarRateMatchTheGroundTruthAndTheV2vSampleDecodes) 
   EXPECT_GE(s.maps, s.scans * 7 / 10);
   EXPECT_GE(s.iou, c.min_iou);
   EXPECT_LE(s.v2v_bytes, 188u);  // payload bound: the whole CDR sample within 200 bytes
-  // Within 2 cm unless the codec had to coarsen its step to stay within 200 bytes; then
+  // Within 2 cm unless the codec had to coarsen its step to stay within 188 bytes; then
   // within the coarser step's bound (checked against the sample's own step in run_scene).
   EXPECT_LE(s.v2v_max_error_m, std::max(0.02, s.v2v_bound_m));
 }
