@@ -16,8 +16,8 @@
 #include <optional>
 #include <thread>
 
-#include "pfs/metrics.hpp"
 #include "pfs/pfs_map.hpp"
+#include "pfs/sim/fidelity.hpp"
 #include "pfs/sim/simulator.hpp"
 #include "pfs/v2v_codec.hpp"
 #include "pfs_msgs/msg/DisparityImagePubSubTypes.h"
@@ -255,14 +255,10 @@ SceneScore run_scene(const std::string& scene, int domain, double duration_s, do
   g.origin_m = truth_pose.position() - pfs::Vec2(40.0, 40.0);
   cv::Mat truth;
   sim.ground_truth(g, truth);
-  const pfs::PfsMap world = pfs::transformed(map, truth_pose);
-  std::vector<float> dummy(static_cast<std::size_t>(g.width * g.height), 0.5f);
-  pfs::GridView view{dummy.data(), g.width, g.height, g.width, g.resolution_m, g.origin_m};
   cv::Mat pfs_free;
-  pfs::rasterize_pfs_free(world, view, pfs_free);
-  const double inter = cv::countNonZero(pfs_free & truth);
-  const double uni = cv::countNonZero(pfs_free | truth);
-  score.iou = uni > 0 ? inter / uni : 1.0;
+  pfs::PfsMap world;
+  score.iou =
+      pfs::sim::score_map(map, truth_pose, truth, g.origin_m, g.resolution_m, pfs_free, world).iou;
 
   // The V2V sample of the same cycle decodes to the same map within 2 cm.
   const auto v2v = peer.v2v_at(map.stamp_ns);

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "pfs/metrics.hpp"
+#include "pfs/pfs_map.hpp"
 #include "pfs/sim/simulator.hpp"
 
 namespace pfs::sim {
@@ -23,12 +24,7 @@ FidelityScore score_map(const PfsMap& map_in_ego, const Pose2& truth_ego_pose,
                         cv::Mat& pfs_free, PfsMap& map_in_truth_world) {
   if (truth.type() != CV_8U || truth.empty())
     throw std::invalid_argument("score_map: truth must be a non-empty CV_8U mask");
-  map_in_truth_world = map_in_ego;
-  for (auto& p : map_in_truth_world.control_points) p = truth_ego_pose.transform(p);
-  for (auto& p : map_in_truth_world.primitives) {
-    p.center_m = truth_ego_pose.transform(p.center_m);
-    p.yaw_rad += truth_ego_pose.yaw_rad;
-  }
+  transform_map(map_in_ego, truth_ego_pose, map_in_truth_world);
   // rasterize_pfs_free reads only the geometry of the view.
   static const float kUnknown = 0.5f;
   GridView view;
