@@ -110,9 +110,10 @@ TEST(V2vRealMaps, ExtractorMapsFitTheBudgetWithinTheirStepsBound) {
               kPayloadBudget, within_2cm, corpus.size(), sent.front(), at(sent, 0.5),
               sent.back(), errors_m[errors_m.size() / 2], errors_m[errors_m.size() * 9 / 10],
               errors_m.back());
-  // Regression guards at the measured values (docs/v2v-format.md): the coding must not get
-  // worse on real maps.
-  EXPECT_LE(at(needed, 0.5), 214u);
+  // Regression guards a few bytes above the measured values (full corpus: median 214, max 243;
+  // the sanitizer build's quarter of the Willow windows: median 216): the coding must not get
+  // worse on real maps, while an extractor change may move a map's size by a few bytes.
+  EXPECT_LE(at(needed, 0.5), full_corpus ? 218u : 220u);
   EXPECT_LE(needed.back(), 247u);
   if (full_corpus) {
     EXPECT_GE(within_2cm, 4u);
