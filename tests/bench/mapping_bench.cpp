@@ -142,8 +142,8 @@ void BM_Decay(benchmark::State& state) {
 }
 BENCHMARK(BM_Decay)->Unit(benchmark::kMicrosecond);
 
-void BM_EgoPoseAt(benchmark::State& state) {
-  EgoMotionBuffer buf({});
+// 10.24 s of 100 Hz ego-motion on a constant turn: a full default history.
+void fill_history(EgoMotionBuffer& buf) {
   for (int i = 0; i < 1024; ++i) {
     EgoMotion e;
     e.stamp_ns = i * 10'000'000LL;
@@ -151,6 +151,11 @@ void BM_EgoPoseAt(benchmark::State& state) {
     e.yaw_rate_radps = 0.1;
     buf.add(e);
   }
+}
+
+void BM_EgoPoseAt(benchmark::State& state) {
+  EgoMotionBuffer buf({});
+  fill_history(buf);
   StampNs t = 3'000'000'000LL;
   for (auto _ : state) {
     t = 3'000'000'000LL + (t * 7919) % 5'000'000'000LL;
@@ -163,13 +168,7 @@ BENCHMARK(BM_EgoPoseAt);
 // past the newest sample, answered by CTRV extrapolation (no search).
 void BM_EgoPoseExtrapolated(benchmark::State& state) {
   EgoMotionBuffer buf({});
-  for (int i = 0; i < 1024; ++i) {
-    EgoMotion e;
-    e.stamp_ns = i * 10'000'000LL;
-    e.speed_mps = 10.0;
-    e.yaw_rate_radps = 0.1;
-    buf.add(e);
-  }
+  fill_history(buf);
   const StampNs latest = buf.latest_stamp_ns();
   StampNs ahead = 0;
   for (auto _ : state) {
