@@ -24,6 +24,7 @@ pfs_add_tests(unit pfs_core)
 if(PFS_BUILD_SERVICE)
   pfs_add_tests(service pfs_service)
   pfs_add_tests(integration pfs_service)
+  add_subdirectory(interop)  # a Cyclone DDS subscriber of pfsd's topics
 endif()
 
 if(PFS_BUILD_BENCHMARKS)

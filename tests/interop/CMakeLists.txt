@@ -1,0 +1,51 @@
+# Interoperability with a second DDS implementation: a Cyclone DDS subscriber of pfsd's topics,
+# built from pfsd's IDL (renamed to the wire type names by cmake/wire_idl.cmake at configure
+# time; the generated C is build output, never committed). Needs Debian's cyclonedds-dev and
+# cyclonedds-tools (idlc), which scripts/install-deps installs.
+find_package(CycloneDDS CONFIG QUIET)
+find_program(CYCLONE_IDLC idlc)
+find_program(PYTHON3 python3)
+if(NOT CycloneDDS_FOUND OR NOT CYCLONE_IDLC OR NOT PYTHON3)
+  message(WARNING "Cyclone DDS (cyclonedds-dev, cyclonedds-tools) or python3 not found: the "
+                  "interoperability test is not built (scripts/install-deps installs them)")
+  return()
+endif()
+
+set(wire_idl ${CMAKE_CURRENT_BINARY_DIR}/wire-idl)
+set(gen ${CMAKE_CURRENT_BINARY_DIR}/gen)
+file(GLOB_RECURSE idl_files CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/idl
+     ${PROJECT_SOURCE_DIR}/idl/*/msg/*.idl)
+file(REMOVE_RECURSE ${wire_idl})
+execute_process(COMMAND ${CMAKE_COMMAND} -DIDL_DIR=${PROJECT_SOURCE_DIR}/idl -DOUT_DIR=${wire_idl}
+                        -P ${PROJECT_SOURCE_DIR}/cmake/wire_idl.cmake
+                RESULT_VARIABLE wire_rc)
+if(NOT wire_rc EQUAL 0)
+  message(FATAL_ERROR "cmake/wire_idl.cmake failed on ${PROJECT_SOURCE_DIR}/idl")
+endif()
+
+# idlc writes <Type>.c/.h into its working directory and names included headers by the
+# include path, so each file is compiled in gen/<pkg>/msg/.
+set(cyclone_sources)
+foreach(rel ${idl_files})
+  get_filename_component(dir ${rel} DIRECTORY)
+  get_filename_component(name ${rel} NAME_WE)
+  file(MAKE_DIRECTORY ${gen}/${dir})  # the command's working directory must exist
+  add_custom_command(
+    OUTPUT ${gen}/${dir}/${name}.c ${gen}/${dir}/${name}.h
+    COMMAND ${CYCLONE_IDLC} -x final -I ${wire_idl} ${wire_idl}/${rel}
+    WORKING_DIRECTORY ${gen}/${dir}
+    DEPENDS ${PROJECT_SOURCE_DIR}/idl/${rel}
+    COMMENT "idlc ${rel}"
+    VERBATIM)
+  list(APPEND cyclone_sources ${gen}/${dir}/${name}.c)
+endforeach()
+
+enable_language(C)
+add_executable(cyclone_subscriber cyclone_subscriber.c ${cyclone_sources})
+target_include_directories(cyclone_subscriber SYSTEM PRIVATE ${gen})
+target_link_libraries(cyclone_subscriber PRIVATE CycloneDDS::ddsc)
+
+add_test(NAME interop.CycloneDdsSubscriber
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cyclone_subscriber_test.sh $<TARGET_FILE:pfsd>
+                 $<TARGET_FILE:pfs> $<TARGET_FILE:cyclone_subscriber> ${PROJECT_SOURCE_DIR} 190)
+set_tests_properties(interop.CycloneDdsSubscriber PROPERTIES LABELS interop TIMEOUT 120)
