@@ -114,7 +114,7 @@ if bad:
     print("FAIL: first difference at stamp", bad[0][0], ":", bad[0][1]); ok = False
 if not late or not late[-1]["control_points"]:
     print("FAIL: the late joiner got no map or an empty one"); ok = False
-elif fast and late[-1]["stamp_ns"] != max(fast):
+elif late[-1]["stamp_ns"] != max(c["stamp_ns"] for c in cyc):
     print("FAIL: the late joiner's map is not the latest one"); ok = False
 sys.exit(0 if ok else 1)
 EOF
