@@ -48,6 +48,8 @@ struct Quantised {
   std::array<std::int64_t, kV2vMaxPrimitives> s1{};  // radius (circle) or length (rectangle)
   std::array<std::int64_t, kV2vMaxPrimitives> s2{};  // width (rectangle)
   std::array<std::uint32_t, kV2vMaxPrimitives> yaw{};
+  std::int64_t pstep_code = 0;  // primitives' step in mm (when m > 0)
+  int yaw_bits = 0;             // rectangle yaw bits (when m > 0)
 };
 
 struct Params {
@@ -56,7 +58,8 @@ struct Params {
   int k0 = 0;
   int reset_code = 0;  // n_max = 4 << reset_code
   int outlier_code = 0;  // outlier cap (1, 2) x mean + (2, 4)
-  int k_pos = 0;
+  int k_first = 0;  // first control point
+  int k_pos = 0;    // primitive centres
   int k_size = 0;
   bool attr_rle = false;
   int k_run = 0;
@@ -194,13 +197,6 @@ double angle_of_code(std::uint64_t code, int bits) {
   return static_cast<double>(code) * (kTwoPi / std::ldexp(1.0, bits)) - M_PI;
 }
 
-std::int64_t quantise(double v, double step_m) {
-  const std::int64_t q = std::llround(v / step_m);  // |v / step| <= 1e9 by validate_map
-  require(quantised_abs_m(q, step_m) <= kV2vMaxLocalCoordinate_m,
-          "coordinate beyond 100 km after quantisation");
-  return q;
-}
-
 // Nearest lattice point: it lies in one of the two rows around p (the cell reaches only
 // a/sqrt(3) < a*sqrt(3)/2 above and below its point), and within a row at the rounded i.
 void quantise_point(const Vec2& p, double step_m, std::int64_t& i, std::int64_t& j) {
@@ -214,22 +210,298 @@ void quantise_point(const Vec2& p, double step_m, std::int64_t& i, std::int64_t&
   require(lattice_point_in_range(i, j, step_m), "coordinate beyond 100 km after quantisation");
 }
 
-void quantise_map(const PfsMap& map, double step_m, Quantised& q) {
+// Control points at their nearest lattice points (the map fits at the requested step: every
+// point within step / sqrt(3)).
+void quantise_points_nearest(const PfsMap& map, double step_m, Quantised& q) {
   q.n = map.control_points.size();
-  q.m = map.primitives.size();
   for (std::size_t i = 0; i < q.n; ++i) {
     quantise_point(map.control_points[i], step_m, q.x[i], q.y[i]);
     q.attr[i] = static_cast<std::uint8_t>(map.attributes[i]);
   }
+}
+
+// The k nearest lattice points of p, nearest first (ties by lattice order, so encoder runs are
+// deterministic). They lie within two rows of p's and two columns of its rounded position.
+constexpr int kCand = kV2vSearchCandidates;
+struct Candidates {
+  int count = 0;
+  std::array<std::int64_t, kCand> i{}, j{};
+  std::array<Vec2, kCand> e{};  // lattice point - p
+};
+
+void nearest_candidates(const Vec2& p, double step_m, int k, Candidates& c) {
+  const auto j0 = static_cast<std::int64_t>(std::floor(p.y() / (kRowHeight * step_m)));
+  std::array<std::int64_t, 24> ii{}, jj{};
+  std::array<double, 24> d2{};
+  int m = 0;
+  for (std::int64_t j = j0 - 1; j <= j0 + 2; ++j) {
+    const std::int64_t i0 = std::llround(p.x() / step_m - 0.5 * static_cast<double>(j));
+    for (std::int64_t i = i0 - 2; i <= i0 + 2; ++i) {
+      if (!lattice_point_in_range(i, j, step_m)) continue;
+      ii[static_cast<std::size_t>(m)] = i;
+      jj[static_cast<std::size_t>(m)] = j;
+      d2[static_cast<std::size_t>(m)] = (lattice_point(i, j, step_m) - p).squaredNorm();
+      ++m;
+    }
+  }
+  std::array<int, 24> order{};
+  for (int t = 0; t < m; ++t) order[static_cast<std::size_t>(t)] = t;
+  const int take = std::min(k, m);
+  std::partial_sort(order.begin(), order.begin() + take, order.begin() + m, [&](int l, int r) {
+    const double a = d2[static_cast<std::size_t>(l)], b = d2[static_cast<std::size_t>(r)];
+    return a != b ? a < b : l < r;
+  });
+  c.count = take;
+  for (int t = 0; t < take; ++t) {
+    const auto o = static_cast<std::size_t>(order[static_cast<std::size_t>(t)]);
+    c.i[static_cast<std::size_t>(t)] = ii[o];
+    c.j[static_cast<std::size_t>(t)] = jj[o];
+    c.e[static_cast<std::size_t>(t)] = lattice_point(ii[o], jj[o], step_m) - p;
+  }
+  require(take > 0, "coordinate beyond 100 km after quantisation");
+}
+
+// Largest |A t^2 + B t + C| over t in [0, 1]: the squared norm is a quartic whose extrema are
+// the ends and the real roots of its cubic derivative; the roots are bracketed by the roots of
+// the cubic's own derivative (a quadratic), then bisected. Exact to rounding.
+double max_norm_quadratic(const Vec2& a, const Vec2& b, const Vec2& c) {
+  const auto f = [&](double t) { return ((a * t + b) * t + c).squaredNorm(); };
+  // g = f' / 2 = 2|A|^2 t^3 + 3 A.B t^2 + (|B|^2 + 2 A.C) t + B.C
+  const double g3 = 2.0 * a.squaredNorm(), g2 = 3.0 * a.dot(b), g1 = b.squaredNorm() + 2.0 * a.dot(c),
+               g0 = b.dot(c);
+  const auto g = [&](double t) { return ((g3 * t + g2) * t + g1) * t + g0; };
+  std::array<double, 4> knots{0.0, 1.0, 1.0, 1.0};
+  int nk = 1;
+  // g' = 3 g3 t^2 + 2 g2 t + g1
+  const double qa = 3.0 * g3, qb = 2.0 * g2, qc = g1;
+  if (qa != 0.0) {
+    const double disc = qb * qb - 4.0 * qa * qc;
+    if (disc > 0.0) {
+      const double sq = std::sqrt(disc);
+      for (const double r : {(-qb - sq) / (2.0 * qa), (-qb + sq) / (2.0 * qa)})
+        if (r > 0.0 && r < 1.0) knots[static_cast<std::size_t>(nk++)] = r;
+    }
+  } else if (qb != 0.0) {
+    const double r = -qc / qb;
+    if (r > 0.0 && r < 1.0) knots[static_cast<std::size_t>(nk++)] = r;
+  }
+  std::sort(knots.begin(), knots.begin() + nk);
+  knots[static_cast<std::size_t>(nk++)] = 1.0;
+  double best = std::max(f(0.0), f(1.0));
+  for (int s = 0; s + 1 < nk; ++s) {
+    double lo = knots[static_cast<std::size_t>(s)], hi = knots[static_cast<std::size_t>(s + 1)];
+    double glo = g(lo);
+    if ((glo > 0.0) == (g(hi) > 0.0)) continue;  // monotone piece without a root
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      const double gm = g(mid);
+      if ((gm > 0.0) == (glo > 0.0)) lo = mid, glo = gm;
+      else hi = mid;
+    }
+    best = std::max(best, f(0.5 * (lo + hi)));
+  }
+  return std::sqrt(best);
+}
+
+// Largest deviation of a degree-2 uniform B-spline segment whose three control points are off
+// by e0, e1, e2: the segment is the quadratic Bezier curve with points (e0+e1)/2, e1, (e1+e2)/2.
+double segment_error(const Vec2& e0, const Vec2& e1, const Vec2& e2) {
+  const Vec2 b0 = 0.5 * (e0 + e1), b2 = 0.5 * (e1 + e2);
+  return max_norm_quadratic(b0 - 2.0 * e1 + b2, 2.0 * (e1 - b0), b0);
+}
+
+// Achieved errors of the quantised control points against the map's: the curve's (degree 2:
+// exact per segment; otherwise the largest control-point error, an upper bound, since every
+// curve point is a convex combination of control points) and the control points' own.
+void curve_errors(const PfsMap& map, const Quantised& q, double step_m, double& curve_m,
+                  double& point_m) {
+  curve_m = point_m = 0.0;
+  const std::size_t n = q.n;
+  if (n == 0) return;
+  std::array<Vec2, kV2vMaxControlPoints> e;
+  for (std::size_t i = 0; i < n; ++i) {
+    e[i] = lattice_point(q.x[i], q.y[i], step_m) - map.control_points[i];
+    point_m = std::max(point_m, e[i].norm());
+  }
+  if (map.degree != 2) {
+    curve_m = point_m;
+    return;
+  }
+  for (std::size_t k = 0; k < n; ++k)
+    curve_m = std::max(curve_m, segment_error(e[k], e[(k + 1) % n], e[(k + 2) % n]));
+}
+
+// Curve search (degree 2, closed): picks for every control point one of its kCand nearest
+// lattice points so that the curve's largest deviation is as small as possible (ties: the
+// smaller sum of squared deviations). Segment k blends P_k, P_k+1, P_k+2, so a Viterbi pass
+// with state (choice of P_k-1, choice of P_k) is exact for an open chain; the closed curve is
+// handled by fixing the first two choices (nearest points in the first pass) and a second pass
+// rotated by n/2 that fixes two choices from the first and re-optimises the rest, the wrap
+// included. The cost of a segment is sampled at t = 0, 1/4, 1/2, 3/4 (t = 1 is the next
+// segment's 0); the reported error is computed exactly afterwards. Fixed-size scratch: no
+// allocation.
+struct SearchScratch {
+  std::array<Candidates, kV2vMaxControlPoints> cand;
+  std::array<std::array<std::uint8_t, kCand * kCand>, kV2vMaxControlPoints> back;
+  std::array<std::uint8_t, kV2vMaxControlPoints> choice;
+};
+
+struct PathCost {
+  double max2 = 0.0;  // largest sampled squared deviation
+  double sum2 = 0.0;  // sum of sampled squared deviations
+};
+bool better(const PathCost& a, const PathCost& b) {
+  return a.max2 != b.max2 ? a.max2 < b.max2 : a.sum2 < b.sum2;
+}
+PathCost add_segment(PathCost c, const Vec2& e0, const Vec2& e1, const Vec2& e2) {
+  // Uniform quadratic B-spline weights at t = 0, 1/4, 1/2, 3/4.
+  const Vec2 d0 = 0.5 * (e0 + e1);
+  const Vec2 d1 = 0.28125 * e0 + 0.6875 * e1 + 0.03125 * e2;
+  const Vec2 d2 = 0.125 * (e0 + e2) + 0.75 * e1;
+  const Vec2 d3 = 0.03125 * e0 + 0.6875 * e1 + 0.28125 * e2;
+  const double s0 = d0.squaredNorm(), s1 = d1.squaredNorm(), s2 = d2.squaredNorm(),
+               s3 = d3.squaredNorm();
+  c.max2 = std::max({c.max2, s0, s1, s2, s3});
+  c.sum2 += s0 + s1 + s2 + s3;
+  return c;
+}
+
+void search_pass(SearchScratch& w, std::size_t n, std::size_t rot) {
+  constexpr int kStates = kCand * kCand;
+  const auto at = [&](std::size_t k) -> const Candidates& { return w.cand[(rot + k) % n]; };
+  const int a = w.choice[rot % n], b = w.choice[(rot + 1) % n];
+  std::array<PathCost, kStates> cost{}, next{};
+  std::array<bool, kStates> valid{}, next_valid{};
+  valid[static_cast<std::size_t>(a * kCand + b)] = true;
+  for (std::size_t k = 2; k < n; ++k) {
+    const Candidates& c0 = at(k - 2);
+    const Candidates& c1 = at(k - 1);
+    const Candidates& c2 = at(k);
+    next_valid.fill(false);
+    for (int s = 0; s < kStates; ++s) {
+      if (!valid[static_cast<std::size_t>(s)]) continue;
+      const int p = s / kCand, r = s % kCand;
+      for (int c = 0; c < c2.count; ++c) {
+        const PathCost pc = add_segment(cost[static_cast<std::size_t>(s)], c0.e[static_cast<std::size_t>(p)],
+                                        c1.e[static_cast<std::size_t>(r)], c2.e[static_cast<std::size_t>(c)]);
+        const auto t = static_cast<std::size_t>(r * kCand + c);
+        if (!next_valid[t] || better(pc, next[t])) {
+          next[t] = pc;
+          next_valid[t] = true;
+          w.back[k][t] = static_cast<std::uint8_t>(p);
+        }
+      }
+    }
+    cost = next;
+    valid = next_valid;
+  }
+  // Close the loop: segments (n-2, n-1, 0) and (n-1, 0, 1) with the fixed first two choices.
+  int best_state = -1;
+  PathCost best{};
+  for (int s = 0; s < kStates; ++s) {
+    if (!valid[static_cast<std::size_t>(s)]) continue;
+    const int p = s / kCand, r = s % kCand;
+    PathCost pc = add_segment(cost[static_cast<std::size_t>(s)], at(n - 2).e[static_cast<std::size_t>(p)],
+                              at(n - 1).e[static_cast<std::size_t>(r)], at(0).e[static_cast<std::size_t>(a)]);
+    pc = add_segment(pc, at(n - 1).e[static_cast<std::size_t>(r)], at(0).e[static_cast<std::size_t>(a)],
+                     at(1).e[static_cast<std::size_t>(b)]);
+    if (best_state < 0 || better(pc, best)) best = pc, best_state = s;
+  }
+  int p = best_state / kCand, r = best_state % kCand;
+  for (std::size_t k = n - 1; k >= 2; --k) {
+    w.choice[(rot + k) % n] = static_cast<std::uint8_t>(r);
+    const int prev = w.back[k][static_cast<std::size_t>(p * kCand + r)];
+    r = p;
+    p = prev;
+  }
+}
+
+void quantise_points_searched(const PfsMap& map, double step_m, Quantised& q, SearchScratch& w) {
+  quantise_points_nearest(map, step_m, q);  // also validates the range of the nearest points
+  const std::size_t n = q.n;
+  if (map.degree != 2 || n < 4) return;  // degree 1: nearest is optimal; others: not searched
+  for (std::size_t i = 0; i < n; ++i) {
+    nearest_candidates(map.control_points[i], step_m, kCand, w.cand[i]);
+    w.choice[i] = 0;
+  }
+  search_pass(w, n, 0);
+  search_pass(w, n, n / 2);
+  for (std::size_t i = 0; i < n; ++i) {
+    q.x[i] = w.cand[i].i[w.choice[i]];
+    q.y[i] = w.cand[i].j[w.choice[i]];
+  }
+}
+
+// Primitives on their own lattice (step pstep) with `yaw_bits` of rectangle yaw: every
+// primitive gets the combination of centre (its kCand nearest lattice points), sizes (floor or
+// ceiling in steps) and yaw code (the two around it) with the smallest outline error: circles
+// |dc| + |dr| (the distance between the two circles), rectangles the largest corner
+// displacement. Returns the largest error.
+double rect_error(const Primitive& p, const Vec2& c, double l, double wd, double yaw) {
+  double worst = 0.0;
+  const double ca = std::cos(p.yaw_rad), sa = std::sin(p.yaw_rad);
+  const double cb = std::cos(yaw), sb = std::sin(yaw);
+  for (const double sx : {-0.5, 0.5}) {
+    for (const double sy : {-0.5, 0.5}) {
+      const Vec2 u(sx * p.length_m, sy * p.width_m), v(sx * l, sy * wd);
+      const Vec2 a = p.center_m + Vec2(ca * u.x() - sa * u.y(), sa * u.x() + ca * u.y());
+      const Vec2 b = c + Vec2(cb * v.x() - sb * v.y(), sb * v.x() + cb * v.y());
+      worst = std::max(worst, (a - b).norm());
+    }
+  }
+  return worst;
+}
+
+double quantise_primitives(const PfsMap& map, double pstep_m, int yaw_bits, Quantised& q) {
+  q.m = map.primitives.size();
+  double worst = 0.0;
+  // Sizes (>= 0): the floor and the ceiling in steps, the ceiling only when in range.
+  const auto size_options = [&](double v, std::array<std::int64_t, 2>& o) {
+    o[0] = static_cast<std::int64_t>(std::floor(v / pstep_m));
+    require(quantised_abs_m(o[0], pstep_m) <= kV2vMaxLocalCoordinate_m,
+            "primitive size beyond 100 km after quantisation");
+    o[1] = quantised_abs_m(o[0] + 1, pstep_m) <= kV2vMaxLocalCoordinate_m ? o[0] + 1 : o[0];
+  };
+  const std::uint32_t yaw_mask = (std::uint32_t{1} << yaw_bits) - 1u;
   for (std::size_t j = 0; j < q.m; ++j) {
     const Primitive& p = map.primitives[j];
     const bool rect = p.kind == Primitive::Kind::kRectangle;
     q.kind[j] = rect ? 1 : 0;
-    quantise_point(p.center_m, step_m, q.cx[j], q.cy[j]);
-    q.s1[j] = quantise(rect ? p.length_m : p.radius_m, step_m);
-    q.s2[j] = rect ? quantise(p.width_m, step_m) : 0;
-    q.yaw[j] = rect ? angle_code(p.yaw_rad, kV2vYawBits) : 0;
+    Candidates cc;
+    nearest_candidates(p.center_m, pstep_m, kCand, cc);
+    std::array<std::int64_t, 2> s1{}, s2{};
+    size_options(rect ? p.length_m : p.radius_m, s1);
+    if (rect) size_options(p.width_m, s2);
+    std::array<std::uint32_t, 2> yc{};
+    if (rect) {
+      const double levels = std::ldexp(1.0, yaw_bits);
+      const double u = (Pose2::wrap_angle(p.yaw_rad) + M_PI) / kTwoPi * levels;
+      const auto lo = static_cast<std::uint64_t>(std::floor(u));
+      yc[0] = static_cast<std::uint32_t>(lo & yaw_mask);
+      yc[1] = static_cast<std::uint32_t>((lo + 1) & yaw_mask);
+    }
+    double best = std::numeric_limits<double>::infinity();
+    for (int c = 0; c < cc.count; ++c) {
+      const auto ci = static_cast<std::size_t>(c);
+      const Vec2 centre = p.center_m + cc.e[ci];
+      for (const std::int64_t a : s1) {
+        if (!rect) {
+          const double err = cc.e[ci].norm() + std::abs(static_cast<double>(a) * pstep_m - p.radius_m);
+          if (err < best) best = err, q.cx[j] = cc.i[ci], q.cy[j] = cc.j[ci], q.s1[j] = a, q.s2[j] = 0, q.yaw[j] = 0;
+          continue;
+        }
+        for (const std::int64_t b : s2) {
+          for (const std::uint32_t y : yc) {
+            const double err = rect_error(p, centre, static_cast<double>(a) * pstep_m,
+                                          static_cast<double>(b) * pstep_m, angle_of_code(y, yaw_bits));
+            if (err < best) best = err, q.cx[j] = cc.i[ci], q.cy[j] = cc.j[ci], q.s1[j] = a, q.s2[j] = b, q.yaw[j] = y;
+          }
+        }
+      }
+    }
+    worst = std::max(worst, best);
   }
+  return worst;
 }
 
 // Rice parameters of the two code values of a control point: adaptive per value role, and the
@@ -303,12 +575,17 @@ void put_body(Sink& s, const Quantised& q, int degree, const Params& p) {
     s.put(static_cast<std::uint64_t>(p.k0), kParamBits);
     s.put(static_cast<std::uint64_t>(p.reset_code), 2);
     s.put(static_cast<std::uint64_t>(p.outlier_code), 1);
+    s.put(static_cast<std::uint64_t>(p.k_first), kParamBits);
   }
-  if (q.n > 0 || q.m > 0) s.put(static_cast<std::uint64_t>(p.k_pos), kParamBits);
-  if (q.m > 0) s.put(static_cast<std::uint64_t>(p.k_size), kParamBits);
+  if (q.m > 0) {
+    s.put(static_cast<std::uint64_t>(q.pstep_code), 8);
+    s.put(static_cast<std::uint64_t>(q.yaw_bits - kV2vMinYawBits), 4);
+    s.put(static_cast<std::uint64_t>(p.k_pos), kParamBits);
+    s.put(static_cast<std::uint64_t>(p.k_size), kParamBits);
+  }
   if (q.n > 0) {
-    put_rice(s, zigzag(q.x[0]), p.k_pos);
-    put_rice(s, zigzag(q.y[0]), p.k_pos);
+    put_rice(s, zigzag(q.x[0]), p.k_first);
+    put_rice(s, zigzag(q.y[0]), p.k_first);
     PointCoder coder(p.k0, p.reset_code, p.outlier_code);
     for (std::size_t i = 1; i < q.n; ++i) {
       std::uint64_t u1 = 0, u2 = 0;
@@ -345,7 +622,7 @@ void put_body(Sink& s, const Quantised& q, int degree, const Params& p) {
     put_rice(s, static_cast<std::uint64_t>(q.s1[j]), p.k_size);
     if (q.kind[j] == 1) {
       put_rice(s, static_cast<std::uint64_t>(q.s2[j]), p.k_size);
-      s.put(q.yaw[j], kV2vYawBits);
+      s.put(q.yaw[j], q.yaw_bits);
     }
   }
 }
@@ -359,10 +636,13 @@ Params choose_params(const Quantised& q, bool quick) {
   Params best;
   // Absolute positions (first control point, primitive centres) and sizes: one fixed k each.
   std::size_t best_pos = std::numeric_limits<std::size_t>::max();
-  std::size_t best_size = best_pos;
+  std::size_t best_size = best_pos, best_first = best_pos;
   for (int k = 0; k <= kMaxParamK; ++k) {
     std::size_t pos = 0, size = 0;
-    if (q.n > 0) pos += rice_bits(zigzag(q.x[0]), k) + rice_bits(zigzag(q.y[0]), k);
+    if (q.n > 0) {
+      const std::size_t first = rice_bits(zigzag(q.x[0]), k) + rice_bits(zigzag(q.y[0]), k);
+      if (first < best_first) best_first = first, best.k_first = k;
+    }
     for (std::size_t j = 0; j < q.m; ++j) {
       pos += rice_bits(zigzag(q.cx[j]), k) + rice_bits(zigzag(q.cy[j]), k);
       size += rice_bits(static_cast<std::uint64_t>(q.s1[j]), k);
@@ -451,6 +731,47 @@ Params choose_params(const Quantised& q, bool quick) {
   return best;
 }
 
+// Primitives' precision: the yaw bits that keep every rectangle's corners within a quarter of
+// the target from the yaw's rounding alone, then the coarsest step (scanning down from twice
+// the target) at which the searched primitives are within the target. A circle at step p is
+// within 1.08 p and a rectangle within 0.93 p + the yaw part, so the scan ends by p = 0.75 x
+// target for every input; only a rectangle longer than ~50 km could miss it, and then the
+// finest step is kept and the report says so. Fixed values from the options are used as given.
+double choose_primitive_precision(const PfsMap& map, const V2vEncodeOptions& o, Quantised& q) {
+  q.m = map.primitives.size();
+  if (q.m == 0) {
+    q.pstep_code = 0;
+    q.yaw_bits = 0;
+    return 0.0;
+  }
+  q.yaw_bits = o.yaw_bits;
+  if (q.yaw_bits == 0) {
+    for (q.yaw_bits = 10; q.yaw_bits < kV2vMaxYawBits; ++q.yaw_bits) {
+      double worst = 0.0;
+      const double levels = std::ldexp(1.0, q.yaw_bits);
+      for (const Primitive& p : map.primitives) {
+        if (p.kind != Primitive::Kind::kRectangle) continue;
+        const double u = (Pose2::wrap_angle(p.yaw_rad) + M_PI) / kTwoPi * levels;
+        const double dyaw = std::abs(u - std::round(u)) * kTwoPi / levels;
+        worst = std::max(worst, 0.5 * std::hypot(p.length_m, p.width_m) * dyaw);
+      }
+      if (worst <= 0.25 * o.max_error_m) break;
+    }
+  }
+  if (o.primitive_step_m > 0.0) {
+    q.pstep_code = std::max<std::int64_t>(1, std::llround(o.primitive_step_m / kV2vStepUnit_m));
+    return quantise_primitives(map, static_cast<double>(q.pstep_code) * kV2vStepUnit_m, q.yaw_bits, q);
+  }
+  const std::int64_t start = std::clamp<std::int64_t>(
+      static_cast<std::int64_t>(std::floor(2.0 * o.max_error_m / kV2vStepUnit_m)), 1, 255);
+  double err = 0.0;
+  for (q.pstep_code = start; q.pstep_code >= 1; --q.pstep_code) {
+    err = quantise_primitives(map, static_cast<double>(q.pstep_code) * kV2vStepUnit_m, q.yaw_bits, q);
+    if (err <= o.max_error_m || q.pstep_code == 1) break;
+  }
+  return err;
+}
+
 std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
                         const V2vEncodeOptions& options, std::vector<std::uint8_t>& out,
                         V2vEncodeReport* report) {
@@ -461,6 +782,16 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
               options.max_position_step_m >= options.position_step_m &&
               options.max_position_step_m <= kV2vMaxStep_m,
           "max_position_step_m outside [position_step_m, 0.255] m");
+  require(std::isfinite(options.max_error_m) && options.max_error_m > 0.0 &&
+              options.max_error_m <= 0.1,
+          "max_error_m outside (0, 0.1] m");
+  require(options.primitive_step_m == 0.0 ||
+              (std::isfinite(options.primitive_step_m) && options.primitive_step_m >= kV2vMinStep_m &&
+               options.primitive_step_m <= kV2vMaxStep_m),
+          "primitive_step_m neither 0 nor within [0.001, 0.255] m");
+  require(options.yaw_bits == 0 ||
+              (options.yaw_bits >= kV2vMinYawBits && options.yaw_bits <= kV2vMaxYawBits),
+          "yaw_bits neither 0 nor within [8, 23]");
   validate_map(map);
 
   const auto first_code = static_cast<std::int64_t>(
@@ -471,15 +802,29 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
                              : first_code;
 
   Quantised q;
+  // Primitives do not depend on the control points' step: chosen once.
+  double primitive_error_m = choose_primitive_precision(map, options, q);
+  const int auto_yaw_bits = q.yaw_bits;
+  // Last resort for maps that do not fit even at max_position_step_m with the primitives at
+  // their own fine step (street networks of 300 m): the primitives share the control points'
+  // step, as in version 2.
+  bool coupled = false;
+  SearchScratch scratch;
   Params params;
-  std::int64_t measured = 0;  // the step code q and params currently hold ...
-  std::size_t measured_total = 0;  // ... and the sample size they give
-  bool measured_quick = false;
-  const auto size_at = [&](std::int64_t c, bool quick) {
-    quantise_map(map, static_cast<double>(c) * kV2vStepUnit_m, q);
+  std::size_t measured_total = 0;  // the sample size q and params currently give
+  bool searched = false;
+  const auto size_at = [&](std::int64_t c, bool quick, bool search) {
+    const double step_m = static_cast<double>(c) * kV2vStepUnit_m;
+    if (coupled && q.m > 0 && q.pstep_code != c) {
+      q.pstep_code = c;
+      primitive_error_m = quantise_primitives(map, step_m, q.yaw_bits, q);
+    }
+    if (search)
+      quantise_points_searched(map, step_m, q, scratch);
+    else
+      quantise_points_nearest(map, step_m, q);
+    searched = search;
     params = choose_params(q, quick);
-    measured = c;
-    measured_quick = quick;
     BitCounter counter;
     put_header(counter, vehicle_id, map.stamp_ns, map.map_pose_in_world, c);
     put_body(counter, q, map.degree, params);
@@ -494,16 +839,19 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
         (options.allow_coarsening ? " even at max_position_step_m" : " (coarsening disabled)"));
   };
 
+  using Search = V2vEncodeOptions::CurveSearch;
+  const bool search_always = options.curve_search == Search::kAlways;
+  const bool search_coarsened = options.curve_search != Search::kNever;
   std::int64_t code = first_code;
-  std::size_t total = size_at(code, false);
+  std::size_t total = size_at(code, false, search_always);
   if (total > options.max_bytes) {
     if (last_code <= first_code) throw too_large(total, first_code);
-    // Coarsening: the finest whole-millimetre step that fits. Every coded coordinate and size
-    // (about 2n + 3m of them) gets log2(ratio) bits cheaper when the step grows by `ratio`, so
-    // the excess predicts the step; measuring there (and again from there while it does not
-    // fit) brackets the answer, and a bisection inside the bracket finds it. About 4 trial
-    // encodings instead of 8-10 for a plain bisection; only a step measured to fit is used.
-    const double values = static_cast<double>(2 * q.n + 3 * q.m + 1);
+    // Coarsening: the finest whole-millimetre step that fits, found with nearest-point rounding
+    // (cheap). Every coded coordinate and size (about 2n of them) gets log2(ratio) bits cheaper
+    // when the step grows by `ratio`, so the excess predicts the step; measuring there (and
+    // again from there while it does not fit) brackets the answer, and a bisection inside the
+    // bracket finds it. About 4 trial encodings instead of 8-10 for a plain bisection.
+    const double values = static_cast<double>(2 * q.n + 1);
     std::int64_t lo = first_code;  // does not fit
     std::size_t lo_total = total;
     std::int64_t hi = 0;  // fits (0: none found yet)
@@ -512,11 +860,17 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
       const double ratio = std::exp2(excess_bits / values);
       const auto guess = static_cast<std::int64_t>(std::ceil(static_cast<double>(lo) * ratio));
       const std::int64_t c = std::clamp(guess, lo + 1, last_code);
-      const std::size_t t = size_at(c, true);
-      if (t <= options.max_bytes) {
-        hi = c;
+      const std::size_t t = size_at(c, true, false);
+      if (t <= options.max_bytes || (c >= last_code && size_at(c, false, false) <= options.max_bytes)) {
+        hi = c;  // (at the last step the full parameter search may still make it fit)
+      } else if (c >= last_code && (coupled || q.m == 0 || q.pstep_code >= last_code)) {
+        throw too_large(measured_total, last_code);
       } else if (c >= last_code) {
-        throw too_large(t, last_code);
+        coupled = true;  // and measure again from the requested step
+        q.yaw_bits = options.yaw_bits > 0 ? auto_yaw_bits : 10;
+        lo = first_code;
+        lo_total = size_at(lo, true, false);
+        if (lo_total <= options.max_bytes) hi = lo;
       } else {
         lo = c;
         lo_total = t;
@@ -524,13 +878,20 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
     }
     while (hi - lo > 1) {
       const std::int64_t mid = lo + (hi - lo) / 2;
-      if (size_at(mid, true) <= options.max_bytes)
+      if (size_at(mid, true, false) <= options.max_bytes)
         hi = mid;
       else
         lo = mid;
     }
+    // At that step the control points are chosen by the curve search. Its points are not the
+    // nearest ones, so the sample may grow by a few bits: then the next steps are tried, and if
+    // none fits (rare) the nearest points at `hi`, which are known to fit.
     code = hi;
-    if (measured != hi || measured_quick) size_at(hi, false);  // <= the quick size: fits
+    bool done = false;
+    for (std::int64_t c = hi; c <= std::min(last_code, hi + 2) && !done; ++c) {
+      if (size_at(c, false, search_coarsened) <= options.max_bytes) code = c, done = true;
+    }
+    if (!done) size_at(hi, false, false);  // <= the quick size there: fits
     total = measured_total;
   }
 
@@ -551,7 +912,14 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
     report->position_step_m = step_m;
     report->max_position_error_m = v2v_max_position_error_m(step_m);
     report->coarsened = code != first_code;
+    report->curve_searched = searched;
     report->prediction_mode = params.mode;
+    curve_errors(map, q, step_m, report->max_curve_error_m, report->max_control_point_error_m);
+    report->max_primitive_error_m = primitive_error_m;
+    report->primitive_step_m = static_cast<double>(q.pstep_code) * kV2vStepUnit_m;
+    report->yaw_bits = q.yaw_bits;
+    report->error_within_target = report->max_curve_error_m <= options.max_error_m &&
+                                  report->max_primitive_error_m <= options.max_error_m;
   }
   return total;
 }
@@ -608,7 +976,8 @@ V2vDecodeResult decode_header(BitReader& r, V2vHeader& h) {
   return {};
 }
 
-V2vDecodeResult decode_body(BitReader& r, double step_m, PfsMap& out) {
+V2vDecodeResult decode_body(BitReader& r, V2vHeader& h, PfsMap& out) {
+  const double step_m = h.position_step_m;
   using v2v_detail::get_rice;
   using v2v_detail::unzigzag;
   std::uint64_t degree = 0, n64 = 0, m64 = 0;
@@ -618,14 +987,19 @@ V2vDecodeResult decode_body(BitReader& r, double step_m, PfsMap& out) {
     return fail(V2vDecodeError::kInvalidField, "degree 0");
   const auto n = static_cast<std::size_t>(n64);
   const auto m = static_cast<std::size_t>(m64);
-  std::uint64_t mode = 0, couple = 0, k0 = 0, reset = 0, outlier = 0, k_pos = 0, k_size = 0;
+  std::uint64_t mode = 0, couple = 0, k0 = 0, reset = 0, outlier = 0, k_first = 0, k_pos = 0,
+                k_size = 0, pstep = 0, yaw_field = 0;
   if (n > 0 && (!r.get(kModeBits, mode) || !r.get(1, couple) || !r.get(kParamBits, k0) ||
-                !r.get(2, reset) || !r.get(1, outlier)))
+                !r.get(2, reset) || !r.get(1, outlier) || !r.get(kParamBits, k_first)))
     return fail(V2vDecodeError::kTruncated, "bit stream ends in the predictor parameters");
-  if ((n > 0 || m > 0) && !r.get(kParamBits, k_pos))
-    return fail(V2vDecodeError::kTruncated, "bit stream ends in the position parameter");
-  if (m > 0 && !r.get(kParamBits, k_size))
-    return fail(V2vDecodeError::kTruncated, "bit stream ends in the size parameter");
+  if (m > 0 && (!r.get(8, pstep) || !r.get(4, yaw_field) || !r.get(kParamBits, k_pos) ||
+                !r.get(kParamBits, k_size)))
+    return fail(V2vDecodeError::kTruncated, "bit stream ends in the primitive parameters");
+  if (m > 0 && pstep == 0) return fail(V2vDecodeError::kInvalidField, "primitive step 0");
+  const double pstep_m = static_cast<double>(pstep) * kV2vStepUnit_m;
+  const int yaw_bits = static_cast<int>(yaw_field) + kV2vMinYawBits;
+  h.primitive_step_m = pstep_m;
+  h.yaw_bits = m > 0 ? yaw_bits : 0;
 
   out.degree = static_cast<int>(degree);
   out.control_points.resize(n);
@@ -635,8 +1009,8 @@ V2vDecodeResult decode_body(BitReader& r, double step_m, PfsMap& out) {
   // Keeps every integer within 2^30 steps, so predictions (below 2^33) and residuals never
   // overflow, and every coordinate within the range an encoder accepts.
   const auto in_range = [](std::int64_t v) { return v >= -kMaxAbsSteps && v <= kMaxAbsSteps; };
-  const auto size_in_range = [step_m](std::int64_t v) {
-    return v <= kMaxAbsSteps && quantised_abs_m(v, step_m) <= kV2vMaxLocalCoordinate_m;
+  const auto size_in_range = [pstep_m](std::int64_t v) {
+    return v <= kMaxAbsSteps && quantised_abs_m(v, pstep_m) <= kV2vMaxLocalCoordinate_m;
   };
   const auto get_signed = [&](int k, std::int64_t& v) {
     std::uint64_t u = 0;
@@ -647,7 +1021,7 @@ V2vDecodeResult decode_body(BitReader& r, double step_m, PfsMap& out) {
 
   if (n > 0) {
     std::int64_t x0 = 0, y0 = 0;
-    if (!get_signed(static_cast<int>(k_pos), x0) || !get_signed(static_cast<int>(k_pos), y0))
+    if (!get_signed(static_cast<int>(k_first), x0) || !get_signed(static_cast<int>(k_first), y0))
       return read_failure(r, "first control point");
     if (!in_range(x0) || !in_range(y0) || !lattice_point_in_range(x0, y0, step_m))
       return fail(V2vDecodeError::kOutOfRange, "first control point beyond 100 km");
@@ -717,19 +1091,19 @@ V2vDecodeResult decode_body(BitReader& r, double step_m, PfsMap& out) {
     if (!get_rice(r, static_cast<int>(k_size), s1)) return read_failure(r, "primitive size");
     if (rect != 0) {
       if (!get_rice(r, static_cast<int>(k_size), s2)) return read_failure(r, "primitive size");
-      if (!r.get(kV2vYawBits, yaw)) return fail(V2vDecodeError::kTruncated, "bit stream ends in a yaw");
+      if (!r.get(yaw_bits, yaw)) return fail(V2vDecodeError::kTruncated, "bit stream ends in a yaw");
     }
     const auto is1 = static_cast<std::int64_t>(s1);  // s1, s2 < 2^48
     const auto is2 = static_cast<std::int64_t>(s2);
-    if (!in_range(cx) || !in_range(cy) || !lattice_point_in_range(cx, cy, step_m) ||
+    if (!in_range(cx) || !in_range(cy) || !lattice_point_in_range(cx, cy, pstep_m) ||
         !size_in_range(is1) || !size_in_range(is2))
       return fail(V2vDecodeError::kOutOfRange, "primitive beyond 100 km");
-    const Vec2 c = lattice_point(cx, cy, step_m);
+    const Vec2 c = lattice_point(cx, cy, pstep_m);
     out.primitives[j] =
-        rect != 0 ? Primitive::rectangle(c, static_cast<double>(is1) * step_m,
-                                         static_cast<double>(is2) * step_m,
-                                         angle_of_code(yaw, kV2vYawBits))
-                  : Primitive::circle(c, static_cast<double>(is1) * step_m);
+        rect != 0 ? Primitive::rectangle(c, static_cast<double>(is1) * pstep_m,
+                                         static_cast<double>(is2) * pstep_m,
+                                         angle_of_code(yaw, yaw_bits))
+                  : Primitive::circle(c, static_cast<double>(is1) * pstep_m);
   }
 
   // The encoder pads with fewer than 8 zero bits; anything else is not a sample it wrote.
@@ -784,7 +1158,7 @@ V2vDecodeResult decode_v2v(std::span<const std::uint8_t> bytes, PfsMap& out, V2v
   if (bytes.size() < kV2vMinBytes) return fail(V2vDecodeError::kTooShort, "shorter than 20 bytes");
   if ((bytes[0] >> 4) != kV2vMagic) return fail(V2vDecodeError::kBadMagic, "first byte is not 0xB_");
   if ((bytes[0] & 0x0Fu) != kV2vVersion)
-    return fail(V2vDecodeError::kUnsupportedVersion, "format version is not 2");
+    return fail(V2vDecodeError::kUnsupportedVersion, "format version is not 3");
   const std::size_t size = bytes.size();
   const std::uint16_t crc = v2v_detail::crc16(bytes.first(size - kV2vCrcBytes));
   const auto stored = static_cast<std::uint16_t>((bytes[size - 2] << 8) | bytes[size - 1]);
@@ -794,7 +1168,7 @@ V2vDecodeResult decode_v2v(std::span<const std::uint8_t> bytes, PfsMap& out, V2v
   V2vHeader h;
   const V2vDecodeResult head = decode_header(reader, h);
   if (!head.ok()) return head;
-  const V2vDecodeResult body = decode_body(reader, h.position_step_m, out);
+  const V2vDecodeResult body = decode_body(reader, h, out);
   if (!body.ok()) {
     clear_map(out);
     return body;

@@ -5,6 +5,8 @@
 
 #include "v2v_test_maps.hpp"
 
+#include "pfs/bspline.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -63,7 +65,31 @@ double angle_diff(double a, double b) { return std::abs(Pose2::wrap_angle(a - b)
 
 struct Errors {
   double point_m = 0, center_m = 0, size_m = 0, yaw_rad = 0, world_m = 0;
+  double outline_m = 0;  // primitives: circles |dc| + |dr|, rectangles the largest corner shift
 };
+
+std::array<Vec2, 4> corners(const Primitive& p) {
+  const double c = std::cos(p.yaw_rad), s = std::sin(p.yaw_rad);
+  std::array<Vec2, 4> out;
+  std::size_t k = 0;
+  for (const double sx : {-0.5, 0.5})
+    for (const double sy : {-0.5, 0.5}) {
+      const Vec2 u(sx * p.length_m, sy * p.width_m);
+      out[k++] = p.center_m + Vec2(c * u.x() - s * u.y(), s * u.x() + c * u.y());
+    }
+  return out;
+}
+
+// Largest distance between the two closed curves at equal parameters, sampled `per_segment`
+// times per segment.
+double curve_deviation(const PfsMap& a, const PfsMap& b, int per_segment = 64) {
+  std::vector<Vec2> sa, sb;
+  sample_closed_bspline(a.control_points, a.degree, per_segment, sa);
+  sample_closed_bspline(b.control_points, b.degree, per_segment, sb);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < sa.size(); ++i) worst = std::max(worst, (sa[i] - sb[i]).norm());
+  return worst;
+}
 
 // Decodes and checks everything against the original; returns the worst errors.
 Errors check_round_trip(const PfsMap& map, std::uint32_t id, const std::vector<std::uint8_t>& bytes) {
@@ -100,9 +126,12 @@ Errors check_round_trip(const PfsMap& map, std::uint32_t id, const std::vector<s
     e.center_m = std::max(e.center_m, (a.center_m - b.center_m).norm());
     if (a.kind == Primitive::Kind::kCircle) {
       e.size_m = std::max(e.size_m, std::abs(a.radius_m - b.radius_m));
+      e.outline_m = std::max(e.outline_m, (a.center_m - b.center_m).norm() + std::abs(a.radius_m - b.radius_m));
     } else {
       e.size_m = std::max({e.size_m, std::abs(a.length_m - b.length_m), std::abs(a.width_m - b.width_m)});
       e.yaw_rad = std::max(e.yaw_rad, angle_diff(a.yaw_rad, b.yaw_rad));
+      const auto ca = corners(a), cb = corners(b);
+      for (std::size_t k = 0; k < 4; ++k) e.outline_m = std::max(e.outline_m, (ca[k] - cb[k]).norm());
     }
   }
   return e;
@@ -121,17 +150,20 @@ struct SizeStats {
 
 using v2v_test::Spacing;
 
-// Encodes `count` maps from `make` with the default options, decodes each and checks it. With
-// `must_fit_at_default_step`, every map must fit at the default step (no coarsening); otherwise
-// (stress sets) coarsened maps are counted and checked against the bound of the step they used.
+// Encodes `count` maps from `make` with the default options, decodes each and checks it. Maps
+// sent at the default step must have every control point within step / sqrt(3); coarsened maps
+// (their control points chosen by the curve search) are counted, and so are maps whose decoded
+// curve or primitives miss the 1.91 cm target. With `must_meet_target`, none may miss it.
+// Returns the number of coarsened maps; `missed` gets the number that missed the target.
 int run_maps(const char* name, const std::function<PfsMap(std::mt19937_64&)>& make,
-             std::uint64_t seed, int count, bool must_fit_at_default_step) {
+             std::uint64_t seed, int count, bool must_meet_target, int* missed = nullptr) {
   std::mt19937_64 rng(seed);
-  const V2vEncodeOptions opt;  // defaults: 3.3 cm hexagonal lattice, 188 bytes
+  const V2vEncodeOptions opt;  // defaults: 3.3 cm hexagonal lattice, 188 bytes, 1.91 cm target
   std::vector<std::uint8_t> bytes;
   SizeStats stats;
   Errors worst;
-  int coarsened = 0;
+  int coarsened = 0, miss = 0;
+  double worst_curve_m = 0.0;
   for (int i = 0; i < count; ++i) {
     const PfsMap map = make(rng);
     const auto id = static_cast<std::uint32_t>(rng());
@@ -139,14 +171,31 @@ int run_maps(const char* name, const std::function<PfsMap(std::mt19937_64&)>& ma
     const std::size_t n = encode_v2v(map, id, opt, bytes, &report);
     EXPECT_EQ(n, bytes.size());
     EXPECT_LE(n, kV2vDefaultMaxBytes) << name << " map " << i;
-    if (must_fit_at_default_step) {
-      EXPECT_FALSE(report.coarsened) << name << " map " << i << " needed coarsening";
+    PfsMap out;
+    V2vHeader h;
+    const bool decoded = decode_v2v(bytes, out, h).ok();
+    EXPECT_TRUE(decoded);
+    if (!decoded) continue;
+    const double curve_m = curve_deviation(map, out, 8);  // 8: keeps the test fast
+    EXPECT_LE(curve_m, report.max_curve_error_m + kTol) << name << " map " << i;
+    if (report.error_within_target) {
+      EXPECT_LE(curve_m, opt.max_error_m + kTol);
+      worst_curve_m = std::max(worst_curve_m, curve_m);
+    } else {
+      ++miss;
     }
+    if (must_meet_target) {
+      EXPECT_TRUE(report.error_within_target) << name << " map " << i;
+    }
+    EXPECT_EQ(report.curve_searched, report.coarsened);
     if (report.coarsened) {
       ++coarsened;
-      continue;  // checked against its own step below
+      EXPECT_LE(check_round_trip(map, id, bytes).point_m,
+                v2v_max_searched_error_m(report.position_step_m) + kTol);
+      continue;
     }
     EXPECT_DOUBLE_EQ(report.position_step_m, kStep);
+    EXPECT_TRUE(report.error_within_target);
     stats.sizes.push_back(n);
     const Errors e = check_round_trip(map, id, bytes);
     worst.point_m = std::max(worst.point_m, e.point_m);
@@ -154,17 +203,25 @@ int run_maps(const char* name, const std::function<PfsMap(std::mt19937_64&)>& ma
     worst.size_m = std::max(worst.size_m, e.size_m);
     worst.yaw_rad = std::max(worst.yaw_rad, e.yaw_rad);
     worst.world_m = std::max(worst.world_m, e.world_m);
+    worst.outline_m = std::max(worst.outline_m, e.outline_m);
+    EXPECT_LE(e.outline_m, report.max_primitive_error_m + 1e-6);
+    EXPECT_LE(report.max_primitive_error_m, opt.max_error_m);
+    // Yaw and sizes serve the outline: the search may take the code on the far side (one
+    // code step) when that brings the corners closer.
+    EXPECT_LE(e.yaw_rad, 2.0 * M_PI / std::ldexp(1.0, report.yaw_bits) + kTol);
   }
+  if (missed != nullptr) *missed = miss;
+  std::printf("[ v2v target] %-29s curve within target: %d/%d (worst %.4f m), coarsened %d\n",
+              name, count - miss, count, worst_curve_m, coarsened);
   stats.print(name);
-  std::printf("[ v2v error] %-30s point=%.4f centre=%.4f size=%.4f m yaw=%.5f rad world=%.4f m"
-              " coarsened=%d/%d\n",
-              name, worst.point_m, worst.center_m, worst.size_m, worst.yaw_rad, worst.world_m,
-              coarsened, count);
+  std::printf("[ v2v error] %-30s point=%.4f primitive outline=%.4f (centre=%.4f size=%.4f m "
+              "yaw=%.5f rad) world=%.4f m coarsened=%d/%d\n",
+              name, worst.point_m, worst.outline_m, worst.center_m, worst.size_m, worst.yaw_rad,
+              worst.world_m, coarsened, count);
   const double bound = v2v_max_position_error_m(kStep) + kTol;  // 1.91 cm
   EXPECT_LE(worst.point_m, bound);
-  EXPECT_LE(worst.center_m, bound);
-  EXPECT_LE(worst.size_m, kStep / 2 + kTol);
-  EXPECT_LE(worst.yaw_rad, M_PI / 1024 + kTol);
+  // Primitives on their own lattice: the outline (corners, circle) within the 1.9 cm target.
+  EXPECT_LE(worst.outline_m, kV2vDefaultMaxError_m + 1e-6);
   // World frame, with the reference pose's own quantisation (1 mm, 2^-22 half turn), points
   // within ~60 m of the map origin.
   EXPECT_LE(worst.world_m, 0.02);
@@ -192,10 +249,12 @@ TEST(V2vCodec, RoadLikeMapsFitWithin188BytesAtDefaultStep) {
     // Curvature spacing on junctions (12 sharp corners, perimeters up to ~300 m) is the hardest
     // set: a few of its maps need a coarser step within 188 bytes.
     const bool curvature = kSpacings[s] == Spacing::kCurvature;
+    int missed = 0;
     const int coarsened = run_maps(
         name.c_str(), [s](std::mt19937_64& rng) { return road_map(rng, kSpacings[s], 0.02); },
-        200 + s, kMapsPerSet, !curvature);
-    EXPECT_LE(coarsened, kMapsPerSet / 20) << name;
+        200 + s, kMapsPerSet, !curvature, &missed);
+    EXPECT_LE(coarsened, kMapsPerSet / 10) << name;
+    EXPECT_LE(missed, kMapsPerSet / 40) << name;
   }
 }
 
@@ -239,7 +298,7 @@ TEST(V2vCodec, HeaderLayout) {
   std::vector<std::uint8_t> b;
   encode_v2v(map, 0xA1B2C3D4u, {}, b);
   ASSERT_GE(b.size(), kV2vMinBytes);
-  EXPECT_EQ(b[0], 0xB2);  // magic nibble 0xB, version 2
+  EXPECT_EQ(b[0], 0xB3);  // magic nibble 0xB, version 3
   std::size_t pos = 8;
   const auto bits = [&](int n) {
     std::uint64_t v = 0;
@@ -372,9 +431,12 @@ TEST(V2vCodec, PathologicalMapsCoarsenOrThrowButNeverExceedTheBound) {
     V2vHeader h;
     ASSERT_TRUE(decode_v2v(b, out, h).ok());
     EXPECT_DOUBLE_EQ(h.position_step_m, rep.position_step_m);
+    // Coarsened: control points chosen by the curve search, within the candidates' bound; the
+    // decoded curve within what the report says.
     for (std::size_t i = 0; i < map.control_points.size(); ++i)
       EXPECT_LE((out.control_points[i] - map.control_points[i]).norm(),
-                v2v_max_position_error_m(rep.position_step_m) + kTol);
+                v2v_max_searched_error_m(rep.position_step_m) + kTol);
+    EXPECT_LE(curve_deviation(map, out), rep.max_curve_error_m + kTol);
     V2vEncodeOptions strict;
     strict.allow_coarsening = false;
     EXPECT_THROW(encode_v2v(map, 9, strict, b), std::length_error);
@@ -412,6 +474,77 @@ TEST(V2vCodec, PathologicalMapsCoarsenOrThrowButNeverExceedTheBound) {
   EXPECT_TRUE(succeeded_before);
 }
 
+// The curve search, on a map with a known answer: a zig-zag polygon (radius 20 m +- 1 m) whose
+// control points all sit 0.49 step to the right (+x) of a lattice point. Rounded to the nearest
+// lattice point every control point is off by the same -0.49 step, so the whole curve is
+// shifted by exactly 0.49 step. Alternating between that point and its right neighbour (+0.51
+// step) makes neighbouring errors cancel: the curve's error is largest at the middle of a
+// segment, 0.25 x (-0.49) + 0.75 x 0.51 = 0.26 step, so the search must reach at most that.
+TEST(V2vCodec, CurveSearchCancelsControlPointErrorsAlongTheCurve) {
+  constexpr double kS = 0.05;  // 5 cm lattice: nearest points give a 2.45 cm curve error
+  constexpr double kRow = 0.86602540378443864676;
+  PfsMap map;
+  map.degree = 2;
+  const int n = 70;
+  for (int i = 0; i < n; ++i) {
+    const double a = 2.0 * M_PI * i / n, r = 20.0 + (i % 2 == 0 ? 1.0 : -1.0);
+    // The nearest lattice point of the zig-zag vertex, then 0.49 step to the right of it.
+    const double jj = std::round(r * std::sin(a) / (kRow * kS));
+    const double ii = std::round(r * std::cos(a) / kS - 0.5 * jj);
+    map.control_points.emplace_back((ii + 0.5 * jj + 0.49) * kS, jj * kRow * kS);
+  }
+  map.attributes.assign(static_cast<std::size_t>(n), BoundaryAttribute::kObstacle);
+  map.primitives = {Primitive::circle(Vec2(3.0, 4.0), 0.8),
+                    Primitive::rectangle(Vec2(-5.0, 2.0), 4.5, 1.8, 0.3)};
+  V2vEncodeOptions opt;
+  opt.position_step_m = opt.max_position_step_m = kS;
+  opt.max_bytes = 1000;
+  std::vector<std::uint8_t> b;
+  PfsMap out;
+  V2vHeader h;
+
+  opt.curve_search = V2vEncodeOptions::CurveSearch::kNever;
+  V2vEncodeReport plain;
+  encode_v2v(map, 1, opt, b, &plain);
+  ASSERT_TRUE(decode_v2v(b, out, h).ok());
+  EXPECT_NEAR(plain.max_curve_error_m, 0.49 * kS, 1e-9);
+  EXPECT_NEAR(plain.max_control_point_error_m, 0.49 * kS, 1e-9);
+  EXPECT_NEAR(curve_deviation(map, out), 0.49 * kS, 1e-9);
+  EXPECT_FALSE(plain.curve_searched);
+  EXPECT_FALSE(plain.error_within_target);  // 2.45 cm > 1.9 cm
+
+  opt.curve_search = V2vEncodeOptions::CurveSearch::kAlways;
+  V2vEncodeReport searched;
+  encode_v2v(map, 1, opt, b, &searched);
+  ASSERT_TRUE(decode_v2v(b, out, h).ok());
+  EXPECT_TRUE(searched.curve_searched);
+  const double dense_m = curve_deviation(map, out);
+  std::printf("[ v2v search] zig-zag at 5 cm: nearest points curve %.4f m, searched curve %.4f m "
+              "(dense %.4f), control points %.4f m, %zu vs %zu bytes\n",
+              plain.max_curve_error_m, searched.max_curve_error_m, dense_m,
+              searched.max_control_point_error_m, plain.bytes, searched.bytes);
+  // The alternating choice reaches 0.26 step; the search samples t at quarters, so allow what
+  // the exact maximum may lie above its sampled one (<< 1 mm here).
+  EXPECT_LE(searched.max_curve_error_m, 0.27 * kS);
+  EXPECT_TRUE(searched.error_within_target);
+  // The report is the exact maximum: dense samples never exceed it and come close to it.
+  EXPECT_LE(dense_m, searched.max_curve_error_m + 1e-9);
+  EXPECT_GE(dense_m, 0.99 * searched.max_curve_error_m);
+  // The control points themselves are further off than the nearest ones, within the bound of
+  // the candidates.
+  EXPECT_GT(searched.max_control_point_error_m, 0.5 * kS);
+  EXPECT_LE(searched.max_control_point_error_m, v2v_max_searched_error_m(kS) + 1e-9);
+  double cp_m = 0.0;
+  for (std::size_t i = 0; i < map.control_points.size(); ++i)
+    cp_m = std::max(cp_m, (out.control_points[i] - map.control_points[i]).norm());
+  EXPECT_NEAR(cp_m, searched.max_control_point_error_m, 1e-9);
+  // Primitives are on their own lattice, within the target whatever the curve's step.
+  EXPECT_LE(searched.max_primitive_error_m, opt.max_error_m);
+  EXPECT_LT(searched.primitive_step_m, kS);
+  EXPECT_DOUBLE_EQ(h.primitive_step_m, searched.primitive_step_m);
+  EXPECT_EQ(h.yaw_bits, searched.yaw_bits);
+}
+
 bool decoded_map_is_valid(const PfsMap& m) {
   if (m.degree < 1 || m.degree > 7) return false;
   if (m.control_points.size() > 255 || m.primitives.size() > 255) return false;
@@ -431,6 +564,9 @@ void expect_reencodes(const PfsMap& m, const V2vHeader& h) {
   opt.max_position_step_m = h.position_step_m;
   opt.max_bytes = 100000;
   opt.allow_coarsening = false;
+  opt.primitive_step_m = h.primitive_step_m;
+  opt.yaw_bits = h.yaw_bits;
+  opt.curve_search = V2vEncodeOptions::CurveSearch::kNever;
   std::vector<std::uint8_t> b;
   encode_v2v(m, h.vehicle_id, opt, b);
   PfsMap again;

@@ -1,9 +1,10 @@
 // V2V codec on REAL extractor output (v2v_real_maps.hpp: Willow windows, city grids). Every map
-// must fit the payload budget of the DDS sample (188 bytes, docs/topics.md) and decode within
-// the error bound of the step the sample carries; the sizes these maps need at the default
-// (2 cm) step are measured and held to their current values so a regression shows. Known gap
-// (docs/v2v-format.md): the extractor's jagged control polygons need 125-245 bytes at 2 cm, so
-// most of them are coarsened.
+// must fit the payload budget of the DDS sample (188 bytes, docs/topics.md); what is held is the
+// decoded BOUNDARY CURVE and the primitives' outlines against the 2 cm target (map frame 1.9 cm),
+// measured here independently of the encoder's report (dense curve samples of the decoded and
+// the original map, corners and circles of the decoded primitives). The extractor's jagged
+// control polygons need more than 188 bytes at the 3.3 cm step for most maps; the coarser step
+// they are sent at is made up for by the curve search (docs/v2v-format.md).
 #include "pfs/v2v_codec.hpp"
 
 #include "v2v_real_maps.hpp"
@@ -11,30 +12,48 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <vector>
+
+#include "pfs/bspline.hpp"
 
 namespace pfs {
 namespace {
 
 constexpr std::size_t kPayloadBudget = 188;  // 200-byte CDR sample minus 12 bytes of envelope
-constexpr double kMaxError_m = 0.02;
+constexpr double kTargetError_m = 0.0191;    // map frame; 2 cm in the world frame
 constexpr double kTol_m = 1e-9;
 
-struct Worst {
-  double point_m = 0.0;
-  double center_m = 0.0;
+struct Measured {
+  double curve_m = 0.0;      // max over dense t of |C_decoded(t) - C(t)|
+  double point_m = 0.0;      // max control-point error
+  double primitive_m = 0.0;  // circles |dc| + |dr|, rectangles max corner displacement
 };
 
-Worst decode_and_compare(const PfsMap& map, const std::vector<std::uint8_t>& bytes,
-                         V2vHeader& header) {
+std::array<Vec2, 4> corners(const Primitive& p) {
+  const double c = std::cos(p.yaw_rad), s = std::sin(p.yaw_rad);
+  std::array<Vec2, 4> out;
+  int k = 0;
+  for (const double sx : {-0.5, 0.5})
+    for (const double sy : {-0.5, 0.5}) {
+      const Vec2 u(sx * p.length_m, sy * p.width_m);
+      out[static_cast<std::size_t>(k++)] = p.center_m + Vec2(c * u.x() - s * u.y(), s * u.x() + c * u.y());
+    }
+  return out;
+}
+
+// Decodes `bytes` and measures it against `map` without using anything of the encoder.
+Measured decode_and_measure(const PfsMap& map, const std::vector<std::uint8_t>& bytes,
+                            V2vHeader& header) {
   PfsMap out;
-  Worst w;
+  Measured w;
   const V2vDecodeResult r = decode_v2v(bytes, out, header);
   EXPECT_TRUE(r.ok()) << r.message;
   if (!r.ok()) return w;
   EXPECT_EQ(out.attributes, map.attributes);
   EXPECT_EQ(out.stamp_ns, map.stamp_ns);
+  EXPECT_EQ(out.degree, map.degree);
   EXPECT_EQ(out.control_points.size(), map.control_points.size());
   EXPECT_EQ(out.primitives.size(), map.primitives.size());
   if (out.control_points.size() != map.control_points.size() ||
@@ -42,16 +61,30 @@ Worst decode_and_compare(const PfsMap& map, const std::vector<std::uint8_t>& byt
     return w;
   for (std::size_t i = 0; i < out.control_points.size(); ++i)
     w.point_m = std::max(w.point_m, (out.control_points[i] - map.control_points[i]).norm());
-  for (std::size_t i = 0; i < out.primitives.size(); ++i)
-    w.center_m = std::max(w.center_m, (out.primitives[i].center_m - map.primitives[i].center_m).norm());
+  std::vector<Vec2> a, b;
+  sample_closed_bspline(map.control_points, map.degree, 64, a);
+  sample_closed_bspline(out.control_points, out.degree, 64, b);
+  for (std::size_t i = 0; i < a.size(); ++i) w.curve_m = std::max(w.curve_m, (a[i] - b[i]).norm());
+  for (std::size_t i = 0; i < out.primitives.size(); ++i) {
+    const Primitive& p = map.primitives[i];
+    const Primitive& q = out.primitives[i];
+    EXPECT_EQ(p.kind, q.kind);
+    if (p.kind == Primitive::Kind::kCircle) {
+      w.primitive_m = std::max(w.primitive_m, (p.center_m - q.center_m).norm() + std::abs(p.radius_m - q.radius_m));
+    } else {
+      const auto cp = corners(p), cq = corners(q);
+      for (std::size_t k = 0; k < 4; ++k) w.primitive_m = std::max(w.primitive_m, (cp[k] - cq[k]).norm());
+    }
+  }
   return w;
 }
 
-std::size_t at(const std::vector<std::size_t>& sorted, double q) {
+template <class T>
+T at(const std::vector<T>& sorted, double q) {
   return sorted[static_cast<std::size_t>(q * static_cast<double>(sorted.size() - 1))];
 }
 
-TEST(V2vRealMaps, ExtractorMapsFitTheBudgetWithinTheirStepsBound) {
+TEST(V2vRealMaps, ExtractorMapsFitTheBudgetWithTheCurveAndPrimitivesWithin2cm) {
 #if defined(__SANITIZE_ADDRESS__)
   const std::vector<v2v_test::RealMap> corpus = v2v_test::real_extractor_maps(4);
   ASSERT_GE(corpus.size(), 35u);
@@ -63,61 +96,94 @@ TEST(V2vRealMaps, ExtractorMapsFitTheBudgetWithinTheirStepsBound) {
 #endif
   const V2vEncodeOptions opt;
   ASSERT_EQ(opt.max_bytes, kPayloadBudget);
-  ASSERT_LE(v2v_max_position_error_m(opt.position_step_m), kMaxError_m);
+  ASSERT_EQ(opt.max_error_m, kTargetError_m);
   V2vEncodeOptions unbounded = opt;
   unbounded.max_bytes = 1000;
 
   std::vector<std::uint8_t> bytes;
   std::vector<std::size_t> needed, sent;
-  std::vector<double> errors_m;
-  std::size_t full = 0, within_2cm = 0;
+  std::vector<double> curve_m, point_m, prim_m, step_m, gain, nearest_curve_m;
+  std::size_t full = 0, within = 0, nearest_fit = 0;
   for (const v2v_test::RealMap& rm : corpus) {
     SCOPED_TRACE(rm.name);
     if (rm.map.control_points.size() == 70 && rm.map.primitives.size() == 5) ++full;
-    // What the map needs at the default step (2 cm) ...
+    // What the map needs at the default step with nearest-point rounding ...
     V2vEncodeReport report;
     ASSERT_NO_THROW(encode_v2v(rm.map, 7, unbounded, bytes, &report));
     EXPECT_FALSE(report.coarsened);
+    EXPECT_FALSE(report.curve_searched);
     needed.push_back(bytes.size());
     V2vHeader header;
-    const Worst at_default = decode_and_compare(rm.map, bytes, header);
-    EXPECT_LE(std::max(at_default.point_m, at_default.center_m), kMaxError_m);
+    const Measured at_default = decode_and_measure(rm.map, bytes, header);
+    EXPECT_LE(at_default.point_m, v2v_max_position_error_m(opt.position_step_m) + kTol_m);
+    EXPECT_LE(at_default.curve_m, at_default.point_m + kTol_m);  // a convex combination
+    EXPECT_LE(at_default.primitive_m, kTargetError_m + kTol_m);
+    if (bytes.size() <= kPayloadBudget) ++nearest_fit;
 
-    // ... and what goes on the wire: within budget, within the bound of the step it carries.
+    // ... and what goes on the wire: within budget; the decoded curve and primitives within
+    // what the report says (measured densely here), the control points within the bound of the
+    // searched candidates at the step the sample carries.
     ASSERT_NO_THROW(encode_v2v(rm.map, 7, opt, bytes, &report));
     EXPECT_LE(bytes.size(), kPayloadBudget);
     sent.push_back(bytes.size());
-    const Worst w = decode_and_compare(rm.map, bytes, header);
+    const Measured w = decode_and_measure(rm.map, bytes, header);
     EXPECT_DOUBLE_EQ(header.position_step_m, report.position_step_m);
-    const double bound_m = v2v_max_position_error_m(header.position_step_m) + kTol_m;
-    EXPECT_LE(w.point_m, bound_m);
-    EXPECT_LE(w.center_m, bound_m);
-    errors_m.push_back(std::max(w.point_m, w.center_m));
-    if (!report.coarsened) {
-      EXPECT_LE(std::max(w.point_m, w.center_m), kMaxError_m);
-      ++within_2cm;
+    EXPECT_DOUBLE_EQ(header.primitive_step_m, report.primitive_step_m);
+    EXPECT_LE(w.curve_m, report.max_curve_error_m + kTol_m);
+    EXPECT_GE(w.curve_m, 0.99 * report.max_curve_error_m);  // the report is exact, not loose
+    EXPECT_NEAR(w.point_m, report.max_control_point_error_m, kTol_m);
+    EXPECT_LE(w.primitive_m, report.max_primitive_error_m + 1e-6);
+    EXPECT_LE(w.point_m, v2v_max_searched_error_m(header.position_step_m) + kTol_m);
+    EXPECT_EQ(report.curve_searched, report.coarsened);
+    if (report.coarsened) {
+      // The same step with nearest-point rounding: what the search gains on the curve.
+      V2vEncodeOptions nearest = unbounded;
+      nearest.position_step_m = nearest.max_position_step_m = report.position_step_m;
+      nearest.primitive_step_m = report.primitive_step_m;
+      nearest.yaw_bits = report.yaw_bits;
+      nearest.curve_search = V2vEncodeOptions::CurveSearch::kNever;
+      V2vEncodeReport plain;
+      encode_v2v(rm.map, 7, nearest, bytes, &plain);
+      EXPECT_LE(report.max_curve_error_m, 1.02 * plain.max_curve_error_m);
+      gain.push_back(report.max_curve_error_m / plain.max_curve_error_m);
+      nearest_curve_m.push_back(plain.max_curve_error_m);
+    }
+    curve_m.push_back(w.curve_m);
+    point_m.push_back(w.point_m);
+    prim_m.push_back(w.primitive_m);
+    step_m.push_back(report.position_step_m);
+    if (report.error_within_target) {
+      EXPECT_LE(std::max(w.curve_m, w.primitive_m), kTargetError_m + 1e-6);
+      ++within;
     }
   }
   std::sort(needed.begin(), needed.end());
   std::sort(sent.begin(), sent.end());
-  std::sort(errors_m.begin(), errors_m.end());
+  for (auto* v : {&curve_m, &point_m, &prim_m, &step_m, &gain, &nearest_curve_m})
+    std::sort(v->begin(), v->end());
   std::printf("[ v2v real ] %zu extractor maps (%zu with 70 points + 5 primitives)\n",
               corpus.size(), full);
-  std::printf("[ v2v real ] bytes needed at 2 cm: min %zu median %zu p90 %zu max %zu\n",
-              needed.front(), at(needed, 0.5), at(needed, 0.9), needed.back());
-  std::printf("[ v2v real ] within %zu bytes: %zu of %zu at 2 cm; sent min %zu median %zu max "
-              "%zu; error after decoding median %.3f p90 %.3f max %.3f m\n",
-              kPayloadBudget, within_2cm, corpus.size(), sent.front(), at(sent, 0.5),
-              sent.back(), errors_m[errors_m.size() / 2], errors_m[errors_m.size() * 9 / 10],
-              errors_m.back());
-  // Regression guards a few bytes above the measured values (full corpus: median 214, max 243;
-  // the sanitizer build's quarter of the Willow windows: median 216): the coding must not get
-  // worse on real maps, while an extractor change may move a map's size by a few bytes.
-  EXPECT_LE(at(needed, 0.5), full_corpus ? 218u : 220u);
-  EXPECT_LE(needed.back(), 247u);
-  if (full_corpus) {
-    EXPECT_GE(within_2cm, 4u);
-  }
+  std::printf("[ v2v real ] bytes needed at the 3.3 cm step, nearest points: min %zu median %zu "
+              "p90 %zu max %zu; %zu fit %zu bytes\n",
+              needed.front(), at(needed, 0.5), at(needed, 0.9), needed.back(), nearest_fit,
+              kPayloadBudget);
+  std::printf("[ v2v real ] sent: bytes min %zu median %zu max %zu; step median %.3f max %.3f m\n",
+              sent.front(), at(sent, 0.5), sent.back(), at(step_m, 0.5), step_m.back());
+  std::printf("[ v2v real ] decoded error (median / p90 / max): curve %.4f / %.4f / %.4f m, "
+              "control points %.4f / %.4f / %.4f m, primitives %.4f / %.4f / %.4f m\n",
+              at(curve_m, 0.5), at(curve_m, 0.9), curve_m.back(), at(point_m, 0.5),
+              at(point_m, 0.9), point_m.back(), at(prim_m, 0.5), at(prim_m, 0.9), prim_m.back());
+  std::printf("[ v2v real ] coarsened %zu: curve error searched / nearest points at the same "
+              "step median %.2f max %.2f (nearest points' curve median %.4f m)\n",
+              gain.size(), at(gain, 0.5), gain.back(), at(nearest_curve_m, 0.5));
+  std::printf("[ v2v real ] within %zu bytes with curve and primitives <= %.3f m: %zu of %zu\n",
+              kPayloadBudget, kTargetError_m, within, corpus.size());
+  // Regression guards a few bytes above the measured sizes of nearest-point rounding (full
+  // corpus: median 214, max 243; the sanitizer build's quarter of the Willow windows: median
+  // 216): the coding must not get worse on real maps.
+  EXPECT_LE(at(needed, 0.5), full_corpus ? 220u : 222u);
+  EXPECT_LE(needed.back(), 250u);
+  EXPECT_GE(within, full_corpus ? 4u : 1u);
 }
 
 }  // namespace

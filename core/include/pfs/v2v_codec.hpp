@@ -1,6 +1,10 @@
 // V2V codec: a compact, self-contained byte string for one PFS map, small enough for CAN and
-// vehicle-to-vehicle links (at most 188 bytes, so the DDS sample around it stays within 200,
-// with a position error of at most 1.91 cm unless a jagged map forces a coarser step). The exact layout, the quantisation and the measured sizes are in docs/v2v-format.md.
+// vehicle-to-vehicle links (at most 188 bytes, so the DDS sample around it stays within 200).
+// What is bounded is what a reader takes from the map: the decoded boundary CURVE and the
+// primitives' outlines stay within max_error_m (1.9 cm) of the original whenever the report says
+// error_within_target; control points are a means to that, and when a jagged map needs a coarser
+// lattice they are chosen so that their errors cancel along the curve. The exact layout, the
+// quantisation, the search and the measured sizes are in docs/v2v-format.md.
 //
 // A sample needs no earlier sample to be decoded (no temporal prediction), so a lost or
 // reordered datagram costs one map, never a chain of them.
@@ -19,8 +23,8 @@ namespace pfs {
 
 /// First byte of every sample: magic in the high nibble, format version in the low one.
 inline constexpr std::uint8_t kV2vMagic = 0xB;
-inline constexpr std::uint8_t kV2vVersion = 2;  ///< the only version this decoder knows
-inline constexpr std::uint8_t kV2vFormatByte = (kV2vMagic << 4) | kV2vVersion;  ///< 0xB2
+inline constexpr std::uint8_t kV2vVersion = 3;  ///< the only version this decoder knows
+inline constexpr std::uint8_t kV2vFormatByte = (kV2vMagic << 4) | kV2vVersion;  ///< 0xB3
 inline constexpr std::size_t kV2vMaxControlPoints = 255;  ///< 8-bit count field
 inline constexpr std::size_t kV2vMaxPrimitives = 255;     ///< 8-bit count field
 inline constexpr int kV2vMinDegree = 1;
@@ -40,36 +44,71 @@ inline constexpr std::size_t kV2vCrcBytes = 2;
 /// Smallest valid sample: an empty map with vehicle id 0 at the world origin (112 header bits +
 /// 19 bits of counts -> 17 bytes): 20 bytes.
 inline constexpr std::size_t kV2vMinBytes = kV2vFixedBytes + 17 + kV2vCrcBytes;
-/// Rectangle yaw is carried in 10 bits over [-pi, pi): |error| <= pi / 1024. The reference
+/// Rectangle yaw is carried in kV2vMinYawBits..kV2vMaxYawBits bits over [-pi, pi) (chosen per
+/// sample so that long rectangles keep their corners): |error| <= pi / 2^bits. The reference
 /// pose's yaw in 22 bits: |error| <= pi / 2^22.
-inline constexpr int kV2vYawBits = 10;
+inline constexpr int kV2vMinYawBits = 8;
+inline constexpr int kV2vMaxYawBits = 23;  ///< 4-bit field: bits - 8
+/// Default target of the decoded curve and primitive error in the map frame (at least the
+/// 3.3 cm step's nearest-point bound, 1.905 cm, so a map that fits there is within it): with the reference
+/// pose's own quantisation (0.71 mm + r * 7.5e-7) within 2 cm in the world frame for r <= 100 m.
+inline constexpr double kV2vDefaultMaxError_m = 0.0191;
 /// The payload budget of one rt/pfs/v2v sample: 200 bytes of serialised CDR minus the envelope's
 /// 12 (encapsulation, key, sequence length; docs/topics.md).
 inline constexpr std::size_t kV2vDefaultMaxBytes = 188;
 
 struct V2vEncodeOptions {
-  /// Lattice constant of the hexagonal lattice that control points and primitive centres are
-  /// rounded to (distance between neighbouring lattice points), and the grid step of sizes, in
-  /// the map frame. The decoded position error is at most step / sqrt(3) (1.91 cm at the
-  /// default, so that with the reference pose's own quantisation a point stays within 2 cm in
-  /// the world frame too), the size error step / 2 (1.65 cm). Rounded to 1 mm; must be within
-  /// [kV2vMinStep_m, kV2vMaxStep_m].
+  /// Finest lattice constant of the hexagonal lattice that control points are rounded to
+  /// (distance between neighbouring lattice points), in the map frame. A map that fits
+  /// max_bytes at this step is sent with every control point at its nearest lattice point
+  /// (error <= step / sqrt(3), 1.91 cm at the default, so the curve, a convex combination of
+  /// control points, is within that too). A map that does not fit is sent at the finest step
+  /// that fits (coarsening) with the control points chosen by a search among their nearest
+  /// lattice points that minimises the curve's deviation (docs/v2v-format.md). Rounded to 1 mm;
+  /// within [kV2vMinStep_m, kV2vMaxStep_m].
   double position_step_m = 0.033;
+  /// Target of the decoded curve's and the primitives' outline error (map frame). Primitives get
+  /// their own, finer lattice step and yaw precision, the coarsest that keeps every primitive
+  /// within this; the report says whether the curve is within it too. In (0, 0.1] m.
+  double max_error_m = kV2vDefaultMaxError_m;
   /// Upper bound on the whole byte string. The encoder never writes more.
   std::size_t max_bytes = kV2vDefaultMaxBytes;
-  /// When the map does not fit into max_bytes at position_step_m: true = coarsen the step
-  /// (x1.25 per try, up to max_position_step_m; the step used is in the sample), false = throw.
+  /// When the map does not fit into max_bytes at position_step_m: true = coarsen the control
+  /// points' step (up to max_position_step_m; the step used is in the sample), false = throw.
   bool allow_coarsening = true;
   double max_position_step_m = kV2vMaxStep_m;
+  /// When the control points are chosen by the curve search instead of rounded to the nearest
+  /// lattice point: only when the step had to be coarsened (default; a map that fits keeps every
+  /// control point within step / sqrt(3)), always, or never (nearest points at any step).
+  enum class CurveSearch : std::uint8_t { kWhenCoarsened, kAlways, kNever };
+  CurveSearch curve_search = CurveSearch::kWhenCoarsened;
+  /// Fixed primitive step and rectangle yaw bits instead of the automatic choice (0 = automatic;
+  /// e.g. to re-encode a decoded sample exactly with the header's values).
+  double primitive_step_m = 0.0;
+  int yaw_bits = 0;
 };
 
 /// What one encode did (optional output of encode_v2v).
 struct V2vEncodeReport {
   std::size_t bytes = 0;
-  double position_step_m = 0.0;       ///< step actually used (>= the requested one)
-  double max_position_error_m = 0.0;  ///< step / sqrt(3), in the map frame
+  double position_step_m = 0.0;       ///< control points' step actually used (>= the requested one)
+  double max_position_error_m = 0.0;  ///< step / sqrt(3): control points' bound when not searched
   bool coarsened = false;             ///< true when the requested step did not fit
+  bool curve_searched = false;        ///< control points chosen by the curve search (coarsened)
   int prediction_mode = 0;            ///< control-point predictor chosen (docs/v2v-format.md)
+  /// Achieved errors of the decoded map against the input, map frame (exact, not bounds):
+  /// the boundary curve's largest parametric deviation max_t |C_decoded(t) - C(t)| (degree 2:
+  /// exact per segment; other degrees: the largest control-point error, an upper bound), ...
+  double max_curve_error_m = 0.0;
+  /// ... the largest control-point error (may exceed step / sqrt(3) when searched), ...
+  double max_control_point_error_m = 0.0;
+  /// ... and the largest primitive outline error: circles |dc| + |dr|, rectangles the largest
+  /// corner displacement (the outline's, since sides are blends of corners).
+  double max_primitive_error_m = 0.0;
+  double primitive_step_m = 0.0;  ///< primitives' lattice step (0 without primitives)
+  int yaw_bits = 0;               ///< bits of a rectangle's yaw (0 without primitives)
+  /// max_curve_error_m and max_primitive_error_m both <= options.max_error_m.
+  bool error_within_target = false;
 };
 
 /// The self-contained header of a sample.
@@ -78,7 +117,9 @@ struct V2vHeader {
   std::uint32_t vehicle_id = 0;
   StampNs stamp_ns = 0;
   Pose2 reference_pose_in_world;  ///< the map frame's pose (= PfsMap::map_pose_in_world)
-  double position_step_m = 0.0;
+  double position_step_m = 0.0;   ///< control points' lattice step
+  double primitive_step_m = 0.0;  ///< primitives' lattice step (0 when there are none)
+  int yaw_bits = 0;               ///< rectangle yaw bits (0 when there are no primitives)
 };
 
 /// Encodes `map` for `vehicle_id` into `out` (resized to the sample; its capacity is reused, so
@@ -121,10 +162,19 @@ V2vDecodeResult decode_v2v(std::span<const std::uint8_t> bytes, PfsMap& out, V2v
 V2vDecodeResult decode_v2v(std::span<const std::uint8_t> bytes, PfsMap& out,
                            std::uint32_t& vehicle_id);
 
-/// step / sqrt(3): the largest map-frame position error of a decoded point (the covering radius
-/// of the hexagonal lattice).
+/// step / sqrt(3): the largest map-frame position error of a point rounded to its nearest
+/// lattice point (the covering radius of the hexagonal lattice).
 inline double v2v_max_position_error_m(double position_step_m) {
   return 0.57735026918962576 * position_step_m;
+}
+
+/// Candidates per control point of the curve search: its nearest lattice points.
+inline constexpr int kV2vSearchCandidates = 4;
+
+/// 2 step / sqrt(3): the largest map-frame error of a control point chosen by the curve search
+/// (one of its kV2vSearchCandidates nearest lattice points), and of a primitive centre.
+inline double v2v_max_searched_error_m(double position_step_m) {
+  return 1.1547005383792515 * position_step_m;
 }
 
 }  // namespace pfs
