@@ -844,8 +844,8 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
   const bool search_coarsened = options.curve_search != Search::kNever;
   std::int64_t code = first_code;
   std::size_t total = size_at(code, false, search_always);
-  if (total > options.max_bytes) {
-    if (last_code <= first_code) throw too_large(total, first_code);
+  // Coarsening (the map does not fit at first_code; total = its size there).
+  const auto coarsen = [&]() {
     // Coarsening: the finest whole-millimetre step that fits, found with nearest-point rounding
     // (cheap). Every coded coordinate and size (about 2n of them) gets log2(ratio) bits cheaper
     // when the step grows by `ratio`, so the excess predicts the step; measuring there (and
@@ -853,7 +853,8 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
     // bracket finds it. About 4 trial encodings instead of 8-10 for a plain bisection.
     const double values = static_cast<double>(2 * q.n + 1);
     std::int64_t lo = first_code;  // does not fit
-    std::size_t lo_total = total;
+    std::size_t lo_total = size_at(first_code, true, false);
+    if (lo_total <= options.max_bytes) return false;  // no coarsening needed after all
     std::int64_t hi = 0;  // fits (0: none found yet)
     while (hi == 0) {
       const double excess_bits = 8.0 * static_cast<double>(lo_total - options.max_bytes);
@@ -893,6 +894,26 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
     }
     if (!done) size_at(hi, false, false);  // <= the quick size there: fits
     total = measured_total;
+    return true;
+  };
+  if (total > options.max_bytes) {
+    if (last_code <= first_code) throw too_large(total, first_code);
+    if (!coarsen()) throw std::logic_error("encode_v2v: quick size below the full one");
+    // Balance: when even the searched curve misses the target, primitives held to the target
+    // only take bytes from the curve. They are then held to the curve's error instead, and the
+    // bytes they free make the curve's step finer: the map's worst error gets smaller.
+    double curve_m = 0.0, point_m = 0.0;
+    curve_errors(map, q, static_cast<double>(code) * kV2vStepUnit_m, curve_m, point_m);
+    if (!coupled && q.m > 0 && options.primitive_step_m == 0.0 && curve_m > options.max_error_m &&
+        curve_m <= 0.1) {
+      V2vEncodeOptions balanced = options;
+      balanced.max_error_m = curve_m;
+      primitive_error_m = choose_primitive_precision(map, balanced, q);
+      if (!coarsen()) {  // it would fit at the requested step: keep the primitives at the target
+        primitive_error_m = choose_primitive_precision(map, options, q);
+        coarsen();
+      }
+    }
   }
 
   const double step_m = static_cast<double>(code) * kV2vStepUnit_m;

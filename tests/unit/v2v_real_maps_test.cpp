@@ -179,11 +179,13 @@ TEST(V2vRealMaps, ExtractorMapsFitTheBudgetWithTheCurveAndPrimitivesWithin2cm) {
   std::printf("[ v2v real ] within %zu bytes with curve and primitives <= %.3f m: %zu of %zu\n",
               kPayloadBudget, kTargetError_m, within, corpus.size());
   // Regression guards a few bytes above the measured sizes of nearest-point rounding (full
-  // corpus: median 214, max 243; the sanitizer build's quarter of the Willow windows: median
-  // 216): the coding must not get worse on real maps.
-  EXPECT_LE(at(needed, 0.5), full_corpus ? 220u : 222u);
+  // corpus: median 217, max 247; the sanitizer build's quarter of the Willow windows: median
+  // 220): the coding must not get worse on real maps, while an extractor change may move a map
+  // by a few bytes. Within the budget with curve and primitives within 1.91 cm: 7 of 85 maps
+  // measured (format 2: 4, by the control points), 2 of the sanitizer build's 38.
+  EXPECT_LE(at(needed, 0.5), full_corpus ? 220u : 224u);
   EXPECT_LE(needed.back(), 250u);
-  EXPECT_GE(within, full_corpus ? 4u : 1u);
+  EXPECT_GE(within, full_corpus ? 6u : 1u);
 }
 
 }  // namespace
