@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "pfs/sim/ground_truth.hpp"
 #include "pfs/sim/scene_geometry.hpp"
 #include "pfs/sim/sensor_models.hpp"
 
@@ -128,6 +129,62 @@ TEST(SimStereo, LowObjectsAreLookedOverAndFarOnesInvalid) {
   EXPECT_NEAR(disparity_px(im, 160, v), o.fx_px * o.baseline_m / 8.0, 0.01);
   // Rows above the wall's top (z > 0.5 at 8 m) see past it: the far wall is beyond max_range.
   EXPECT_TRUE(std::isnan(disparity_px(im, 160, static_cast<std::size_t>(o.cy_px) - 5)));
+}
+
+TEST(SimStereo, ALowCylinderIsSolidItsTopIsSeenNotTheGroundInside) {
+  // A planted island 1 m tall, 5 m in radius, 15 m ahead of a camera at 1.3 m: a ray that
+  // comes in over the near rim meets the top (z = 1), never the ground inside.
+  StereoSimOptions o = level_camera();
+  o.invalid_probability = 0.0;
+  o.disparity_sigma_px = 0.0;
+  World w;
+  w.circles.push_back({Vec2(15.0, 0.0), 5.0, 1.0, 0.0});
+  SceneGeometry g(w);
+  StereoModel cam(o, 1);
+  DisparityImage im;
+  cam.simulate(g, EgoState{}, 0, im, nullptr);
+  // Centre column: depth z = fb / d; the ray of row v comes down (v - cy) / fy per metre.
+  const std::size_t u = static_cast<std::size_t>(o.cx_px);
+  int top_rows = 0;
+  for (std::size_t v = static_cast<std::size_t>(o.cy_px) + 1; v < o.height_px; ++v) {
+    const double d = disparity_px(im, u, v);
+    if (std::isnan(d)) continue;
+    const double depth = o.fx_px * o.baseline_m / d;
+    const double z = 1.3 - depth * (static_cast<double>(v) - o.cy_px) / o.fy_px;
+    if (depth > 10.05 && depth < 19.95) {  // inside the island's footprint
+      EXPECT_NEAR(z, 1.0, 0.02) << "row " << v << " depth " << depth;
+      ++top_rows;
+    } else if (depth >= 20.05) {
+      ADD_FAILURE() << "row " << v << " sees past the island at depth " << depth;
+    }
+  }
+  // Rows from the rim at 10 m (z = 1 there) out to the far side at 20 m: several of them.
+  EXPECT_GE(top_rows, 3);
+}
+
+TEST(SimStereoCoverage, TheGroundBehindALowObjectIsSeenOnlyBeyondItsShadow) {
+  // A 1 m wall 10 m ahead of a camera at 1.3 m: the ray over its top comes down at
+  // 10 * 1.3 / 0.3 = 43.3 m, beyond the 40 m range, so nothing behind it is seen. At 5 m the
+  // shadow ends at 21.7 m, and the ground from there to 40 m is seen again.
+  for (const double wall_x : {10.0, 5.0}) {
+    StereoSimOptions o = level_camera();
+    World w;
+    w.polylines.push_back({{Vec2(wall_x, -30.0), Vec2(wall_x, 30.0)}, false, 1.0, 0.2, 0.0});
+    SceneGeometry g(w);
+    StereoModel cam(o, 1);
+    DisparityImage im;
+    CoverageMap cov(Vec2(-10.0, -50.0), Vec2(60.0, 50.0), 0.1);
+    cam.simulate(g, EgoState{}, 0, im, &cov);
+    const double shadow_end = wall_x * 1.3 / 0.3;
+    EXPECT_TRUE(cov.covered(Vec2(wall_x - 1.0, 0.0))) << wall_x;
+    EXPECT_FALSE(cov.covered(Vec2(wall_x + 1.0, 0.0))) << wall_x;
+    EXPECT_FALSE(cov.covered(Vec2(std::min(shadow_end, 40.0) - 1.0, 0.0))) << wall_x;
+    if (shadow_end < 39.0) {
+      EXPECT_TRUE(cov.covered(Vec2(shadow_end + 1.0, 0.0))) << wall_x;
+      EXPECT_TRUE(cov.covered(Vec2(38.0, 1.0))) << wall_x;
+    }
+    EXPECT_FALSE(cov.covered(Vec2(45.0, 0.0))) << wall_x;  // beyond max_range_m
+  }
 }
 
 }  // namespace

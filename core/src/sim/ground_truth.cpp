@@ -53,6 +53,19 @@ void CoverageMap::mark_fan(const Vec2& apex_m, std::span<const Vec2> ends_m) {
   for (std::size_t i = 0; i + 1 < ends_m.size(); ++i) fill_triangle(apex, cell(ends_m[i]), cell(ends_m[i + 1]));
 }
 
+void CoverageMap::mark_band(std::span<const Vec2> near_m, std::span<const Vec2> far_m) {
+  const auto cell = [&](const Vec2& p) { return Vec2((p - min_m_) / resolution_m_); };
+  const std::size_t n = std::min(near_m.size(), far_m.size());
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    if (!near_m[i].allFinite() || !far_m[i].allFinite() || !near_m[i + 1].allFinite() ||
+        !far_m[i + 1].allFinite())
+      continue;
+    const Vec2 a = cell(near_m[i]), b = cell(far_m[i]), c = cell(far_m[i + 1]), d = cell(near_m[i + 1]);
+    fill_triangle(a, b, c);
+    fill_triangle(a, c, d);
+  }
+}
+
 void CoverageMap::fill_triangle(const Vec2& a, const Vec2& b, const Vec2& c) {
   if (!a.allFinite() || !b.allFinite() || !c.allFinite()) return;
   const double y_lo = std::max(0.0, std::min({a.y(), b.y(), c.y()}));

@@ -34,6 +34,15 @@ double intersect_circle(const Vec2& origin, const Vec2& dir, const Vec2& center,
   return t1 >= 0.0 ? t1 : kInf;
 }
 
+double exit_circle(const Vec2& origin, const Vec2& dir, const Vec2& center, double radius) {
+  const Vec2 oc = origin - center;
+  const double a = dir.squaredNorm();
+  const double half_b = dir.dot(oc);
+  const double disc = half_b * half_b - a * (oc.squaredNorm() - radius * radius);
+  if (a == 0.0 || disc < 0.0) return kInf;
+  return (-half_b + std::sqrt(disc)) / a;
+}
+
 SceneGeometry::SceneGeometry(const World& world) : world_(world) {
   for (const auto& p : world.polylines) {
     const std::size_t n = p.points_m.size();
@@ -85,12 +94,15 @@ RayHit SceneGeometry::cast(const Vec2& origin_m, const Vec2& unit_dir, double ma
   for (const auto& s : segments_) {
     if (s.height_m < min_height_m) continue;
     const double t = intersect_segment(origin_m, unit_dir, s.a_m, s.b_m);
-    if (t > 0.0 && t <= max_range_m && t < best.range_m) best = {t, s.rcs_dbsm, s.mover};
+    if (t > 0.0 && t <= max_range_m && t < best.range_m)
+      best = {t, s.rcs_dbsm, s.mover, s.height_m, t};
   }
   for (const auto& c : circles_) {
     if (c.height_m < min_height_m) continue;
     const double t = intersect_circle(origin_m, unit_dir, c.center_m, c.radius_m);
-    if (t > 0.0 && t <= max_range_m && t < best.range_m) best = {t, c.rcs_dbsm, c.mover};
+    if (t > 0.0 && t <= max_range_m && t < best.range_m)
+      best = {t, c.rcs_dbsm, c.mover, c.height_m,
+              exit_circle(origin_m, unit_dir, c.center_m, c.radius_m)};
   }
   return best;
 }

@@ -188,6 +188,8 @@ StereoModel::StereoModel(const StereoSimOptions& options, std::uint64_t seed)
     }
   }
   fan_ends_.reserve(w + 2);
+  band_near_.reserve(w + 2);
+  band_far_.reserve(w + 2);
 }
 
 void StereoModel::simulate(const SceneGeometry& geometry, const EgoState& ego, StampNs stamp_ns,
@@ -286,7 +288,17 @@ void StereoModel::simulate(const SceneGeometry& geometry, const EgoState& ego, S
         }
         if (t < t_best) {
           const double z = cam_z + t * dz;
-          if (z >= 0.0 && z <= top) t_best = t;
+          if (z >= 0.0 && z <= top) {
+            t_best = t;
+          } else if (cand.index < 0 && z > top && dz < 0.0) {
+            // A cylinder is solid (an island, a bollard): a ray that comes in over its rim
+            // meets its top where it has come down to the top's height, unless it leaves the
+            // footprint first; it never reaches the ground inside.
+            const WallCircle& ci = circles[static_cast<std::size_t>(-1 - cand.index)];
+            const double t_top = (top - cam_z) / dz;
+            if (t_top < t_best && t_top <= exit_circle(cam, dir, ci.center_m, ci.radius_m))
+              t_best = t_top;
+          }
         }
       }
       std::uint16_t raw = 0;
@@ -300,18 +312,39 @@ void StereoModel::simulate(const SceneGeometry& geometry, const EgoState& ego, S
   }
 
   if (coverage != nullptr) {
-    // What the camera saw: the ground up to the first object taller than the camera (lower
-    // ones, e.g. guardrails, are looked over), within max_range_m, along the image's bearings.
+    // What the camera saw, along the image's bearings within max_range_m: the ground up to the
+    // first object. A taller one than the camera ends the ray. Behind a lower one (a guardrail,
+    // a planted island) the ground is hidden from the object's far side out to where a ray over
+    // its top comes down to the ground, exit * h_cam / (h_cam - h), and seen again beyond, up
+    // to the next object. Counting the ground behind a low object as seen, as this did before,
+    // claimed the far half of the roundabout's ring behind its 1 m island from a camera at 1.3 m
+    // (docs/scenarios.md).
     fan_ends_.clear();
+    band_near_.clear();
+    band_far_.clear();
+    const Vec2 none(kInf, kInf);
     const std::size_t n_rays = std::min<std::size_t>(w, 64);
     const double b0 = column_bearing_max_rad_[0], b1 = column_bearing_min_rad_[w - 1];
     for (std::size_t i = 0; i <= n_rays; ++i) {
       const double b = b0 + (b1 - b0) * static_cast<double>(i) / static_cast<double>(n_rays);
       const Vec2 dir(std::cos(psi + b), std::sin(psi + b));
-      const RayHit hit = geometry.cast(cam, dir, o.max_range_m, cam_z);
+      const RayHit hit = geometry.cast(cam, dir, o.max_range_m, 0.0);
       fan_ends_.push_back(cam + dir * (hit.hit() ? hit.range_m : o.max_range_m));
+      Vec2 near = none, far = none;
+      if (hit.hit() && hit.height_m < cam_z) {
+        const double shadow_end_m = hit.exit_range_m * cam_z / (cam_z - hit.height_m);
+        if (shadow_end_m < o.max_range_m) {
+          const Vec2 from = cam + dir * shadow_end_m;
+          const RayHit next = geometry.cast(from, dir, o.max_range_m - shadow_end_m, 0.0);
+          near = from;
+          far = from + dir * (next.hit() ? next.range_m : o.max_range_m - shadow_end_m);
+        }
+      }
+      band_near_.push_back(near);
+      band_far_.push_back(far);
     }
     coverage->mark_fan(cam, fan_ends_);
+    coverage->mark_band(band_near_, band_far_);
   }
 }
 

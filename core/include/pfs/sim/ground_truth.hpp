@@ -34,6 +34,10 @@ class CoverageMap {
   /// Marks the fan from `apex` through consecutive `ends` (a star-shaped polygon) as seen.
   /// Points outside the raster are clipped. Allocates nothing.
   void mark_fan(const Vec2& apex_m, std::span<const Vec2> ends_m);
+  /// Marks the band between neighbouring rays' stretches [near_i, far_i]: for rays i and i + 1
+  /// the quad near_i, far_i, far_i+1, near_i+1. A ray without a stretch has non-finite points
+  /// and bounds no quad. Allocates nothing.
+  void mark_band(std::span<const Vec2> near_m, std::span<const Vec2> far_m);
   bool covered(const Vec2& p_world_m) const;
   double resolution_m() const { return resolution_m_; }
   /// Seen area [m^2].

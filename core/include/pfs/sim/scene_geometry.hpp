@@ -35,6 +35,9 @@ struct RayHit {
   double range_m = std::numeric_limits<double>::infinity();  ///< infinity: no hit
   double rcs_dbsm = 0.0;
   int mover = -1;
+  double height_m = 0.0;  ///< height of the object hit
+  /// Where the ray leaves the object's footprint again (a cylinder's far side; a wall's = range_m).
+  double exit_range_m = std::numeric_limits<double>::infinity();
   bool hit() const { return range_m < std::numeric_limits<double>::infinity(); }
 };
 
@@ -76,5 +79,8 @@ double intersect_segment(const Vec2& origin, const Vec2& dir, const Vec2& a, con
 /// Smallest t >= 0 with |origin + t * dir - center| = radius; infinity if none. A ray starting
 /// inside the circle hits its boundary on the way out.
 double intersect_circle(const Vec2& origin, const Vec2& dir, const Vec2& center, double radius);
+/// Largest t with |origin + t * dir - center| = radius (where the ray leaves the circle);
+/// infinity if the ray's line misses it.
+double exit_circle(const Vec2& origin, const Vec2& dir, const Vec2& center, double radius);
 
 }  // namespace pfs::sim

@@ -85,6 +85,7 @@ class StereoModel {
   std::vector<Candidate> candidates_;
   std::vector<Candidate> column_candidates_;
   std::vector<Vec2> fan_ends_;
+  std::vector<Vec2> band_near_, band_far_;  // coverage beyond a low object's ground shadow
 };
 
 /// Odometry: the true speed, yaw rate and acceleration plus Gaussian noise (and a gyro bias).
