@@ -33,7 +33,7 @@ v2v:
   participant_profile: "pfsd.v2v_participant"  # participant profile of the V2V participant (UDP only)
   bandwidth_bytes_per_s: 10000  # [B/s] flow-controller limit of the V2V writer (CAN: 50 kB/s)
   max_message_size: 1400  # [B] UDP datagram size of the V2V participant; equal on every vehicle
-  position_step_m: 0.033  # [m] codec lattice step (max error = step / sqrt(3): 0.033 gives 1.9 cm)
+  position_step_m: 0.033  # [m] finest control-point lattice step (nearest points: error <= step / sqrt(3), 0.033 gives 1.9 cm); a map that does not fit 188 B is sent coarser with a curve search (docs/v2v-format.md)
   max_rate_hz: 10  # [Hz] at most this many samples per second, by map stamp; 0 = one per map
   subscribe: true  # receive and count other vehicles' samples
 

@@ -89,7 +89,9 @@ const OptionTable<V2vOptions>& v2v_table() {
         .integer("max_message_size", &V2vOptions::max_message_size, 400, 65500, "B",
                  "UDP datagram size of the V2V participant; equal on every vehicle")
         .real("position_step_m", &V2vOptions::position_step_m, 0.001, 0.1, "m",
-              "codec lattice step (max error = step / sqrt(3): 0.033 gives 1.9 cm)")
+              "finest control-point lattice step (nearest points: error <= step / sqrt(3), "
+              "0.033 gives 1.9 cm); a map that does not fit 188 B is sent coarser with a "
+              "curve search (docs/v2v-format.md)")
         .real("max_rate_hz", &V2vOptions::max_rate_hz, 0, 100, "Hz",
               "at most this many samples per second, by map stamp; 0 = one per map")
         .boolean("subscribe", &V2vOptions::subscribe, "receive and count other vehicles' samples");

@@ -16,6 +16,7 @@
 #include <optional>
 #include <thread>
 
+#include "pfs/bspline.hpp"
 #include "pfs/pfs_map.hpp"
 #include "pfs/sim/fidelity.hpp"
 #include "pfs/sim/simulator.hpp"
@@ -213,8 +214,8 @@ struct SceneScore {
   int scans = 0;
   int maps = 0;
   double iou = 0.0;
-  double v2v_max_error_m = 0.0;
-  double v2v_bound_m = 0.0;  ///< the error bound the sample's own quantisation step gives
+  double v2v_max_error_m = 0.0;  ///< decoded curve (dense) and primitive outlines vs the map
+  double v2v_bound_m = 0.0;  ///< the encoder's own report of those errors (exact, not a bound)
   std::size_t v2v_bytes = 0;
 };
 
@@ -270,14 +271,50 @@ SceneScore run_scene(const std::string& scene, int domain, double duration_s, do
     std::vector<std::uint8_t> bytes(v2v->payload().begin(), v2v->payload().end());
     EXPECT_TRUE(pfs::decode_v2v(bytes, decoded, header).ok());
     EXPECT_EQ(header.vehicle_id, 5u);
-    score.v2v_bound_m = pfs::v2v_max_position_error_m(header.position_step_m) + 1e-9;
     EXPECT_EQ(decoded.control_points.size(), map.control_points.size());
     EXPECT_EQ(decoded.attributes, map.attributes);
-    for (std::size_t i = 0; i < std::min(decoded.control_points.size(), map.control_points.size());
-         ++i) {
-      score.v2v_max_error_m = std::max(
-          score.v2v_max_error_m, (decoded.control_points[i] - map.control_points[i]).norm());
+    // What a reader takes from the sample: the boundary curve (sampled densely, at equal
+    // parameters) and the primitives' outlines (circle: |dc| + |dr|; rectangle: corners).
+    // Re-encoding the map with pfsd's options gives the same bytes and the encoder's report.
+    std::vector<std::uint8_t> again;
+    pfs::V2vEncodeReport report;
+    pfs::encode_v2v(map, 5, pfs::V2vEncodeOptions{}, again, &report);
+    EXPECT_EQ(again, bytes);
+    score.v2v_bound_m = std::max(report.max_curve_error_m, report.max_primitive_error_m) + 1e-6;
+    double curve_m = 0.0, point_m = 0.0, primitive_m = 0.0;
+    if (decoded.control_points.size() == map.control_points.size() && !map.control_points.empty()) {
+      std::vector<pfs::Vec2> a, b;
+      pfs::sample_closed_bspline(map.control_points, map.degree, 32, a);
+      pfs::sample_closed_bspline(decoded.control_points, decoded.degree, 32, b);
+      for (std::size_t i = 0; i < a.size(); ++i) curve_m = std::max(curve_m, (a[i] - b[i]).norm());
+      for (std::size_t i = 0; i < map.control_points.size(); ++i)
+        point_m = std::max(point_m, (decoded.control_points[i] - map.control_points[i]).norm());
     }
+    EXPECT_EQ(decoded.primitives.size(), map.primitives.size());
+    for (std::size_t i = 0; i < std::min(decoded.primitives.size(), map.primitives.size()); ++i) {
+      const pfs::Primitive& p = map.primitives[i];
+      const pfs::Primitive& d = decoded.primitives[i];
+      if (p.kind == pfs::Primitive::Kind::kCircle) {
+        primitive_m = std::max(primitive_m, (p.center_m - d.center_m).norm() + std::abs(p.radius_m - d.radius_m));
+        continue;
+      }
+      for (const double sx : {-0.5, 0.5}) {
+        for (const double sy : {-0.5, 0.5}) {
+          const auto corner = [&](const pfs::Primitive& r) {
+            const pfs::Vec2 u(sx * r.length_m, sy * r.width_m);
+            return pfs::Vec2(r.center_m.x() + std::cos(r.yaw_rad) * u.x() - std::sin(r.yaw_rad) * u.y(),
+                             r.center_m.y() + std::sin(r.yaw_rad) * u.x() + std::cos(r.yaw_rad) * u.y());
+          };
+          primitive_m = std::max(primitive_m, (corner(p) - corner(d)).norm());
+        }
+      }
+    }
+    score.v2v_max_error_m = std::max(curve_m, primitive_m);
+    std::printf("[ v2v      ] %s: %zu B, step %.3f m, curve %.4f m, control points %.4f m, "
+                "primitives %.4f m (step %.3f m)%s\n",
+                scene.c_str(), score.v2v_bytes, header.position_step_m, curve_m, point_m,
+                primitive_m, header.primitive_step_m,
+                report.error_within_target ? "" : ", above the 1.91 cm target");
   }
   return score;
 }
@@ -305,8 +342,8 @@ TEST_P(Scenes, MapsFlowAtTheRadarRateMatchTheGroundTruthAndTheV2vSampleDecodes) 
   EXPECT_GE(s.maps, s.scans * 7 / 10);
   EXPECT_GE(s.iou, c.min_iou);
   EXPECT_LE(s.v2v_bytes, 188u);  // payload bound: the whole CDR sample within 200 bytes
-  // Within 2 cm unless the codec had to coarsen its step to stay within 188 bytes; then
-  // within the coarser step's bound (checked against the sample's own step in run_scene).
+  // Decoded curve and primitives within 2 cm unless even the codec's curve search could not
+  // keep them there within 188 bytes; then within what the encoder reports for the sample.
   EXPECT_LE(s.v2v_max_error_m, std::max(0.02, s.v2v_bound_m));
 }
 
