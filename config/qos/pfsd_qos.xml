@@ -26,10 +26,21 @@
       </rtps>
     </participant>
 
-    <!-- V2V participant: UDP only, 1400-byte datagrams. -->
+    <!-- V2V participant: UDP only, 1400-byte datagrams. Discovery announces every 10 s (Fast
+         DDS's default is 3 s), with a 30 s lease: each announcement is a ~480-byte datagram to
+         the multicast group and one more to every known vehicle, which at 3 s cost a four-vehicle
+         network ~650 B/s per vehicle against ~1.9 kB/s of V2V samples. A new vehicle still
+         announces itself at once (five quick announcements) and is answered directly; only a
+         vehicle that vanishes is noticed later (30 s, long after its samples' 130 ms lifespan). -->
     <participant profile_name="pfsd.v2v_participant">
       <rtps>
         <name>pfsd.v2v</name>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>30</sec></leaseDuration>
+            <leaseAnnouncement><sec>10</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
         <userTransports>
           <transport_id>pfsd.v2v_udp</transport_id>
         </userTransports>
@@ -115,6 +126,11 @@
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_writer>
+    <!-- The V2V reader listens on a multicast group only (port 0 = the domain's well-known user
+         multicast port, 7401 + 250 x domain). A writer then sends each sample once to the
+         group, however many vehicles listen: with unicast locators it sent one copy per reader,
+         and the flow controller, which counts a sample once whatever its number of copies, let
+         the link carry several times its limit (docs/topics.md). -->
     <data_reader profile_name="pfsd.v2v.reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
@@ -122,6 +138,9 @@
         <durability><kind>VOLATILE</kind></durability>
         <lifespan><duration><sec>0</sec><nanosec>130000000</nanosec></duration></lifespan>
       </qos>
+      <multicastLocatorList>
+        <locator><udpv4><address>239.255.0.1</address></udpv4></locator>
+      </multicastLocatorList>
     </data_reader>
 
     <!-- Status: reliable + transient local, about 1 Hz: a monitor that starts late sees the
