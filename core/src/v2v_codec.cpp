@@ -765,7 +765,9 @@ double choose_primitive_precision(const PfsMap& map, const V2vEncodeOptions& o, 
   const std::int64_t start = std::clamp<std::int64_t>(
       static_cast<std::int64_t>(std::floor(2.0 * o.max_error_m / kV2vStepUnit_m)), 1, 255);
   double err = 0.0;
-  for (q.pstep_code = start; q.pstep_code >= 1; --q.pstep_code) {
+  // Steps of about 6 % (1 mm at the default target): a primitive costs a few bits per halving
+  // of its step, so a finer scan would save well under a bit per primitive.
+  for (q.pstep_code = start; q.pstep_code >= 1; q.pstep_code -= std::max<std::int64_t>(1, q.pstep_code / 16)) {
     err = quantise_primitives(map, static_cast<double>(q.pstep_code) * kV2vStepUnit_m, q.yaw_bits, q);
     if (err <= o.max_error_m || q.pstep_code == 1) break;
   }

@@ -51,6 +51,9 @@ void decode_and_check(const std::vector<std::uint8_t>& bytes) {
   opt.max_position_step_m = header.position_step_m;
   opt.max_bytes = 1 << 16;
   opt.allow_coarsening = false;
+  opt.primitive_step_m = header.primitive_step_m;  // format 3: the primitives' own precision
+  opt.yaw_bits = header.yaw_bits;
+  opt.curve_search = pfs::V2vEncodeOptions::CurveSearch::kNever;
   std::vector<std::uint8_t> again;
   pfs::encode_v2v(map, header.vehicle_id, opt, again);  // must not throw for a decoded map
   pfs::PfsMap map2;
