@@ -24,6 +24,7 @@ using v2v_detail::BitWriter;
 
 constexpr std::int64_t kMaxAbsSteps = std::int64_t{1} << 30;
 constexpr int kParamBits = 5;  // k0, k_pos, k_size fields
+constexpr int kErrorBits = 8;  // achieved error field, mm
 constexpr int kMaxParamK = (1 << kParamBits) - 1;
 constexpr double kTwoPi = 2.0 * M_PI;
 constexpr int kPoseYawBits = 22;  // pi / 2^22 = 7.5e-7 rad: 0.075 mm at 100 m
@@ -50,6 +51,7 @@ struct Quantised {
   std::array<std::uint32_t, kV2vMaxPrimitives> yaw{};
   std::int64_t pstep_code = 0;  // primitives' step in mm (when m > 0)
   int yaw_bits = 0;             // rectangle yaw bits (when m > 0)
+  std::uint32_t error_code = 0;  // achieved error in mm, rounded up, 255 = 255 mm or more
 };
 
 struct Params {
@@ -569,6 +571,9 @@ void put_body(Sink& s, const Quantised& q, int degree, const Params& p) {
   s.put(static_cast<std::uint64_t>(degree), 3);
   s.put(q.n, 8);
   s.put(q.m, 8);
+  // The achieved error travels with the sample, so a receiver knows what it can rely on (its
+  // size does not depend on the value: counted before the value is known).
+  if (q.n > 0 || q.m > 0) s.put(q.error_code, kErrorBits);
   if (q.n > 0) {
     s.put(static_cast<std::uint64_t>(p.mode), kModeBits);
     s.put(p.couple ? 1u : 0u, 1);
@@ -887,11 +892,15 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
         lo = mid;
     }
     // At that step the control points are chosen by the curve search. Its points are not the
-    // nearest ones, so the sample may grow by a few bits: then the next steps are tried, and if
-    // none fits (rare) the nearest points at `hi`, which are known to fit.
+    // nearest ones, so the sample may grow by a few bits: then the next two steps and two about
+    // 2.5 % coarser each are tried, and if none fits (rare) the nearest points at `hi`, known to fit.
     code = hi;
     bool done = false;
-    for (std::int64_t c = hi; c <= std::min(last_code, hi + 2) && !done; ++c) {
+    const std::int64_t stride = std::max<std::int64_t>(1, hi / 40);  // ~2.5 %: about a byte
+    const std::array<std::int64_t, 5> tries = {hi, hi + 1, hi + 2, hi + 2 + stride, hi + 2 + 2 * stride};
+    for (std::size_t t = 0; t < tries.size() && !done; ++t) {
+      const std::int64_t c = tries[t];
+      if (c > last_code || (t > 0 && c == tries[t - 1])) continue;
       if (size_at(c, false, search_coarsened) <= options.max_bytes) code = c, done = true;
     }
     if (!done) size_at(hi, false, false);  // <= the quick size there: fits
@@ -919,6 +928,11 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
   }
 
   const double step_m = static_cast<double>(code) * kV2vStepUnit_m;
+  double curve_m = 0.0, point_m = 0.0;
+  curve_errors(map, q, step_m, curve_m, point_m);
+  const double worst_m = std::max(curve_m, primitive_error_m);
+  q.error_code = static_cast<std::uint32_t>(
+      std::min(255.0, std::ceil(worst_m / kV2vErrorUnit_m - 1e-9)));
   out.assign(total, 0);  // within capacity once warmed up: no allocation
   std::uint8_t* b = out.data();
   b[0] = kV2vFormatByte;
@@ -937,7 +951,8 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
     report->coarsened = code != first_code;
     report->curve_searched = searched;
     report->prediction_mode = params.mode;
-    curve_errors(map, q, step_m, report->max_curve_error_m, report->max_control_point_error_m);
+    report->max_curve_error_m = curve_m;
+    report->max_control_point_error_m = point_m;
     report->max_primitive_error_m = primitive_error_m;
     report->primitive_step_m = static_cast<double>(q.pstep_code) * kV2vStepUnit_m;
     report->yaw_bits = q.yaw_bits;
@@ -1006,6 +1021,10 @@ V2vDecodeResult decode_body(BitReader& r, V2vHeader& h, PfsMap& out) {
   std::uint64_t degree = 0, n64 = 0, m64 = 0;
   if (!r.get(3, degree) || !r.get(8, n64) || !r.get(8, m64))
     return fail(V2vDecodeError::kTruncated, "bit stream ends in the counts");
+  std::uint64_t error_code = 0;
+  if ((n64 > 0 || m64 > 0) && !r.get(kErrorBits, error_code))
+    return fail(V2vDecodeError::kTruncated, "bit stream ends in the error field");
+  h.max_error_m = static_cast<double>(error_code) * kV2vErrorUnit_m;
   if (degree < static_cast<std::uint64_t>(kV2vMinDegree))
     return fail(V2vDecodeError::kInvalidField, "degree 0");
   const auto n = static_cast<std::size_t>(n64);

@@ -178,6 +178,8 @@ int run_maps(const char* name, const std::function<PfsMap(std::mt19937_64&)>& ma
     if (!decoded) continue;
     const double curve_m = curve_deviation(map, out, 8);  // 8: keeps the test fast
     EXPECT_LE(curve_m, report.max_curve_error_m + kTol) << name << " map " << i;
+    EXPECT_GE(h.max_error_m, std::max(report.max_curve_error_m, report.max_primitive_error_m) - kTol);
+    EXPECT_LE(h.max_error_m, std::max(report.max_curve_error_m, report.max_primitive_error_m) + 1e-3 + kTol);
     if (report.error_within_target) {
       EXPECT_LE(curve_m, opt.max_error_m + kTol);
       worst_curve_m = std::max(worst_curve_m, curve_m);
@@ -187,7 +189,10 @@ int run_maps(const char* name, const std::function<PfsMap(std::mt19937_64&)>& ma
     if (must_meet_target) {
       EXPECT_TRUE(report.error_within_target) << name << " map " << i;
     }
-    EXPECT_EQ(report.curve_searched, report.coarsened);
+    // Coarsened maps are searched, unless the searched points do not fit even at the last step
+    // (then the nearest ones, known to fit, are sent).
+    EXPECT_TRUE(report.curve_searched == report.coarsened ||
+                (report.coarsened && report.position_step_m == kV2vMaxStep_m));
     if (report.coarsened) {
       ++coarsened;
       EXPECT_LE(check_round_trip(map, id, bytes).point_m,
@@ -527,6 +532,8 @@ TEST(V2vCodec, CurveSearchCancelsControlPointErrorsAlongTheCurve) {
   // the exact maximum may lie above its sampled one (<< 1 mm here).
   EXPECT_LE(searched.max_curve_error_m, 0.27 * kS);
   EXPECT_TRUE(searched.error_within_target);
+  EXPECT_NEAR(h.max_error_m, std::ceil(1000.0 * std::max(searched.max_curve_error_m,
+                                                         searched.max_primitive_error_m)) / 1000.0, 1e-9);
   // The report is the exact maximum: dense samples never exceed it and come close to it.
   EXPECT_LE(dense_m, searched.max_curve_error_m + 1e-9);
   EXPECT_GE(dense_m, 0.99 * searched.max_curve_error_m);

@@ -134,7 +134,13 @@ TEST(V2vRealMaps, ExtractorMapsFitTheBudgetWithTheCurveAndPrimitivesWithin2cm) {
     EXPECT_NEAR(w.point_m, report.max_control_point_error_m, kTol_m);
     EXPECT_LE(w.primitive_m, report.max_primitive_error_m + 1e-6);
     EXPECT_LE(w.point_m, v2v_max_searched_error_m(header.position_step_m) + kTol_m);
-    EXPECT_EQ(report.curve_searched, report.coarsened);
+    // Coarsened maps are searched, unless the searched points do not fit even at the last step
+    // (then the nearest ones, known to fit, are sent).
+    EXPECT_TRUE(report.curve_searched == report.coarsened ||
+                (report.coarsened && report.position_step_m == kV2vMaxStep_m));
+    // The sample says what it achieved (1 mm, rounded up): a receiver can rely on it.
+    EXPECT_GE(header.max_error_m, std::max(w.curve_m, w.primitive_m) - 1e-6);
+    EXPECT_LE(header.max_error_m, std::max(w.curve_m, w.primitive_m) + 1e-3 + 1e-6);
     if (report.coarsened) {
       // The same step with nearest-point rounding: what the search gains on the curve.
       V2vEncodeOptions nearest = unbounded;
@@ -179,13 +185,16 @@ TEST(V2vRealMaps, ExtractorMapsFitTheBudgetWithTheCurveAndPrimitivesWithin2cm) {
   std::printf("[ v2v real ] within %zu bytes with curve and primitives <= %.3f m: %zu of %zu\n",
               kPayloadBudget, kTargetError_m, within, corpus.size());
   // Regression guards a few bytes above the measured sizes of nearest-point rounding (full
-  // corpus: median 217, max 247; the sanitizer build's quarter of the Willow windows: median
-  // 220): the coding must not get worse on real maps, while an extractor change may move a map
-  // by a few bytes. Within the budget with curve and primitives within 1.91 cm: 7 of 85 maps
-  // measured (format 2: 4, by the control points), 2 of the sanitizer build's 38.
-  EXPECT_LE(at(needed, 0.5), full_corpus ? 220u : 224u);
-  EXPECT_LE(needed.back(), 250u);
-  EXPECT_GE(within, full_corpus ? 6u : 1u);
+  // corpus: median 218, max 248; the sanitizer build's quarter of the Willow windows: median
+  // 221): the coding must not get worse on real maps, while an extractor change may move a map
+  // by a few bytes. Within the budget with curve and primitives within 1.91 cm: 6 of 85 maps
+  // measured (format 2: 4, by the control points); the sanitizer build's 38 have 1, too few
+  // to hold without following every extractor change, so only the full corpus asserts it.
+  EXPECT_LE(at(needed, 0.5), full_corpus ? 221u : 225u);
+  EXPECT_LE(needed.back(), 251u);
+  if (full_corpus) {
+    EXPECT_GE(within, 5u);
+  }
 }
 
 }  // namespace

@@ -53,6 +53,8 @@ inline constexpr int kV2vMaxYawBits = 23;  ///< 4-bit field: bits - 8
 /// 3.3 cm step's nearest-point bound, 1.905 cm, so a map that fits there is within it): with the reference
 /// pose's own quantisation (0.71 mm + r * 7.5e-7) within 2 cm in the world frame for r <= 100 m.
 inline constexpr double kV2vDefaultMaxError_m = 0.0191;
+/// Unit of the achieved-error field of a sample (8 bits: up to 255 mm).
+inline constexpr double kV2vErrorUnit_m = 1e-3;
 /// The payload budget of one rt/pfs/v2v sample: 200 bytes of serialised CDR minus the envelope's
 /// 12 (encapsulation, key, sequence length; docs/topics.md).
 inline constexpr std::size_t kV2vDefaultMaxBytes = 188;
@@ -120,6 +122,9 @@ struct V2vHeader {
   double position_step_m = 0.0;   ///< control points' lattice step
   double primitive_step_m = 0.0;  ///< primitives' lattice step (0 when there are none)
   int yaw_bits = 0;               ///< rectangle yaw bits (0 when there are no primitives)
+  /// The sender's achieved error of this sample: max(curve, primitive outline) in the map frame,
+  /// rounded up to 1 mm; 0.255 means 255 mm or more; 0 for an empty map.
+  double max_error_m = 0.0;
 };
 
 /// Encodes `map` for `vehicle_id` into `out` (resized to the sample; its capacity is reused, so
