@@ -78,7 +78,11 @@ TEST(RadarModelTest, WallAtKnownRangeIsOccupiedWithFreeBeforeAndUnknownBehind) {
     EXPECT_LT(p_occ(m, at(x, 0.0)), 0.45) << "free at x=" << x;
     EXPECT_LT(p_occ(m, at(x, 0.1 * x)), 0.45) << "free at x=" << x;
   }
-  // Unknown behind: nothing beyond the occupied footprint (2.5 sigma of 0.25 m + a cell).
+  // Free right up to the occupied footprint: at 2 sigma (0.5 m) before the wall the scan's free
+  // evidence holds, no weak occupied tail vetoes it; the footprint starts at 1.5 sigma.
+  EXPECT_LT(p_occ(m, at(19.5, 0.0)), 0.45);
+  EXPECT_GT(p_occ(m, at(19.9, 0.0)), 0.5);
+  // Unknown behind: nothing beyond the occupied footprint (1.5 sigma of 0.25 m + a cell).
   for (double x = 21.0; x <= 40.0; x += 0.2) EXPECT_EQ(m.grid().log_odds_at(at(x, 0.0)), 0) << x;
   // Unknown outside the FOV.
   EXPECT_EQ(m.grid().log_odds_at(at(10.0, 5.0)), 0);
@@ -118,6 +122,36 @@ TEST(RadarModelTest, FreeToMaxRangeOnlyWhenTheOptionsSaySo) {
       EXPECT_EQ(m.grid().log_odds_at({3.5 + 16.0, 0.0}), 0);  // capped at 15 m
     } else {
       EXPECT_EQ(l, 0);
+    }
+  }
+}
+
+TEST(RadarModelTest, AFullDetectionListSaysNothingBeyondItsFarthestDetection) {
+  // Two detections near the left edge of the FOV at 10 m; the beams at the boresight saw
+  // nothing. With a list capacity of 2 the list is full, so the sensor may have dropped a target
+  // beyond 10 m: the boresight is free to 10 m only. With room in the list (capacity 3, or 0 =
+  // never truncated) it is free to the range cap.
+  for (const int capacity : {2, 3, 0}) {
+    GridMapperOptions o;
+    o.radar.no_detection_free_range_m = 30.0;
+    o.radar.detection_list_capacity = capacity;
+    GridMapper m = make_mapper(o, {});
+    RadarScan s = narrow_radar();
+    s.stamp_ns = 500 * kMs;
+    for (const double az : {-7.0 * kDeg, -6.0 * kDeg}) {
+      RadarDetection d;
+      d.azimuth_rad = az;
+      d.range_m = 10.0;
+      s.detections.push_back(d);
+    }
+    ASSERT_TRUE(m.insert_radar(s).ok());
+    EXPECT_LT(m.grid().log_odds_at({3.5 + 8.0, 0.0}), 0) << capacity;
+    if (capacity == 2) {
+      EXPECT_EQ(m.grid().log_odds_at({3.5 + 12.0, 0.0}), 0) << capacity;
+      EXPECT_EQ(m.grid().log_odds_at({3.5 + 25.0, 0.0}), 0) << capacity;
+    } else {
+      EXPECT_LT(m.grid().log_odds_at({3.5 + 12.0, 0.0}), 0) << capacity;
+      EXPECT_LT(m.grid().log_odds_at({3.5 + 25.0, 0.0}), 0) << capacity;
     }
   }
 }

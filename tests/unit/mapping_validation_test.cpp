@@ -237,6 +237,9 @@ TEST(ValidationTest, OptionsValidationNamesSectionAndField) {
   o.radar.moving_range_rate_threshold_mps = -1.0;
   EXPECT_EQ(what(o).rfind("radar.moving_range_rate_threshold_mps", 0), 0u) << what(o);
   EXPECT_THROW(GridMapper{o}, std::invalid_argument);
+  o = {};
+  o.radar.detection_list_capacity = -1;
+  EXPECT_EQ(what(o).rfind("radar.detection_list_capacity", 0), 0u) << what(o);
 }
 
 }  // namespace

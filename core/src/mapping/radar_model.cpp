@@ -32,6 +32,8 @@ void RadarModelOptions::validate() const {
               no_detection_miss_probability >= miss_probability &&
               no_detection_miss_probability < 0.5,
           "no_detection_miss_probability", "must be in [miss_probability, 0.5)");
+  require(detection_list_capacity >= 0, "detection_list_capacity",
+          "must be >= 0 (0 = lists are never truncated)");
   require(std::isfinite(moving_range_rate_threshold_mps) && moving_range_rate_threshold_mps >= 0.0,
           "moving_range_rate_threshold_mps", "must be >= 0 (0 = keep moving targets)");
 }
@@ -119,8 +121,10 @@ RadarUpdateStats RadarInverseModel::insert(const RadarScan& scan, const Pose2& e
   const double shadow_half_width =
       std::max({options_.beam_half_width_rad, sigma_az, 0.5 * step});
 
+  double farthest_m = 0.0;
   for (const RadarDetection& d : scan.detections) {
     const double ground_range = d.range_m * std::cos(d.elevation_rad);
+    farthest_m = std::max(farthest_m, ground_range);
     // The detection shadows the bins within the beam's width: free evidence stops before it.
     const double free_range = std::max(0.0, ground_range - options_.free_margin_sigma * sigma_r);
     const int b_lo = std::max(
@@ -168,12 +172,20 @@ RadarUpdateStats RadarInverseModel::insert(const RadarScan& scan, const Pose2& e
     }
   }
 
+  // A full detection list holds the nearest targets only (the sensor dropped the rest): a beam
+  // without a detection then says nothing beyond the farthest one listed, where a dropped
+  // target may lie. Without this, the corner radars in the roundabout, whose lists are full in
+  // most scans, painted free space through the far hedges into the gardens behind.
+  double free_range_silent = free_range_no_detection;
+  if (options_.detection_list_capacity > 0 &&
+      scan.detections.size() >= static_cast<std::size_t>(options_.detection_list_capacity))
+    free_range_silent = std::min(free_range_silent, farthest_m);
   // Each bin's free range and evidence.
   for (int b = 0; b < n_bins; ++b) {
     float& f = bin_free_range_m_[static_cast<std::size_t>(b)];
     LogOdds delta = miss_delta_;
     if (f < 0.0f) {
-      f = options_.free_when_no_detection ? static_cast<float>(free_range_no_detection) : 0.0f;
+      f = options_.free_when_no_detection ? static_cast<float>(free_range_silent) : 0.0f;
       delta = no_detection_miss_delta_;
     }
     f = static_cast<float>(std::min(static_cast<double>(f), longest));

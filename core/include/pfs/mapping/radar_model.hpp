@@ -16,9 +16,15 @@ struct RadarModelOptions {
   double hit_probability = 0.7;    ///< occupancy probability at a detection's centre, (0.5, 1)
   double miss_probability = 0.4;   ///< occupancy probability of a cell a beam crossed, (0, 0.5)
   /// Occupied evidence spreads as a Gaussian over range and azimuth, cut at this many sigma.
-  double occupied_extent_sigma = 2.5;
-  /// Free evidence stops this many range sigma before a detection.
-  double free_margin_sigma = 2.0;
+  /// Beyond 1.5 sigma its weight is below a third of the peak (< +0.26 log-odds at the default
+  /// hit_probability), weaker than one free crossing (-0.41); since occupied evidence beats
+  /// free within a scan, a wider tail only vetoes the scan's own free evidence in front of
+  /// every wall (docs/grid-mapping.md: 2.5 sigma with a 2 sigma free margin cost the shipped
+  /// scenes 0.005-0.03 IoU).
+  double occupied_extent_sigma = 1.5;
+  /// Free evidence stops this many range sigma before a detection; at 1 it meets the occupied
+  /// footprint's front part (1.5 sigma) instead of leaving a strip of neither in between.
+  double free_margin_sigma = 1.0;
   /// Lower bounds for the scan's accuracies, so a sensor reporting 0 still gets a footprint.
   double min_range_sigma_m = 0.05;
   double min_azimuth_sigma_rad = 0.002;
@@ -36,6 +42,10 @@ struct RadarModelOptions {
   /// Occupancy probability of a cell crossed by a beam that saw nothing, in
   /// [miss_probability, 0.5).
   double no_detection_miss_probability = 0.45;
+  /// A scan with at least this many detections is taken as a full list, truncated to the
+  /// nearest targets as radars do with a fixed-size list: its beams without a detection are then
+  /// free only up to its farthest detection. 0 = lists are never truncated.
+  int detection_list_capacity = 256;
   /// Drop detections whose ego-compensated range rate exceeds this [m/s]; 0 = keep all.
   double moving_range_rate_threshold_mps = 0.5;
 
