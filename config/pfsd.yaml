@@ -56,8 +56,8 @@ ego_motion:
 radar_model:
   hit_probability: 0.7  # occupancy probability at a detection's centre
   miss_probability: 0.4  # occupancy probability of a cell a beam crossed
-  occupied_extent_sigma: 2.5  # [sigma] occupied evidence spreads as a Gaussian, cut at this many sigma
-  free_margin_sigma: 2  # [sigma] free evidence stops this many range sigma before a detection
+  occupied_extent_sigma: 1.5  # [sigma] occupied evidence spreads as a Gaussian, cut at this many sigma
+  free_margin_sigma: 1  # [sigma] free evidence stops this many range sigma before a detection
   min_range_sigma_m: 0.05  # [m] lower bound of the range accuracy
   min_azimuth_sigma_rad: 0.002  # [rad] lower bound of the azimuth accuracy
   beam_half_width_rad: 0.0175  # [rad] a detection hides what lies behind it within this angle of its azimuth
