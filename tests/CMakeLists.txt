@@ -25,6 +25,13 @@ if(PFS_BUILD_SERVICE)
   pfs_add_tests(service pfs_service)
   pfs_add_tests(integration pfs_service)
   add_subdirectory(interop)  # a Cyclone DDS subscriber of pfsd's topics
+  # Two vehicles in network namespaces joined by a veth link, with a packet capture on the link
+  # (needs root; skipped without).
+  add_test(NAME network.V2vLinkBetweenTwoVehicles
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/network/v2v_link_test.sh $<TARGET_FILE:pfsd>
+                   $<TARGET_FILE:pfs> ${PROJECT_SOURCE_DIR} 194 195)
+  set_tests_properties(network.V2vLinkBetweenTwoVehicles
+                       PROPERTIES LABELS network TIMEOUT 120 SKIP_RETURN_CODE 77)
 endif()
 
 if(PFS_BUILD_BENCHMARKS)

@@ -1,0 +1,164 @@
+#!/usr/bin/env bash
+# Two vehicles on a V2V link, each in a network namespace of its own joined by a veth pair (the
+# "radio"), and a packet analyser on the link. Vehicle A runs pfsd fed by `pfs sim` on its own
+# loopback; vehicle B runs pfsd with no sensors, which only receives and counts A's V2V samples,
+# plus `pfs echo rt/pfs/v2v`. A raw AF_PACKET capture on B's end of the link sees every frame
+# that crosses it. The test asserts that B receives A's samples over the link, that each sample
+# crosses it as one datagram of at most 344 bytes of IP, and that the whole V2V domain (samples,
+# discovery) stays within a few kB/s.
+#
+#   v2v_link_test.sh PFSD PFS SOURCE_DIR SERVICE_DOMAIN V2V_DOMAIN
+#
+# Needs root (namespaces, veth, raw sockets); exits 77 (ctest: skipped) without. Everything it
+# makes (namespaces, veth, files) is removed on exit.
+set -euo pipefail
+pfsd=$1 pfs=$2 src=$3 domain=$4 v2v_domain=$5
+if [ "$(id -u)" -ne 0 ] || ! ip netns add "pfs-probe-$$" 2>/dev/null; then
+  echo "SKIP: needs root and network namespaces"
+  exit 77
+fi
+ip netns del "pfs-probe-$$"
+
+tag=$$
+ns_a=pfs-v2v-a-$tag ns_b=pfs-v2v-b-$tag
+work=$(mktemp -d /tmp/pfsd-v2v-link.XXXXXX)
+pids=()
+cleanup() {
+  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
+  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
+  ip netns del "$ns_a" 2>/dev/null || true
+  ip netns del "$ns_b" 2>/dev/null || true
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+ip netns add "$ns_a"
+ip netns add "$ns_b"
+ip link add va$tag netns "$ns_a" type veth peer name vb$tag netns "$ns_b"
+ip -n "$ns_a" addr add 10.77.0.1/24 dev va$tag
+ip -n "$ns_b" addr add 10.77.0.2/24 dev vb$tag
+for ns in "$ns_a" "$ns_b"; do
+  ip -n "$ns" link set lo up
+done
+ip -n "$ns_a" link set va$tag up
+ip -n "$ns_b" link set vb$tag up
+
+# Vehicle A: in-vehicle traffic (sim and pfsd's service participant) and V2V over UDP on every
+# interface, so V2V goes over the link (the analyser counts the V2V domain's ports only).
+# Vehicle B: the same, with no sensors.
+for v in a b; do
+  cat >"$work/pfsd-$v.yaml" <<EOF
+service:
+  domain_id: $domain
+  transport: udp
+  vehicle_id: $([ $v = a ] && echo 11 || echo 12)
+  status_period_s: 0.5
+  qos_file: $src/config/qos/pfsd_qos.xml
+pipeline:
+  check_future_stamps: false
+v2v:
+  domain_id: $v2v_domain
+EOF
+done
+
+# The analyser starts first so that it sees discovery from the beginning.
+ip netns exec "$ns_b" python3 - "vb$tag" "$work/capture.json" <<'EOF' &
+import json, socket, struct, sys, time, signal
+ifname, out = sys.argv[1], sys.argv[2]
+s = socket.socket(socket.AF_PACKET, socket.SOCK_RAW, socket.htons(0x0003))
+s.bind((ifname, 0))
+s.settimeout(0.2)
+frames = []
+stop = False
+def handler(*_):
+    global stop
+    stop = True
+signal.signal(signal.SIGTERM, handler)
+t0 = time.time()
+while not stop:
+    try:
+        pkt, addr = s.recvfrom(65535)
+    except socket.timeout:
+        continue
+    if addr[2] == socket.PACKET_OUTGOING or len(pkt) < 42 or pkt[12:14] != b'\x08\x00':
+        continue
+    ip = pkt[14:]
+    if ip[9] != 17:
+        continue
+    ihl = (ip[0] & 15) * 4
+    ip_len = struct.unpack('>H', ip[2:4])[0]
+    dport = struct.unpack('>H', ip[ihl + 2:ihl + 4])[0]
+    data = ip[ihl + 8:ip_len]
+    kind = 'other'
+    if data[:4] == b'RTPS':
+        p = 20
+        kinds = set()
+        while p + 4 <= len(data):
+            sid, fl = data[p], data[p + 1]
+            ln = struct.unpack('<H' if fl & 1 else '>H', data[p + 2:p + 4])[0]
+            if sid == 0x15 and p + 16 <= len(data):
+                wid = data[p + 4 + 8:p + 4 + 12]
+                kinds.add('user' if (wid[3] & 0xC0) == 0 else 'builtin')
+            if ln == 0:
+                break
+            p += 4 + ln
+        kind = 'user' if 'user' in kinds else 'rtps'
+    frames.append([time.time() - t0, ip_len, dport, kind])
+json.dump(frames, open(out, 'w'))
+EOF
+pids+=($!)
+sleep 0.5
+
+ip netns exec "$ns_b" "$pfsd" --config "$work/pfsd-b.yaml" >"$work/pfsd-b.log" 2>&1 &
+pids+=($!)
+ip netns exec "$ns_b" "$pfs" echo rt/pfs/v2v --domain "$v2v_domain" --transport udp >"$work/v2v-b.jsonl" 2>/dev/null &
+echo_pid=$!
+pids+=($echo_pid)
+ip netns exec "$ns_a" "$pfsd" --config "$work/pfsd-a.yaml" >"$work/pfsd-a.log" 2>&1 &
+pfsd_a=$!
+pids+=($pfsd_a)
+ip netns exec "$ns_a" "$pfs" sim inner_city --duration 10 --domain "$domain" --transport udp --wait 10 \
+  >"$work/sim.log" 2>&1 || { echo "pfs sim failed:"; cat "$work/sim.log"; exit 1; }
+sleep 1
+kill -INT "$echo_pid" 2>/dev/null || true
+kill -TERM "${pids[0]}"  # the analyser writes its capture
+wait "${pids[0]}" || true
+kill -TERM "$pfsd_a" 2>/dev/null || true
+wait "$pfsd_a" 2>/dev/null || true
+
+if python3 - "$work/capture.json" "$work/v2v-b.jsonl" "$work/pfsd-a.log" "$v2v_domain" <<'EOF'
+import json, sys
+frames = json.load(open(sys.argv[1]))
+v2v = [json.loads(l) for l in open(sys.argv[2]) if l.strip()]
+from_a = [m for m in v2v if m.get("vehicle_id") == 11]
+dom = int(sys.argv[4])
+lo, hi = 7400 + 250 * dom, 7400 + 250 * (dom + 1)
+link = [f for f in frames if lo <= f[2] < hi]
+user = [f for f in link if f[3] == 'user']
+dur = (link[-1][0] - link[0][0]) if len(link) > 1 else 0.0
+sent = None
+for line in open(sys.argv[3]):
+    if "V2V samples" in line:
+        sent = int(line.split("maps, ")[1].split(" V2V")[0])
+print(f"link: {len(link)} V2V-domain datagrams in {dur:.1f} s, {sum(f[1] for f in link) / max(dur, 1e-9):.0f} B/s of IP; "
+      f"{len(user)} carried samples (largest {max((f[1] for f in user), default=0)} B of IP), "
+      f"{sum(f[1] for f in link if f[3] != 'user') / max(dur, 1e-9):.0f} B/s discovery")
+print(f"vehicle A sent {sent} V2V samples; vehicle B's pfs echo got {len(from_a)} of them over the link")
+ok = True
+if sent is None or sent < 30:
+    print("FAIL: vehicle A did not report its V2V samples"); ok = False
+elif len(from_a) < 0.9 * sent:
+    print("FAIL: fewer than 90 % of A's samples reached B"); ok = False
+if len(user) > 1.05 * (sent or 0) + 2:
+    print("FAIL: more sample datagrams on the link than samples: not one multicast datagram each"); ok = False
+if any(f[1] > 344 for f in user):
+    print("FAIL: a sample datagram above 344 bytes of IP"); ok = False
+if dur > 0 and sum(f[1] for f in link) / dur > 4000:
+    print("FAIL: the V2V domain used more than 4 kB/s on the link"); ok = False
+sys.exit(0 if ok else 1)
+EOF
+then :; else
+  for f in pfsd-a.log pfsd-b.log sim.log; do echo "--- $f"; tail -5 "$work/$f"; done
+  exit 1
+fi
+echo "PASS: V2V samples cross the link as one small datagram each"
