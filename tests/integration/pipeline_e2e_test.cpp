@@ -348,12 +348,12 @@ TEST_P(Scenes, MapsFlowAtTheRadarRateMatchTheGroundTruthAndTheV2vSampleDecodes) 
 }
 
 INSTANTIATE_TEST_SUITE_P(Shipped, Scenes,
-                         ::testing::Values(SceneCase{"country_road", 150, 0.83},
-                                           SceneCase{"construction_site", 151, 0.80},
-                                           SceneCase{"inner_city", 152, 0.83},
-                                           SceneCase{"inner_city_stereo", 153, 0.85},
-                                           SceneCase{"left_turn", 154, 0.84},
-                                           SceneCase{"roundabout", 155, 0.79}),
+                         ::testing::Values(SceneCase{"country_road", 150, 0.86},
+                                           SceneCase{"construction_site", 151, 0.85},
+                                           SceneCase{"inner_city", 152, 0.87},
+                                           SceneCase{"inner_city_stereo", 153, 0.88},
+                                           SceneCase{"left_turn", 154, 0.88},
+                                           SceneCase{"roundabout", 155, 0.83}),
                          [](const auto& p) { return std::string(p.param.scene); });
 
 TEST(Faults, MalformedSamplesAreCountedWhileMapsKeepFlowing) {
