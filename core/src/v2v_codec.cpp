@@ -294,7 +294,7 @@ double max_norm_quadratic(const Vec2& a, const Vec2& b, const Vec2& c) {
     double lo = knots[static_cast<std::size_t>(s)], hi = knots[static_cast<std::size_t>(s + 1)];
     double glo = g(lo);
     if ((glo > 0.0) == (g(hi) > 0.0)) continue;  // monotone piece without a root
-    for (int it = 0; it < 60; ++it) {
+    for (int it = 0; it < 48; ++it) {  // 2^-48 of the parameter: far below rounding of the norm
       const double mid = 0.5 * (lo + hi);
       const double gm = g(mid);
       if ((gm > 0.0) == (glo > 0.0)) lo = mid, glo = gm;
@@ -329,8 +329,25 @@ void curve_errors(const PfsMap& map, const Quantised& q, double step_m, double& 
     curve_m = point_m;
     return;
   }
-  for (std::size_t k = 0; k < n; ++k)
-    curve_m = std::max(curve_m, segment_error(e[k], e[(k + 1) % n], e[(k + 2) % n]));
+  // Cheap lower bound first (knots and mid-segment points), then the exact maximum only where
+  // the segment's convex hull (its Bezier points (e0+e1)/2, e1, (e1+e2)/2) could exceed it.
+  double worst2 = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const Vec2& e0 = e[k];
+    const Vec2& e1 = e[(k + 1) % n];
+    const Vec2& e2 = e[(k + 2) % n];
+    worst2 = std::max({worst2, (0.5 * (e0 + e1)).squaredNorm(),
+                       (0.125 * (e0 + e2) + 0.75 * e1).squaredNorm()});
+  }
+  curve_m = std::sqrt(worst2);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Vec2& e0 = e[k];
+    const Vec2& e1 = e[(k + 1) % n];
+    const Vec2& e2 = e[(k + 2) % n];
+    const double hull2 = std::max({(0.5 * (e0 + e1)).squaredNorm(), e1.squaredNorm(),
+                                   (0.5 * (e1 + e2)).squaredNorm()});
+    if (hull2 > curve_m * curve_m) curve_m = std::max(curve_m, segment_error(e0, e1, e2));
+  }
 }
 
 // Curve search (degree 2, closed): picks for every control point one of its kCand nearest
@@ -439,18 +456,25 @@ void quantise_points_searched(const PfsMap& map, double step_m, Quantised& q, Se
 // ceiling in steps) and yaw code (the two around it) with the smallest outline error: circles
 // |dc| + |dr| (the distance between the two circles), rectangles the largest corner
 // displacement. Returns the largest error.
-double rect_error(const Primitive& p, const Vec2& c, double l, double wd, double yaw) {
-  double worst = 0.0;
-  const double ca = std::cos(p.yaw_rad), sa = std::sin(p.yaw_rad);
-  const double cb = std::cos(yaw), sb = std::sin(yaw);
-  for (const double sx : {-0.5, 0.5}) {
-    for (const double sy : {-0.5, 0.5}) {
-      const Vec2 u(sx * p.length_m, sy * p.width_m), v(sx * l, sy * wd);
-      const Vec2 a = p.center_m + Vec2(ca * u.x() - sa * u.y(), sa * u.x() + ca * u.y());
-      const Vec2 b = c + Vec2(cb * v.x() - sb * v.y(), sb * v.x() + cb * v.y());
-      worst = std::max(worst, (a - b).norm());
+// Corners of a rectangle with centre c, length l, width w and yaw (cos, sin) = (cy, sy).
+std::array<Vec2, 4> rect_corners(const Vec2& c, double l, double w, double cy, double sy) {
+  std::array<Vec2, 4> out;
+  std::size_t k = 0;
+  for (const double fx : {-0.5, 0.5}) {
+    for (const double fy : {-0.5, 0.5}) {
+      const double u = fx * l, v = fy * w;
+      out[k++] = c + Vec2(cy * u - sy * v, sy * u + cy * v);
     }
   }
+  return out;
+}
+
+// Largest squared corner displacement against the original corners `a`.
+double rect_error2(const std::array<Vec2, 4>& a, const Vec2& c, double l, double w, double cy,
+                   double sy) {
+  const std::array<Vec2, 4> b = rect_corners(c, l, w, cy, sy);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < 4; ++k) worst = std::max(worst, (a[k] - b[k]).squaredNorm());
   return worst;
 }
 
@@ -482,6 +506,17 @@ double quantise_primitives(const PfsMap& map, double pstep_m, int yaw_bits, Quan
       yc[0] = static_cast<std::uint32_t>(lo & yaw_mask);
       yc[1] = static_cast<std::uint32_t>((lo + 1) & yaw_mask);
     }
+    // Trigonometry once per primitive, not per candidate.
+    std::array<double, 2> ycos{}, ysin{};
+    std::array<Vec2, 4> orig{};
+    if (rect) {
+      for (std::size_t t = 0; t < 2; ++t) {
+        const double yaw = angle_of_code(yc[t], yaw_bits);
+        ycos[t] = std::cos(yaw);
+        ysin[t] = std::sin(yaw);
+      }
+      orig = rect_corners(p.center_m, p.length_m, p.width_m, std::cos(p.yaw_rad), std::sin(p.yaw_rad));
+    }
     double best = std::numeric_limits<double>::infinity();
     for (int c = 0; c < cc.count; ++c) {
       const auto ci = static_cast<std::size_t>(c);
@@ -493,10 +528,10 @@ double quantise_primitives(const PfsMap& map, double pstep_m, int yaw_bits, Quan
           continue;
         }
         for (const std::int64_t b : s2) {
-          for (const std::uint32_t y : yc) {
-            const double err = rect_error(p, centre, static_cast<double>(a) * pstep_m,
-                                          static_cast<double>(b) * pstep_m, angle_of_code(y, yaw_bits));
-            if (err < best) best = err, q.cx[j] = cc.i[ci], q.cy[j] = cc.j[ci], q.s1[j] = a, q.s2[j] = b, q.yaw[j] = y;
+          for (std::size_t t = 0; t < 2; ++t) {
+            const double err = std::sqrt(rect_error2(orig, centre, static_cast<double>(a) * pstep_m,
+                                                     static_cast<double>(b) * pstep_m, ycos[t], ysin[t]));
+            if (err < best) best = err, q.cx[j] = cc.i[ci], q.cy[j] = cc.j[ci], q.s1[j] = a, q.s2[j] = b, q.yaw[j] = yc[t];
           }
         }
       }

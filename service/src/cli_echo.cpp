@@ -107,6 +107,7 @@ std::string to_json(const pfs_msgs::msg::PfsMapV2V& msg) {
   }
   j.num("stamp_ns", header.stamp_ns).num("position_step_m", header.position_step_m);
   j.num("max_position_error_m", pfs::v2v_max_position_error_m(header.position_step_m));
+  j.num("max_error_m", header.max_error_m);  // achieved curve / primitive error (format 3)
   return j.raw("map", map_json(map)).done();
 }
 
