@@ -1,7 +1,9 @@
-// V2V codec (docs/v2v-format.md). The encoder rounds every position onto one absolute hexagonal
-// lattice of the map frame (so errors never accumulate along the curve), then codes the integer
-// control points predictively with adaptive Rice codes; the predictor and code parameters are chosen per
-// sample by exact bit counting, so the smallest of the candidates is written.
+// V2V codec (docs/v2v-format.md). The encoder places every position on an absolute hexagonal
+// lattice of the map frame (so errors never accumulate along the curve): control points on one
+// of step a (their nearest points, or, when a had to be coarsened, the choice among the 4 nearest
+// that keeps the decoded curve closest), primitives on their own finer one; then it codes the
+// integer control points predictively with adaptive Rice codes; the predictor and code
+// parameters are chosen per sample by exact bit counting, so the smallest candidate is written.
 #include "pfs/v2v_codec.hpp"
 
 #include <algorithm>
