@@ -26,21 +26,13 @@
       </rtps>
     </participant>
 
-    <!-- V2V participant: UDP only, 1400-byte datagrams. Discovery announces every 10 s (Fast
-         DDS's default is 3 s), with a 30 s lease: each announcement is a ~480-byte datagram to
-         the multicast group and one more to every known vehicle, which at 3 s cost a four-vehicle
-         network ~650 B/s per vehicle against ~1.9 kB/s of V2V samples. A new vehicle still
-         announces itself at once (five quick announcements) and is answered directly; only a
-         vehicle that vanishes is noticed later (30 s, long after its samples' 130 ms lifespan). -->
+    <!-- V2V participant: UDP only, 1400-byte datagrams. Discovery keeps Fast DDS's timing
+         (announcements every 3 s, 20 s lease): a 10 s period saved ~330 B/s per vehicle but let
+         a discovery glitch (an ACKNACK storm, a reader that gets nothing) last until the next
+         announcement in about 1 of 7 two-vehicle runs (docs/topics.md). -->
     <participant profile_name="pfsd.v2v_participant">
       <rtps>
         <name>pfsd.v2v</name>
-        <builtin>
-          <discovery_config>
-            <leaseDuration><sec>30</sec></leaseDuration>
-            <leaseAnnouncement><sec>10</sec></leaseAnnouncement>
-          </discovery_config>
-        </builtin>
         <userTransports>
           <transport_id>pfsd.v2v_udp</transport_id>
         </userTransports>

@@ -165,17 +165,5 @@ TEST_F(V2vWire, OneMulticastDatagramPerSampleHoweverManyVehiclesListen) {
   if (!sizes.empty()) std::printf("V2V datagram: %d bytes of UDP payload\n", sizes.front());
 }
 
-// The V2V participant announces itself every 10 s with a 30 s lease (Fast DDS: 3 s / 20 s): on a
-// thin link discovery would otherwise cost a four-vehicle network ~650 B/s per vehicle.
-TEST_F(V2vWire, ParticipantProfileAnnouncesRarely) {
-  dds::fdds::DomainParticipantQos qos;
-  ASSERT_EQ(dds::fdds::DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(
-                profiles::kV2vParticipant, qos),
-            ReturnCode_t::RETCODE_OK);
-  const auto& d = qos.wire_protocol().builtin.discovery_config;
-  EXPECT_EQ(d.leaseDuration_announcementperiod.seconds, 10);
-  EXPECT_EQ(d.leaseDuration.seconds, 30);
-}
-
 }  // namespace
 }  // namespace pfsd

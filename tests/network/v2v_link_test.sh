@@ -5,7 +5,7 @@
 # plus `pfs echo rt/pfs/v2v`. A raw AF_PACKET capture on B's end of the link sees every frame
 # that crosses it. The test asserts that B receives A's samples over the link, that each sample
 # crosses it as one datagram of at most 344 bytes of IP, and that the whole V2V domain (samples,
-# discovery) stays within a few kB/s.
+# discovery) stays within 3.5 kB/s of the link once discovery is over.
 #
 #   v2v_link_test.sh PFSD PFS SOURCE_DIR SERVICE_DOMAIN V2V_DOMAIN
 #
@@ -98,25 +98,33 @@ while not stop:
             ln = struct.unpack('<H' if fl & 1 else '>H', data[p + 2:p + 4])[0]
             if sid == 0x15 and p + 16 <= len(data):
                 wid = data[p + 4 + 8:p + 4 + 12]
-                kinds.add('user' if (wid[3] & 0xC0) == 0 else 'builtin')
+                kinds.add('user' if (wid[3] & 0xC0) == 0 else 'data-%02x%02x' % (wid[2], wid[3]))
+            elif sid in (0x06, 0x07, 0x08):
+                kinds.add({6: 'acknack', 7: 'heartbeat', 8: 'gap'}[sid])
             if ln == 0:
                 break
             p += 4 + ln
-        kind = 'user' if 'user' in kinds else 'rtps'
+        kind = 'user' if 'user' in kinds else '+'.join(sorted(kinds)) or 'rtps'
     frames.append([time.time() - t0, ip_len, dport, kind])
 json.dump(frames, open(out, 'w'))
 EOF
 pids+=($!)
 sleep 0.5
 
+ip netns exec "$ns_a" "$pfsd" --config "$work/pfsd-a.yaml" >"$work/pfsd-a.log" 2>&1 &
+pfsd_a=$!
+pids+=($pfsd_a)
+sleep 1
 ip netns exec "$ns_b" "$pfsd" --config "$work/pfsd-b.yaml" >"$work/pfsd-b.log" 2>&1 &
 pids+=($!)
 ip netns exec "$ns_b" "$pfs" echo rt/pfs/v2v --domain "$v2v_domain" --transport udp >"$work/v2v-b.jsonl" 2>/dev/null &
 echo_pid=$!
 pids+=($echo_pid)
-ip netns exec "$ns_a" "$pfsd" --config "$work/pfsd-a.yaml" >"$work/pfsd-a.log" 2>&1 &
-pfsd_a=$!
-pids+=($pfsd_a)
+# Let discovery settle over the link before samples flow: Fast DDS 2.9 now and then loses the
+# endpoint exchange between two participants (an ACKNACK storm; the reader gets nothing) until
+# the next participant announcement, 3 s later. pfsd's samples then reach a new vehicle from
+# its first seconds on; this test measures the steady link.
+sleep 4
 ip netns exec "$ns_a" "$pfs" sim inner_city --duration 10 --domain "$domain" --transport udp --wait 10 \
   >"$work/sim.log" 2>&1 || { echo "pfs sim failed:"; cat "$work/sim.log"; exit 1; }
 sleep 1
@@ -144,6 +152,12 @@ print(f"link: {len(link)} V2V-domain datagrams in {dur:.1f} s, {sum(f[1] for f i
       f"{len(user)} carried samples (largest {max((f[1] for f in user), default=0)} B of IP), "
       f"{sum(f[1] for f in link if f[3] != 'user') / max(dur, 1e-9):.0f} B/s discovery")
 print(f"vehicle A sent {sent} V2V samples; vehicle B's pfs echo got {len(from_a)} of them over the link")
+kinds = {}
+for f in link:
+    k = kinds.setdefault(f[3], [0, 0])
+    k[0] += 1
+    k[1] += f[1]
+print("by kind (datagrams, bytes of IP):", ", ".join(f"{k} {n} / {b}" for k, (n, b) in sorted(kinds.items())))
 ok = True
 if sent is None or sent < 30:
     print("FAIL: vehicle A did not report its V2V samples"); ok = False
@@ -153,8 +167,16 @@ if len(user) > 1.05 * (sent or 0) + 2:
     print("FAIL: more sample datagrams on the link than samples: not one multicast datagram each"); ok = False
 if any(f[1] > 344 for f in user):
     print("FAIL: a sample datagram above 344 bytes of IP"); ok = False
-if dur > 0 and sum(f[1] for f in link) / dur > 4000:
-    print("FAIL: the V2V domain used more than 4 kB/s on the link"); ok = False
+# Steady state: from 2 s after the first sample (discovery of three participants starting up is
+# over) to the last one.
+if user:
+    t0, t1 = user[0][0] + 2.0, user[-1][0]
+    steady = [f for f in link if t0 <= f[0] <= t1]
+    rate = sum(f[1] for f in steady) / max(t1 - t0, 1e-9)
+    disc = sum(f[1] for f in steady if f[3] != 'user') / max(t1 - t0, 1e-9)
+    print(f"steady state: {rate:.0f} B/s of IP on the link, {disc:.0f} B/s of it discovery")
+    if rate > 3500:
+        print("FAIL: the V2V domain used more than 3.5 kB/s of the link in steady state"); ok = False
 sys.exit(0 if ok else 1)
 EOF
 then :; else
