@@ -56,7 +56,7 @@ ego_motion:
 radar_model:
   hit_probability: 0.7  # occupancy probability at a detection's centre
   miss_probability: 0.4  # occupancy probability of a cell a beam crossed
-  occupied_extent_sigma: 1.5  # [sigma] occupied evidence spreads as a Gaussian, cut at this many sigma
+  occupied_extent_sigma: 2.25  # [sigma] occupied evidence spreads as a Gaussian, cut at this many sigma
   free_margin_sigma: 1  # [sigma] free evidence stops this many range sigma before a detection
   min_range_sigma_m: 0.05  # [m] lower bound of the range accuracy
   min_azimuth_sigma_rad: 0.002  # [rad] lower bound of the azimuth accuracy

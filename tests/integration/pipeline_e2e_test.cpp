@@ -349,11 +349,11 @@ TEST_P(Scenes, MapsFlowAtTheRadarRateMatchTheGroundTruthAndTheV2vSampleDecodes) 
 
 INSTANTIATE_TEST_SUITE_P(Shipped, Scenes,
                          ::testing::Values(SceneCase{"country_road", 150, 0.86},
-                                           SceneCase{"construction_site", 151, 0.85},
-                                           SceneCase{"inner_city", 152, 0.87},
-                                           SceneCase{"inner_city_stereo", 153, 0.88},
-                                           SceneCase{"left_turn", 154, 0.88},
-                                           SceneCase{"roundabout", 155, 0.83}),
+                                           SceneCase{"construction_site", 151, 0.83},
+                                           SceneCase{"inner_city", 152, 0.86},
+                                           SceneCase{"inner_city_stereo", 153, 0.87},
+                                           SceneCase{"left_turn", 154, 0.87},
+                                           SceneCase{"roundabout", 155, 0.82}),
                          [](const auto& p) { return std::string(p.param.scene); });
 
 TEST(Faults, MalformedSamplesAreCountedWhileMapsKeepFlowing) {

@@ -78,11 +78,11 @@ TEST(RadarModelTest, WallAtKnownRangeIsOccupiedWithFreeBeforeAndUnknownBehind) {
     EXPECT_LT(p_occ(m, at(x, 0.0)), 0.45) << "free at x=" << x;
     EXPECT_LT(p_occ(m, at(x, 0.1 * x)), 0.45) << "free at x=" << x;
   }
-  // Free right up to the occupied footprint: at 2 sigma (0.5 m) before the wall the scan's free
-  // evidence holds, no weak occupied tail vetoes it; the footprint starts at 1.5 sigma.
-  EXPECT_LT(p_occ(m, at(19.5, 0.0)), 0.45);
+  // Free right up to the occupied footprint (2.25 sigma of 0.25 m, 0.57 m before the wall), no
+  // strip of neither in between; occupied at the wall.
+  EXPECT_LT(p_occ(m, at(19.3, 0.0)), 0.45);
   EXPECT_GT(p_occ(m, at(19.9, 0.0)), 0.5);
-  // Unknown behind: nothing beyond the occupied footprint (1.5 sigma of 0.25 m + a cell).
+  // Unknown behind: nothing beyond the occupied footprint (2.25 sigma of 0.25 m + a cell).
   for (double x = 21.0; x <= 40.0; x += 0.2) EXPECT_EQ(m.grid().log_odds_at(at(x, 0.0)), 0) << x;
   // Unknown outside the FOV.
   EXPECT_EQ(m.grid().log_odds_at(at(10.0, 5.0)), 0);

@@ -16,14 +16,14 @@ struct RadarModelOptions {
   double hit_probability = 0.7;    ///< occupancy probability at a detection's centre, (0.5, 1)
   double miss_probability = 0.4;   ///< occupancy probability of a cell a beam crossed, (0, 0.5)
   /// Occupied evidence spreads as a Gaussian over range and azimuth, cut at this many sigma.
-  /// Beyond 1.5 sigma its weight is below a third of the peak (< +0.26 log-odds at the default
-  /// hit_probability), weaker than one free crossing (-0.41); since occupied evidence beats
-  /// free within a scan, a wider tail only vetoes the scan's own free evidence in front of
-  /// every wall (docs/grid-mapping.md: 2.5 sigma with a 2 sigma free margin cost the shipped
-  /// scenes 0.005-0.03 IoU).
-  double occupied_extent_sigma = 1.5;
-  /// Free evidence stops this many range sigma before a detection; at 1 it meets the occupied
-  /// footprint's front part (1.5 sigma) instead of leaving a strip of neither in between.
+  /// Its tail is weak (+0.11 log-odds at 2 sigma at the default hit_probability, against -0.41
+  /// for a free crossing) but beats the scan's own free evidence (occupied beats free within a
+  /// batch), so a wide cut leaves a strip before every wall that never becomes free; a narrow
+  /// one lets free space through rows of thin posts (the left turn's bollards 1.5 m apart:
+  /// docs/grid-mapping.md). 2.25 is as narrow as kept those closed as often as 2.5 did.
+  double occupied_extent_sigma = 2.25;
+  /// Free evidence stops this many range sigma before a detection: 1 ends it inside the
+  /// occupied footprint, so the two meet with no strip of neither in between (2 left one).
   double free_margin_sigma = 1.0;
   /// Lower bounds for the scan's accuracies, so a sensor reporting 0 still gets a footprint.
   double min_range_sigma_m = 0.05;
