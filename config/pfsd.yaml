@@ -64,6 +64,7 @@ radar_model:
   free_when_no_detection: true  # beams in the field of view that no detection shadows are weakly free up to the range below
   no_detection_free_range_m: 0  # [m] range of that free space; 0 = the scan's range_max_m
   no_detection_miss_probability: 0.45  # occupancy probability of a cell on a beam that saw nothing (at least miss_probability)
+  detection_list_capacity: 256  # a scan with this many detections is a full, truncated list: its empty beams are free only up to its farthest detection; 0 = never
   moving_range_rate_threshold_mps: 0.5  # [m/s] drop detections whose ego-compensated range rate exceeds this; 0 = keep all
 
 stereo_model:

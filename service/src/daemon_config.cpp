@@ -165,6 +165,8 @@ const OptionTable<pfs::RadarModelOptions>& radar_table() {
               "range of that free space; 0 = the scan's range_max_m")
         .real("no_detection_miss_probability", &R::no_detection_miss_probability, 0, 0.5, "",
               "occupancy probability of a cell on a beam that saw nothing (at least miss_probability)", true)
+        .integer("detection_list_capacity", &R::detection_list_capacity, 0, 100000, "",
+                 "a scan with this many detections is a full, truncated list: its empty beams are free only up to its farthest detection; 0 = never")
         .real("moving_range_rate_threshold_mps", &R::moving_range_rate_threshold_mps, 0, 100,
               "m/s", "drop detections whose ego-compensated range rate exceeds this; 0 = keep all");
     return t;
