@@ -205,6 +205,41 @@ TEST(ExtractPipeline, NonConvexObjectGetsTwoRectanglesWhenAPrimitiveIsSpare) {
   }
 }
 
+// A round object with an unseen wedge behind it (a roundabout's island and its shadow) is one
+// non-convex object. With a primitive spare it is split in two, and the round part gets its
+// circle instead of its rectangle, whose corners would give away free space round the island.
+TEST(ExtractPipeline, RoundPartOfASplitObjectIsACircle) {
+  TestGrid g = small_grid();
+  g.rect(-20, -12, 20, 12, kFree);
+  g.disc(0, 0, 5, kOcc);                 // island
+  g.rect(3, -1.5, 13, 1.5, kUnknown);    // its shadow, never observed
+  ExtractorOptions o = single_frame();
+  Extractor ex(o);
+  const ExtractionResult& r = ex.extract(g.view(), Pose2{-17, 0, 0});
+  ASSERT_TRUE(r.segment_found);
+  ASSERT_EQ(r.map.primitives.size(), 2u);
+  int circles = 0;
+  for (const Primitive& p : r.map.primitives) {
+    if (p.kind != Primitive::Kind::kCircle) continue;
+    ++circles;
+    EXPECT_NEAR(p.center_m.norm(), 0.0, 0.4);
+    EXPECT_GE(p.radius_m, 5.0);
+    EXPECT_LE(p.radius_m, 5.6);
+  }
+  EXPECT_EQ(circles, 1);
+  const FidelityMetrics m = evaluate_fidelity(r.map, g.view(), ex.relevant_free_mask());
+  EXPECT_EQ(m.occupied_cells, 0);
+  cv::Mat pfs;
+  rasterize_pfs_free(r.map, g.view(), pfs);
+  // Free space diagonally off the island: inside the island's bounding square, outside its circle.
+  for (const double sx : {-1.0, 1.0})
+    for (const double sy : {-1.0, 1.0}) {
+      EXPECT_TRUE(relevant_at(ex, g, 4.2 * sx, 4.2 * sy));
+      EXPECT_TRUE(pfs_free_at(pfs, g, 4.2 * sx, 4.2 * sy)) << sx << " " << sy;
+    }
+  EXPECT_FALSE(pfs_free_at(pfs, g, 8, 0));  // the shadow stays out
+}
+
 TEST(ExtractPipeline, AreasBehindAWallAreUnreachable) {
   TestGrid g = straight_road();
   g.rect(-20, 4.4, 20, 20, kFree);  // a big free area behind the left guardrail

@@ -57,6 +57,8 @@ struct Group {
   bool split = false;      // covered by two rectangles ra, rb instead of one primitive
   double split_gain = 0.0;  // relevant cells the split gives back
   Rect ra{}, rb{};
+  Circle ca{}, cb{};                 // a part's circle, used when it gives away less
+  bool a_circle = false, b_circle = false;
   double perimeter = 0.0;  // of its hull, cells
   int x_min = 0, x_max = 0, y_min = 0, y_max = 0;
   std::size_t hull_n = 0;
@@ -212,6 +214,7 @@ struct Extractor::Impl {
   std::vector<int> labels;  // hole label + 1 per cell (only hole cells are meaningful)
   std::vector<HoleInfo> hole_info;
   std::vector<int> row_min, row_max;
+  std::vector<int> part_min, part_max;  // split parts: row extents of part b (part a: row_min/max)
   std::vector<P2> hull_in, hull_out, hull_pool, merge_tmp;
   std::size_t hull_slot = 0;
   std::vector<int> cand, group_of;
@@ -270,6 +273,8 @@ void Extractor::Impl::prepare(const GridView& g) {
   hole_info.reserve(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) / 2 + 1);
   row_min.assign(static_cast<std::size_t>(height), 0);
   row_max.assign(static_cast<std::size_t>(height), 0);
+  part_min.assign(static_cast<std::size_t>(height), 0);
+  part_max.assign(static_cast<std::size_t>(height), 0);
   // Hull vertices of a lattice set are far fewer than its rows; a slot of 4 per row is ample.
   hull_slot = 4 * static_cast<std::size_t>(height) + 8;
   hull_in.reserve(2 * hull_slot + 8);
@@ -723,6 +728,8 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
       return r;
     };
     gr.split_gain = 0.0;
+    gr.a_circle = gr.b_circle = false;
+    int best_ax = -1, best_k = -1;
     for (int ax = 0; ax < 2; ++ax) {
       double* e = bin[ax];
       double* pre = e + 4 * stride;
@@ -746,8 +753,68 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
       const Rect ra = rect_of(ax, pre + 4 * bk), rb = rect_of(ax, suf + 4 * (bk + 1));
       const double gain = gr.given - static_cast<double>(given_away(relevant, ra)) -
                           static_cast<double>(given_away(relevant, rb));
-      if (gain > gr.split_gain) gr.split_gain = gain, gr.ra = ra, gr.rb = rb;
+      if (gain > gr.split_gain) gr.split_gain = gain, gr.ra = ra, gr.rb = rb, best_ax = ax, best_k = bk;
     }
+    if (best_ax < 0) return;
+    // A part may be round (a roundabout's island, with the unseen wedge behind it as the other
+    // part): its smallest enclosing circle, of its cells' corners so that it covers them, is
+    // used instead of its rectangle when it gives away fewer relevant cells.
+    for (int y = gr.y_min; y <= gr.y_max; ++y) {
+      row_min[static_cast<std::size_t>(y)] = part_min[static_cast<std::size_t>(y)] = width;
+      row_max[static_cast<std::size_t>(y)] = part_max[static_cast<std::size_t>(y)] = -1;
+    }
+    for (std::size_t c = 0; c < nc; ++c) {
+      if (group_of[c] != static_cast<int>(gi)) continue;
+      const HoleInfo& hi = hole_info[static_cast<std::size_t>(cand[c])];
+      flood_fill(holes, hi.seed_x, hi.seed_y, false, comp, stack, [&](int ry, int rx0, int rx1) {
+        const double yc = ry + 0.5 - base.cy;
+        const std::size_t yi = static_cast<std::size_t>(ry);
+        for (int x = rx0; x <= rx1; ++x) {
+          const double xc = x + 0.5 - base.cx;
+          const double a = best_ax == 0 ? xc * cs + yc * sn : -xc * sn + yc * cs;
+          const int k = std::clamp(static_cast<int>(std::floor(a + off[best_ax])), 0, nb[best_ax] - 1);
+          int& mn = k <= best_k ? row_min[yi] : part_min[yi];
+          int& mx = k <= best_k ? row_max[yi] : part_max[yi];
+          mn = std::min(mn, x);
+          mx = std::max(mx, x);
+        }
+      });
+    }
+    for (int y = gr.y_min; y <= gr.y_max; ++y) {  // undo the fills into comp
+      std::uint64_t* cr = comp.row(y);
+      const std::uint64_t* hr = holes.row(y);
+      for (int wi = gr.x_min >> 6; wi <= gr.x_max >> 6; ++wi) cr[wi] &= ~hr[wi];
+    }
+    double given_parts = 0.0;
+    for (int part = 0; part < 2; ++part) {
+      const std::vector<int>& mnv = part == 0 ? row_min : part_min;
+      const std::vector<int>& mxv = part == 0 ? row_max : part_max;
+      hull_in.clear();
+      for (int y = gr.y_min; y <= gr.y_max; ++y) {
+        const int mn = mnv[static_cast<std::size_t>(y)], mx = mxv[static_cast<std::size_t>(y)];
+        if (mx < mn) continue;
+        hull_in.push_back({double(mn), double(y)});
+        hull_in.push_back({double(mn), double(y + 1)});
+        hull_in.push_back({double(mx + 1), double(y)});
+        hull_in.push_back({double(mx + 1), double(y + 1)});
+      }
+      const Rect& r = part == 0 ? gr.ra : gr.rb;
+      const double rect_given = static_cast<double>(given_away(relevant, r));
+      double part_given = rect_given;
+      if (hull_in.size() >= 4) {
+        convex_hull(hull_in, hull_out);
+        circle_scratch.assign(hull_out.begin(), hull_out.end());
+        const Circle ci = min_enclosing_circle(circle_scratch);
+        const double circle_given = static_cast<double>(given_away(relevant, ci));
+        if (circle_given < rect_given) {
+          part_given = circle_given;
+          (part == 0 ? gr.ca : gr.cb) = ci;
+          (part == 0 ? gr.a_circle : gr.b_circle) = true;
+        }
+      }
+      given_parts += part_given;
+    }
+    gr.split_gain = gr.given - given_parts;
   };
   int used = 0;
   for (std::size_t c = 0; c < nc; ++c) {
@@ -783,9 +850,16 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     const Group& gr = groups[c];
     if (!gr.alive) continue;
     if (gr.split) {
-      for (const Rect& r : {gr.ra, gr.rb})
-        prims.push_back(Primitive::rectangle(g.origin_m + Vec2(r.cx * res, r.cy * res),
-                                             r.length * res, r.width * res, r.yaw));
+      for (int part = 0; part < 2; ++part) {
+        if (part == 0 ? gr.a_circle : gr.b_circle) {
+          const Circle& ci = part == 0 ? gr.ca : gr.cb;
+          prims.push_back(Primitive::circle(g.origin_m + Vec2(ci.cx * res, ci.cy * res), ci.r * res));
+        } else {
+          const Rect& r = part == 0 ? gr.ra : gr.rb;
+          prims.push_back(Primitive::rectangle(g.origin_m + Vec2(r.cx * res, r.cy * res),
+                                               r.length * res, r.width * res, r.yaw));
+        }
+      }
     } else if (gr.circle_wins) {
       prims.push_back(Primitive::circle(g.origin_m + Vec2(gr.ci.cx * res, gr.ci.cy * res),
                                         gr.ci.r * res));
