@@ -353,7 +353,7 @@ INSTANTIATE_TEST_SUITE_P(Shipped, Scenes,
                                            SceneCase{"inner_city", 152, 0.86},
                                            SceneCase{"inner_city_stereo", 153, 0.87},
                                            SceneCase{"left_turn", 154, 0.87},
-                                           SceneCase{"roundabout", 155, 0.82}),
+                                           SceneCase{"roundabout", 155, 0.84}),
                          [](const auto& p) { return std::string(p.param.scene); });
 
 TEST(Faults, MalformedSamplesAreCountedWhileMapsKeepFlowing) {
