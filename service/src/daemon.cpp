@@ -159,6 +159,10 @@ struct Daemon::Impl {
   std::int64_t last_watchdog_mono_ns = 0;
   std::atomic<std::uint64_t> v2v_received{0};  // updated on a DDS thread
   std::atomic<std::uint64_t> v2v_rejected{0};
+  // Decoding target of other vehicles' samples, reused so the DDS thread allocates nothing once
+  // warmed up (the reader's listener calls come one at a time, like its own sample buffer).
+  pfs::PfsMap v2v_decoded;
+  pfs::V2vHeader v2v_header;
 
   // DDS entities: declared last so they are destroyed first (no callback outlives the state).
   std::unique_ptr<dds::Participant> participant;
@@ -270,11 +274,9 @@ struct Daemon::Impl {
             [this](const pfs_msgs::msg::PfsMapV2V& msg, const dds::fdds::SampleInfo&) {
               // Other vehicles' samples: checked and counted (the map fusion of V2V maps is not
               // part of pfsd; consumers subscribe to rt/pfs/v2v themselves).
-              pfs::PfsMap decoded;
-              pfs::V2vHeader header;
-              if (decode_msg(msg, decoded, header).has_value()) {
+              if (decode_msg(msg, v2v_decoded, v2v_header).has_value()) {
                 ++v2v_rejected;
-              } else if (header.vehicle_id !=
+              } else if (v2v_header.vehicle_id !=
                          static_cast<std::uint32_t>(config.service.vehicle_id)) {
                 ++v2v_received;
               }
