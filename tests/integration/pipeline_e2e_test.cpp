@@ -331,9 +331,19 @@ struct SceneCase {
 
 class Scenes : public ::testing::TestWithParam<SceneCase> {};
 
+// The scenes play at twice real time to keep the test short. The sanitizer build runs pfsd
+// several times slower, and with a V2V sample for every map (v2v rate 0 here; pfsd's default is
+// 10 Hz) the construction site's coarsened V2V encodes, at 2x, overran the pipeline on a loaded
+// CI machine (293 maps for 462 scans): there the scenes play at real time, as pfsd is meant to run.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr double kScenePlayRate = 1.0;
+#else
+constexpr double kScenePlayRate = 2.0;
+#endif
+
 TEST_P(Scenes, MapsFlowAtTheRadarRateMatchTheGroundTruthAndTheV2vSampleDecodes) {
   const SceneCase c = GetParam();
-  const SceneScore s = run_scene(c.scene, c.domain, 10.0, 2.0);
+  const SceneScore s = run_scene(c.scene, c.domain, 10.0, kScenePlayRate);
   std::printf("[ scene    ] %s: %d scans, %d maps, IoU %.3f, V2V %zu B, max error %.4f m\n",
               c.scene, s.scans, s.maps, s.iou, s.v2v_bytes, s.v2v_max_error_m);
   ASSERT_GT(s.scans, 10);
