@@ -127,6 +127,25 @@ double quantised_abs_m(std::int64_t q, double step_m) {
   return static_cast<double>(q < 0 ? -q : q) * step_m;
 }
 
+// Step codes (8 bits, monotone, v2v_step_mm_of_code): the coarsening searches over codes, so
+// the search is the same below 192 mm (1 mm per code) and above (2.8-8 % per code).
+double step_of(std::int64_t code) { return v2v_step_of_code(static_cast<int>(code)); }
+double step_mm_of(std::int64_t code) {
+  return static_cast<double>(v2v_step_mm_of_code(static_cast<int>(code)));
+}
+// The finest code whose step is at least `mm` (255 when none is).
+std::int64_t code_at_least_mm(double mm) {
+  int lo = 1, hi = kV2vMaxStepCode;
+  while (lo < hi) {
+    const int mid = lo + (hi - lo) / 2;
+    if (static_cast<double>(v2v_step_mm_of_code(mid)) >= mm)
+      hi = mid;
+    else
+      lo = mid + 1;
+  }
+  return lo;
+}
+
 // Positions live on a hexagonal lattice of constant a (the step): point (i, j) is
 // i * (a, 0) + j * (a/2, a*sqrt(3)/2). Its covering radius is a/sqrt(3), so for the same worst
 // error it needs 2.6/2 = 1.3 times fewer points per area than a square grid (0.19 bit less per
@@ -801,16 +820,21 @@ double choose_primitive_precision(const PfsMap& map, const V2vEncodeOptions& o, 
     }
   }
   if (o.primitive_step_m > 0.0) {
-    q.pstep_code = std::max<std::int64_t>(1, std::llround(o.primitive_step_m / kV2vStepUnit_m));
-    return quantise_primitives(map, static_cast<double>(q.pstep_code) * kV2vStepUnit_m, q.yaw_bits, q);
+    q.pstep_code = v2v_step_code_of(o.primitive_step_m);
+    return quantise_primitives(map, step_of(q.pstep_code), q.yaw_bits, q);
   }
-  const std::int64_t start = std::clamp<std::int64_t>(
-      static_cast<std::int64_t>(std::floor(2.0 * o.max_error_m / kV2vStepUnit_m)), 1, 255);
+  // The coarsest code not above twice the target (max_error_m <= 0.1: at most code 193).
+  std::int64_t start = code_at_least_mm(std::floor(2.0 * o.max_error_m / kV2vStepUnit_m));
+  if (start > 1 && step_mm_of(start) > 2.0 * o.max_error_m / kV2vStepUnit_m) --start;
   double err = 0.0;
   // Steps of about 6 % (1 mm at the default target): a primitive costs a few bits per halving
-  // of its step, so a finer scan would save well under a bit per primitive.
-  for (q.pstep_code = start; q.pstep_code >= 1; q.pstep_code -= std::max<std::int64_t>(1, q.pstep_code / 16)) {
-    err = quantise_primitives(map, static_cast<double>(q.pstep_code) * kV2vStepUnit_m, q.yaw_bits, q);
+  // of its step, so a finer scan would save well under a bit per primitive. Above 192 mm one
+  // code is already 3-8 %.
+  for (q.pstep_code = start; q.pstep_code >= 1;
+       q.pstep_code -= q.pstep_code > kV2vExactStepCodes
+                           ? 1
+                           : std::max<std::int64_t>(1, q.pstep_code / 16)) {
+    err = quantise_primitives(map, step_of(q.pstep_code), q.yaw_bits, q);
     if (err <= o.max_error_m || q.pstep_code == 1) break;
   }
   return err;
@@ -821,29 +845,28 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
                         V2vEncodeReport* report) {
   require(std::isfinite(options.position_step_m) && options.position_step_m >= kV2vMinStep_m &&
               options.position_step_m <= kV2vMaxStep_m,
-          "position_step_m outside [0.001, 0.255] m");
+          "position_step_m outside [0.001, 3.936] m");
   require(std::isfinite(options.max_position_step_m) &&
               options.max_position_step_m >= options.position_step_m &&
               options.max_position_step_m <= kV2vMaxStep_m,
-          "max_position_step_m outside [position_step_m, 0.255] m");
+          "max_position_step_m outside [position_step_m, 3.936] m");
   require(std::isfinite(options.max_error_m) && options.max_error_m > 0.0 &&
               options.max_error_m <= 0.1,
           "max_error_m outside (0, 0.1] m");
   require(options.primitive_step_m == 0.0 ||
               (std::isfinite(options.primitive_step_m) && options.primitive_step_m >= kV2vMinStep_m &&
                options.primitive_step_m <= kV2vMaxStep_m),
-          "primitive_step_m neither 0 nor within [0.001, 0.255] m");
+          "primitive_step_m neither 0 nor within [0.001, 3.936] m");
   require(options.yaw_bits == 0 ||
               (options.yaw_bits >= kV2vMinYawBits && options.yaw_bits <= kV2vMaxYawBits),
           "yaw_bits neither 0 nor within [8, 23]");
   validate_map(map);
 
-  const auto first_code = static_cast<std::int64_t>(
-      std::max(1LL, std::llround(options.position_step_m / kV2vStepUnit_m)));
-  const auto last_code = options.allow_coarsening
-                             ? std::max(first_code, static_cast<std::int64_t>(std::llround(
-                                                        options.max_position_step_m / kV2vStepUnit_m)))
-                             : first_code;
+  const std::int64_t first_code = v2v_step_code_of(options.position_step_m);
+  const std::int64_t last_code =
+      options.allow_coarsening
+          ? std::max(first_code, static_cast<std::int64_t>(v2v_step_code_of(options.max_position_step_m)))
+          : first_code;
 
   Quantised q;
   // Primitives do not depend on the control points' step: chosen once.
@@ -858,7 +881,7 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
   std::size_t measured_total = 0;  // the sample size q and params currently give
   bool searched = false;
   const auto size_at = [&](std::int64_t c, bool quick, bool search) {
-    const double step_m = static_cast<double>(c) * kV2vStepUnit_m;
+    const double step_m = step_of(c);
     if (coupled && q.m > 0 && q.pstep_code != c) {
       q.pstep_code = c;
       primitive_error_m = quantise_primitives(map, step_m, q.yaw_bits, q);
@@ -878,7 +901,7 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
   const auto too_large = [&](std::size_t needed, std::int64_t c) {
     return std::length_error(
         "encode_v2v: map needs " + std::to_string(needed) + " bytes at step " +
-        std::to_string(static_cast<double>(c) * kV2vStepUnit_m) + " m, more than max_bytes " +
+        std::to_string(step_of(c)) + " m, more than max_bytes " +
         std::to_string(options.max_bytes) +
         (options.allow_coarsening ? " even at max_position_step_m" : " (coarsening disabled)"));
   };
@@ -890,11 +913,12 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
   std::size_t total = size_at(code, false, search_always);
   // Coarsening (the map does not fit at first_code; total = its size there).
   const auto coarsen = [&]() {
-    // Coarsening: the finest whole-millimetre step that fits, found with nearest-point rounding
-    // (cheap). Every coded coordinate and size (about 2n of them) gets log2(ratio) bits cheaper
-    // when the step grows by `ratio`, so the excess predicts the step; measuring there (and
-    // again from there while it does not fit) brackets the answer, and a bisection inside the
-    // bracket finds it. About 4 trial encodings instead of 8-10 for a plain bisection.
+    // Coarsening: the finest step code that fits, found with nearest-point rounding (cheap).
+    // Every coded coordinate and size (about 2n of them) gets log2(ratio) bits cheaper when the
+    // step grows by `ratio`, so the excess predicts the step; measuring there (and again from
+    // there while it does not fit) brackets the answer, and a bisection over the (monotone)
+    // codes inside the bracket finds it. About 4 trial encodings instead of 8-10 for a plain
+    // bisection.
     const double values = static_cast<double>(2 * q.n + 1);
     std::int64_t lo = first_code;  // does not fit
     std::size_t lo_total = size_at(first_code, true, false);
@@ -903,7 +927,7 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
     while (hi == 0) {
       const double excess_bits = 8.0 * static_cast<double>(lo_total - options.max_bytes);
       const double ratio = std::exp2(excess_bits / values);
-      const auto guess = static_cast<std::int64_t>(std::ceil(static_cast<double>(lo) * ratio));
+      const std::int64_t guess = code_at_least_mm(std::ceil(step_mm_of(lo) * ratio));
       const std::int64_t c = std::clamp(guess, lo + 1, last_code);
       const std::size_t t = size_at(c, true, false);
       if (t <= options.max_bytes || (c >= last_code && size_at(c, false, false) <= options.max_bytes)) {
@@ -929,12 +953,13 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
         lo = mid;
     }
     // At that step the control points are chosen by the curve search. Its points are not the
-    // nearest ones, so the sample may grow by a few bits: then the next two steps and two about
+    // nearest ones, so the sample may grow by a few bits: then the next two codes and two about
     // 2.5 % coarser each are tried, and if none fits (rare) the nearest points at `hi`, known to fit.
     code = hi;
     bool done = false;
-    const std::int64_t stride = std::max<std::int64_t>(1, hi / 40);  // ~2.5 %: about a byte
-    const std::array<std::int64_t, 5> tries = {hi, hi + 1, hi + 2, hi + 2 + stride, hi + 2 + 2 * stride};
+    const std::int64_t c1 = std::max(hi + 3, code_at_least_mm(step_mm_of(hi + 2) * 1.025));  // ~a byte
+    const std::int64_t c2 = std::max(c1 + 1, code_at_least_mm(step_mm_of(c1) * 1.025));
+    const std::array<std::int64_t, 5> tries = {hi, hi + 1, hi + 2, c1, c2};
     for (std::size_t t = 0; t < tries.size() && !done; ++t) {
       const std::int64_t c = tries[t];
       if (c > last_code || (t > 0 && c == tries[t - 1])) continue;
@@ -951,9 +976,8 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
     // only take bytes from the curve. They are then held to the curve's error instead, and the
     // bytes they free make the curve's step finer: the map's worst error gets smaller.
     double curve_m = 0.0, point_m = 0.0;
-    curve_errors(map, q, static_cast<double>(code) * kV2vStepUnit_m, curve_m, point_m);
-    if (!coupled && q.m > 0 && options.primitive_step_m == 0.0 && curve_m > options.max_error_m &&
-        curve_m <= 0.1) {
+    curve_errors(map, q, step_of(code), curve_m, point_m);
+    if (!coupled && q.m > 0 && options.primitive_step_m == 0.0 && curve_m > options.max_error_m) {
       V2vEncodeOptions balanced = options;
       balanced.max_error_m = curve_m;
       primitive_error_m = choose_primitive_precision(map, balanced, q);
@@ -964,7 +988,7 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
     }
   }
 
-  const double step_m = static_cast<double>(code) * kV2vStepUnit_m;
+  const double step_m = step_of(code);
   double curve_m = 0.0, point_m = 0.0;
   curve_errors(map, q, step_m, curve_m, point_m);
   const double worst_m = std::max(curve_m, primitive_error_m);
@@ -991,7 +1015,7 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
     report->max_curve_error_m = curve_m;
     report->max_control_point_error_m = point_m;
     report->max_primitive_error_m = primitive_error_m;
-    report->primitive_step_m = static_cast<double>(q.pstep_code) * kV2vStepUnit_m;
+    report->primitive_step_m = step_of(q.pstep_code);
     report->yaw_bits = q.yaw_bits;
     report->error_within_target = report->max_curve_error_m <= options.max_error_m &&
                                   report->max_primitive_error_m <= options.max_error_m;
@@ -1047,7 +1071,7 @@ V2vDecodeResult decode_header(BitReader& r, V2vHeader& h) {
   h.reference_pose_in_world.x_m = static_cast<double>(x_mm) * kV2vPoseUnit_m;
   h.reference_pose_in_world.y_m = static_cast<double>(y_mm) * kV2vPoseUnit_m;
   h.reference_pose_in_world.yaw_rad = angle_of_code(yaw, kPoseYawBits);
-  h.position_step_m = static_cast<double>(step) * kV2vStepUnit_m;
+  h.position_step_m = step_of(static_cast<std::int64_t>(step));
   return {};
 }
 
@@ -1075,7 +1099,7 @@ V2vDecodeResult decode_body(BitReader& r, V2vHeader& h, PfsMap& out) {
                 !r.get(kParamBits, k_size)))
     return fail(V2vDecodeError::kTruncated, "bit stream ends in the primitive parameters");
   if (m > 0 && pstep == 0) return fail(V2vDecodeError::kInvalidField, "primitive step 0");
-  const double pstep_m = static_cast<double>(pstep) * kV2vStepUnit_m;
+  const double pstep_m = step_of(static_cast<std::int64_t>(pstep));
   const int yaw_bits = static_cast<int>(yaw_field) + kV2vMinYawBits;
   h.primitive_step_m = pstep_m;
   h.yaw_bits = m > 0 ? yaw_bits : 0;
@@ -1196,6 +1220,16 @@ V2vDecodeResult decode_body(BitReader& r, V2vHeader& h, PfsMap& out) {
 
 }  // namespace
 
+int v2v_step_code_of(double step_m) {
+  if (!std::isfinite(step_m)) return 1;
+  const double mm = step_m / kV2vStepUnit_m;
+  const auto c = static_cast<int>(code_at_least_mm(mm));
+  if (c > 1 && mm - static_cast<double>(v2v_step_mm_of_code(c - 1)) <=
+                   static_cast<double>(v2v_step_mm_of_code(c)) - mm)
+    return c - 1;
+  return c;
+}
+
 std::string_view to_string(V2vDecodeError e) {
   switch (e) {
     case V2vDecodeError::kOk:
@@ -1237,7 +1271,7 @@ V2vDecodeResult decode_v2v(std::span<const std::uint8_t> bytes, PfsMap& out, V2v
   if (bytes.size() < kV2vMinBytes) return fail(V2vDecodeError::kTooShort, "shorter than 20 bytes");
   if ((bytes[0] >> 4) != kV2vMagic) return fail(V2vDecodeError::kBadMagic, "first byte is not 0xB_");
   if ((bytes[0] & 0x0Fu) != kV2vVersion)
-    return fail(V2vDecodeError::kUnsupportedVersion, "format version is not 3");
+    return fail(V2vDecodeError::kUnsupportedVersion, "format version is not 4");
   const std::size_t size = bytes.size();
   const std::uint16_t crc = v2v_detail::crc16(bytes.first(size - kV2vCrcBytes));
   const auto stored = static_cast<std::uint16_t>((bytes[size - 2] << 8) | bytes[size - 1]);

@@ -303,7 +303,7 @@ TEST(V2vCodec, HeaderLayout) {
   std::vector<std::uint8_t> b;
   encode_v2v(map, 0xA1B2C3D4u, {}, b);
   ASSERT_GE(b.size(), kV2vMinBytes);
-  EXPECT_EQ(b[0], 0xB3);  // magic nibble 0xB, version 3
+  EXPECT_EQ(b[0], 0xB4);  // magic nibble 0xB, version 4
   std::size_t pos = 8;
   const auto bits = [&](int n) {
     std::uint64_t v = 0;
@@ -318,7 +318,7 @@ TEST(V2vCodec, HeaderLayout) {
   EXPECT_EQ(bits(6), 2u);  // y = -2 mm, zigzag 3
   EXPECT_EQ(bits(2), 3u);
   EXPECT_EQ(bits(22), 1u << 21);  // yaw 0 -> code 2^21 (22 bits over [-pi, pi))
-  EXPECT_EQ(bits(8), 33u);  // step 0.033 m = 33 mm
+  EXPECT_EQ(bits(8), 33u);  // step code 33 = 33 mm (codes up to 192 are exact millimetres)
   EXPECT_EQ(bits(3), 3u);  // degree
   EXPECT_EQ(bits(8), 4u);  // control points
   EXPECT_EQ(bits(8), 0u);  // primitives
@@ -329,6 +329,78 @@ TEST(V2vCodec, HeaderLayout) {
   ASSERT_EQ(out.control_points.size(), 4u);
   for (std::size_t i = 0; i < 4; ++i)
     EXPECT_LE((out.control_points[i] - map.control_points[i]).norm(), v2v_max_position_error_m(kStep) + kTol);
+}
+
+// The 8-bit step code (format 4): monotone, exact millimetres up to 192 mm (so every fine step
+// and the default 33 mm are what they were), coarser increments above up to 3.936 m; every code
+// round-trips through v2v_step_code_of, values in between go to the nearest code, and the code a
+// sample carries is the one the encoder was given (control points and primitives).
+TEST(V2vCodec, StepCodesAreMonotoneExactBelow192mmAndRoundTrip) {
+  EXPECT_EQ(v2v_step_mm_of_code(0), 0);  // invalid codes
+  EXPECT_EQ(v2v_step_mm_of_code(-1), 0);
+  EXPECT_EQ(v2v_step_mm_of_code(256), 0);
+  for (int c = 1; c <= kV2vExactStepCodes; ++c) EXPECT_EQ(v2v_step_mm_of_code(c), c);
+  EXPECT_EQ(v2v_step_mm_of_code(193), 200);
+  EXPECT_EQ(v2v_step_mm_of_code(204), 288);  // end of the 8 mm group
+  EXPECT_EQ(v2v_step_mm_of_code(205), 304);  // 16 mm increments
+  EXPECT_EQ(v2v_step_mm_of_code(255), 3936);
+  EXPECT_DOUBLE_EQ(kV2vMaxStep_m, 3.936);
+  EXPECT_DOUBLE_EQ(kV2vMinStep_m, 0.001);
+  double worst_increment = 0.0;
+  for (int c = 1; c <= kV2vMaxStepCode; ++c) {
+    SCOPED_TRACE(c);
+    const double step_m = v2v_step_of_code(c);
+    EXPECT_EQ(v2v_step_code_of(step_m), c);  // round trip
+    if (c == 1) continue;
+    const int a = v2v_step_mm_of_code(c - 1), b = v2v_step_mm_of_code(c);
+    EXPECT_GT(b, a);  // strictly monotone: a bisection over codes is a bisection over steps
+    if (c > kV2vExactStepCodes) {
+      const double increment = static_cast<double>(b - a) / static_cast<double>(a);
+      worst_increment = std::max(worst_increment, increment);
+      EXPECT_LE(increment, 0.085);  // the coarse codes still lose at most ~8 % of the step
+    }
+    // Between two codes: the nearest one (1 um either side of the midpoint).
+    const double mid_m = 0.5 * (v2v_step_of_code(c - 1) + step_m);
+    EXPECT_EQ(v2v_step_code_of(mid_m + 1e-6), c);
+    EXPECT_EQ(v2v_step_code_of(mid_m - 1e-6), c - 1);
+  }
+  std::printf("[ v2v code ] step codes 1..255: 1 mm .. %.3f m, largest increment above 192 mm %.1f %%\n",
+              kV2vMaxStep_m, 100.0 * worst_increment);
+  EXPECT_EQ(v2v_step_code_of(0.0), 1);  // clamped
+  EXPECT_EQ(v2v_step_code_of(-3.0), 1);
+  EXPECT_EQ(v2v_step_code_of(100.0), kV2vMaxStepCode);
+  EXPECT_EQ(v2v_step_code_of(std::numeric_limits<double>::quiet_NaN()), 1);
+
+  // What goes on the wire: the step byte after the header (id 5, stamp 0 and pose 0 put it at
+  // bits 115..122) is the code; the decoder restores its step and the lattice at that step.
+  PfsMap map;
+  for (int i = 0; i < 12; ++i)
+    map.control_points.emplace_back(30.0 * std::cos(0.5 * i), 25.0 * std::sin(0.5 * i));
+  map.attributes.assign(map.control_points.size(), BoundaryAttribute::kObstacle);
+  map.primitives = {Primitive::circle(Vec2(3.0, 4.0), 0.8),
+                    Primitive::rectangle(Vec2(-5.0, 2.0), 4.5, 1.8, 0.3)};
+  std::vector<std::uint8_t> b;
+  for (const int c : {1, 33, 192, 193, 200, 230, 254, 255}) {
+    SCOPED_TRACE(c);
+    V2vEncodeOptions opt;
+    opt.position_step_m = opt.max_position_step_m = v2v_step_of_code(c);
+    opt.primitive_step_m = v2v_step_of_code(256 - c);
+    opt.max_bytes = 1000;
+    V2vEncodeReport rep;
+    encode_v2v(map, 5, opt, b, &rep);
+    std::uint64_t field = 0;
+    for (std::size_t pos = 115; pos < 123; ++pos) field = (field << 1) | ((b[pos >> 3] >> (7 - (pos & 7))) & 1u);
+    EXPECT_EQ(field, static_cast<std::uint64_t>(c));
+    PfsMap out;
+    V2vHeader h;
+    ASSERT_TRUE(decode_v2v(b, out, h).ok());
+    EXPECT_DOUBLE_EQ(h.position_step_m, v2v_step_of_code(c));
+    EXPECT_DOUBLE_EQ(rep.position_step_m, v2v_step_of_code(c));
+    EXPECT_DOUBLE_EQ(h.primitive_step_m, v2v_step_of_code(256 - c));
+    const Errors e = check_round_trip(map, 5, b);
+    EXPECT_LE(e.point_m, v2v_max_position_error_m(h.position_step_m) + kTol);
+    EXPECT_LE(e.outline_m, rep.max_primitive_error_m + 1e-6);
+  }
 }
 
 TEST(V2vCodec, ExtremeValuesRoundTrip) {
@@ -415,9 +487,10 @@ TEST(V2vCodec, UnrepresentableMapsThrowInvalidArgument) {
 }
 
 // Pathological maps. Documented behaviour: when a map does not fit at the requested step, the
-// step is coarsened (x1.25 per try, carried in the sample) up to max_position_step_m (default
-// 255 mm); when even that does not fit, or coarsening is off, encode throws std::length_error
-// and leaves `out` empty. The bound is never exceeded.
+// step is coarsened (the finest step code that fits, carried in the sample) up to
+// max_position_step_m (default 3.936 m, the largest code); when even that does not fit, or
+// coarsening is off, encode throws std::length_error and leaves `out` empty. The bound is never
+// exceeded.
 TEST(V2vCodec, PathologicalMapsCoarsenOrThrowButNeverExceedTheBound) {
   std::mt19937_64 rng(11);
   std::vector<std::uint8_t> b;
@@ -449,7 +522,7 @@ TEST(V2vCodec, PathologicalMapsCoarsenOrThrowButNeverExceedTheBound) {
   }
   std::printf("[ v2v patho] 2 m noise: all coarsened, worst step %.3f m\n", worst_step);
 
-  // 255 random points in an 80 m box: no curve to predict; too large even at 255 mm.
+  // 255 random points in an 80 m box: no curve to predict; too large even at 3.936 m.
   std::uniform_real_distribution<double> box(-40.0, 40.0);
   PfsMap noise;
   for (int i = 0; i < 255; ++i) noise.control_points.emplace_back(box(rng), box(rng));
@@ -477,6 +550,95 @@ TEST(V2vCodec, PathologicalMapsCoarsenOrThrowButNeverExceedTheBound) {
     }
   }
   EXPECT_TRUE(succeeded_before);
+}
+
+// The worst case the issue sizes the format for, from any source: 70 control points and 5
+// primitives anywhere in an 80 m x 80 m box (the default grid) always fit 188 bytes once the step
+// is coarse enough, and decode within what the report and the sample's error field say. Random
+// points (no curve to predict) centred on the ego or in one quadrant, and the adversarial ones
+// for the predictors: random corners of the box, random points on its sides, a random 3 x 3
+// grid; the last layouts with the largest header (32-bit id, pose ~2000 km away) and
+// alternating attributes (the raw bitmap). Also holds the bound the encoder's last resort relies
+// on: at kV2vMaxStep_m with the primitives on the same step every such map fits.
+TEST(V2vCodec, AnyMapInAnEightyMetreBoxFitsTheBudget) {
+#if defined(__SANITIZE_ADDRESS__)
+  constexpr int kSeeds = 6;
+#else
+  constexpr int kSeeds = 40;
+#endif
+  constexpr int kLayouts = 6;
+  std::vector<std::uint8_t> b;
+  std::size_t worst_bytes = 0, worst_last_resort = 0;
+  double worst_step_m = 0.0, worst_curve_m = 0.0;
+  int coupled = 0;
+  for (int layout = 0; layout < kLayouts; ++layout) {
+    for (int seed = 0; seed < kSeeds; ++seed) {
+      SCOPED_TRACE(::testing::Message() << "layout " << layout << " seed " << seed);
+      std::mt19937_64 rng(static_cast<std::uint64_t>(1000 * layout + seed));
+      const double lo = layout == 1 ? 0.0 : -40.0;  // layout 1: the ego at a corner of the box
+      std::uniform_real_distribution<double> box(lo, lo + 80.0), size(0.0, 20.0), yaw(-M_PI, M_PI);
+      std::uniform_int_distribution<int> pick(0, 3);
+      const bool large_header = layout >= 2;
+      PfsMap map;
+      map.degree = 2;
+      map.stamp_ns = static_cast<StampNs>(rng());
+      map.map_pose_in_world = large_header ? Pose2{-2.0e6, 2.1e6, 3.0} : Pose2{12345.6, -9876.5, 1.0};
+      for (int i = 0; i < 70; ++i) {
+        Vec2 p(box(rng), box(rng));
+        if (layout == 3) p = Vec2(lo + 80.0 * (pick(rng) & 1), lo + 80.0 * (pick(rng) & 1));
+        if (layout == 4) {
+          const int side = pick(rng);
+          p = side < 2 ? Vec2(lo + 80.0 * side, p.y()) : Vec2(p.x(), lo + 80.0 * (side - 2));
+        }
+        if (layout == 5) p = Vec2(lo + 40.0 * (pick(rng) % 3), lo + 40.0 * (pick(rng) % 3));
+        map.control_points.push_back(p);
+        map.attributes.push_back(static_cast<BoundaryAttribute>(large_header ? i % 2 : pick(rng) & 1));
+      }
+      for (int j = 0; j < 5; ++j) {
+        const Vec2 c(box(rng), box(rng));
+        map.primitives.push_back(pick(rng) < 2 ? Primitive::circle(c, size(rng))
+                                               : Primitive::rectangle(c, size(rng), size(rng), yaw(rng)));
+      }
+      const std::uint32_t id = large_header ? 0xFFFFFFFFu : static_cast<std::uint32_t>(rng());
+
+      V2vEncodeReport rep;
+      ASSERT_NO_THROW(encode_v2v(map, id, {}, b, &rep));
+      EXPECT_LE(b.size(), kV2vDefaultMaxBytes);
+      EXPECT_TRUE(rep.coarsened);
+      worst_bytes = std::max(worst_bytes, b.size());
+      worst_step_m = std::max(worst_step_m, rep.position_step_m);
+      worst_curve_m = std::max(worst_curve_m, rep.max_curve_error_m);
+      coupled += rep.primitive_step_m == rep.position_step_m ? 1 : 0;
+      PfsMap out;
+      V2vHeader h;
+      ASSERT_TRUE(decode_v2v(b, out, h).ok());
+      const Errors e = check_round_trip(map, id, b);
+      EXPECT_NEAR(e.point_m, rep.max_control_point_error_m, 1e-9);
+      EXPECT_LE(e.point_m, v2v_max_searched_error_m(h.position_step_m) + kTol);
+      EXPECT_LE(curve_deviation(map, out, 8), rep.max_curve_error_m + kTol);
+      EXPECT_LE(e.outline_m, rep.max_primitive_error_m + 1e-6);
+      // The error field: the worse of curve and primitives in mm, rounded up, 255 = "or more".
+      const double worst_m = std::max(rep.max_curve_error_m, rep.max_primitive_error_m);
+      EXPECT_GE(h.max_error_m, std::min(0.255, worst_m) - kTol);
+      EXPECT_LE(h.max_error_m, worst_m + 1e-3 + kTol);
+
+      // The encoder's last resort: nearest points, primitives on the control points' step, at
+      // the coarsest code. It must fit for every such map, with the parameter search as used.
+      V2vEncodeOptions last;
+      last.position_step_m = last.max_position_step_m = last.primitive_step_m = kV2vMaxStep_m;
+      last.yaw_bits = 10;
+      last.curve_search = V2vEncodeOptions::CurveSearch::kNever;
+      last.max_bytes = 1000;
+      encode_v2v(map, id, last, b);
+      EXPECT_LE(b.size(), kV2vDefaultMaxBytes);
+      worst_last_resort = std::max(worst_last_resort, b.size());
+    }
+  }
+  std::printf("[ v2v box  ] %d maps of 70 points + 5 primitives in an 80 m box: sent max %zu B, "
+              "step max %.3f m, curve error max %.3f m, %d with the primitives on the shared step; "
+              "at %.3f m (shared step) max %zu B\n",
+              kLayouts * kSeeds, worst_bytes, worst_step_m, worst_curve_m, coupled, kV2vMaxStep_m,
+              worst_last_resort);
 }
 
 // The curve search, on a map with a known answer: a zig-zag polygon (radius 20 m +- 1 m) whose
@@ -650,6 +812,13 @@ TEST(V2vCodec, ReasonsNameTheFailedCheck) {
   c = b;
   c[0] = 0xB1;  // version 1 (the old fixed-layout header) is not decoded
   EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kUnsupportedVersion);
+  for (const std::uint8_t old : {std::uint8_t{0xB2}, std::uint8_t{0xB3}, std::uint8_t{0xB5}}) {
+    c = b;  // versions 2 and 3 (1 mm step fields) and any later one neither, CRC repaired or not
+    c[0] = old;
+    EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kUnsupportedVersion);
+    fix_crc(c);
+    EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kUnsupportedVersion);
+  }
   c = b;
   c[31] ^= 0x10;
   EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kCrcMismatch);

@@ -23,16 +23,43 @@ namespace pfs {
 
 /// First byte of every sample: magic in the high nibble, format version in the low one.
 inline constexpr std::uint8_t kV2vMagic = 0xB;
-inline constexpr std::uint8_t kV2vVersion = 3;  ///< the only version this decoder knows
-inline constexpr std::uint8_t kV2vFormatByte = (kV2vMagic << 4) | kV2vVersion;  ///< 0xB3
+inline constexpr std::uint8_t kV2vVersion = 4;  ///< the only version this decoder knows
+inline constexpr std::uint8_t kV2vFormatByte = (kV2vMagic << 4) | kV2vVersion;  ///< 0xB4
 inline constexpr std::size_t kV2vMaxControlPoints = 255;  ///< 8-bit count field
 inline constexpr std::size_t kV2vMaxPrimitives = 255;     ///< 8-bit count field
 inline constexpr int kV2vMinDegree = 1;
 inline constexpr int kV2vMaxDegree = 7;  ///< 3-bit field
-/// Position steps are carried in whole millimetres in one byte (1..255 mm).
+/// Lattice steps (control points' and primitives') are carried as an 8-bit code, monotone and
+/// non-linear (docs/v2v-format.md, step codes): codes 1..192 are 1..192 mm exactly (every fine
+/// step, the default 33 mm included, stays exact); codes 193..255 grow in groups of 12 with
+/// increments of 8, 16, 32, 64, 128 and 256 mm (2.8-8 % per code) up to 3936 mm, so that even a
+/// map of 70 random control points in an 80 m x 80 m box, with 5 primitives and the largest
+/// header, fits 188 bytes (measured: docs/v2v-format.md, pathological maps). Code 0 is invalid.
 inline constexpr double kV2vStepUnit_m = 1e-3;
-inline constexpr double kV2vMinStep_m = kV2vStepUnit_m;
-inline constexpr double kV2vMaxStep_m = 255 * kV2vStepUnit_m;
+inline constexpr int kV2vMaxStepCode = 255;
+inline constexpr int kV2vExactStepCodes = 192;  ///< codes 1..192 = 1..192 mm
+inline constexpr int kV2vStepGroupCodes = 12;  ///< codes per increment above 192 mm
+
+/// Step of a code in whole millimetres: 1..192 -> 1..192 mm; above, with g = (code - 193) / 12
+/// and k = (code - 193) % 12 + 1: 192 + 96 (2^g - 1) + 8 k 2^g mm (200, 208, .. 288, 304, ..
+/// 480, 512, .. 864, 928, .. 1632, 1760, .. 3168, 3424, 3680, 3936). 0 outside 1..255.
+constexpr int v2v_step_mm_of_code(int code) {
+  if (code < 1 || code > kV2vMaxStepCode) return 0;
+  if (code <= kV2vExactStepCodes) return code;
+  const int g = (code - kV2vExactStepCodes - 1) / kV2vStepGroupCodes;
+  const int k = (code - kV2vExactStepCodes - 1) % kV2vStepGroupCodes + 1;
+  return kV2vExactStepCodes + 8 * kV2vStepGroupCodes * ((1 << g) - 1) + 8 * k * (1 << g);
+}
+/// The code's step in metres (0 for an invalid code).
+constexpr double v2v_step_of_code(int code) {
+  return static_cast<double>(v2v_step_mm_of_code(code)) * kV2vStepUnit_m;
+}
+/// The code whose step is nearest to `step_m` (ties: the finer one), clamped to 1..255; a
+/// non-finite value gives 1. v2v_step_code_of(v2v_step_of_code(c)) == c for every code.
+int v2v_step_code_of(double step_m);
+
+inline constexpr double kV2vMinStep_m = v2v_step_of_code(1);                ///< 1 mm
+inline constexpr double kV2vMaxStep_m = v2v_step_of_code(kV2vMaxStepCode);  ///< 3.936 m
 /// Largest map-frame coordinate or primitive size (after quantisation) a sample can carry.
 inline constexpr double kV2vMaxLocalCoordinate_m = 100000.0;
 /// The reference pose position is carried in millimetres (within the int32 range).
@@ -66,8 +93,8 @@ struct V2vEncodeOptions {
   /// (error <= step / sqrt(3), 1.91 cm at the default, so the curve, a convex combination of
   /// control points, is within that too). A map that does not fit is sent at the finest step
   /// that fits (coarsening) with the control points chosen by a search among their nearest
-  /// lattice points that minimises the curve's deviation (docs/v2v-format.md). Rounded to 1 mm;
-  /// within [kV2vMinStep_m, kV2vMaxStep_m].
+  /// lattice points that minimises the curve's deviation (docs/v2v-format.md). Rounded to the
+  /// nearest step code (1 mm up to 192 mm); within [kV2vMinStep_m, kV2vMaxStep_m].
   double position_step_m = 0.033;
   /// Target of the decoded curve's and the primitives' outline error (map frame). Primitives get
   /// their own, finer lattice step and yaw precision, the coarsest that keeps every primitive
@@ -78,6 +105,10 @@ struct V2vEncodeOptions {
   /// When the map does not fit into max_bytes at position_step_m: true = coarsen the control
   /// points' step (up to max_position_step_m; the step used is in the sample), false = throw.
   bool allow_coarsening = true;
+  /// Coarsest step of the coarsening (rounded to the nearest step code). At the default, the
+  /// format's limit of 3.936 m, 70 control points and 5 primitives anywhere in an 80 m x 80 m box
+  /// fit 188 bytes, random and adversarial ones too (measured: docs/v2v-format.md, pathological
+  /// maps), so every extractor map at the default grid is sendable.
   double max_position_step_m = kV2vMaxStep_m;
   /// When the control points are chosen by the curve search instead of rounded to the nearest
   /// lattice point: only when the step had to be coarsened (default; a map that fits keeps every
@@ -85,7 +116,8 @@ struct V2vEncodeOptions {
   enum class CurveSearch : std::uint8_t { kWhenCoarsened, kAlways, kNever };
   CurveSearch curve_search = CurveSearch::kWhenCoarsened;
   /// Fixed primitive step and rectangle yaw bits instead of the automatic choice (0 = automatic;
-  /// e.g. to re-encode a decoded sample exactly with the header's values).
+  /// e.g. to re-encode a decoded sample exactly with the header's values). The step is rounded
+  /// to the nearest step code.
   double primitive_step_m = 0.0;
   int yaw_bits = 0;
 };
