@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "extract_baseline.hpp"
 #include "extract_test_grids.hpp"
 #include "pfs/bspline.hpp"
 #include "pfs/extract/extractor.hpp"
@@ -26,6 +27,19 @@ FidelityMetrics run(const TestGrid& g, const Pose2& ego, const ExtractorOptions&
   return evaluate_fidelity(r.map, g.view(), ex.relevant_free_mask(), o.occupied_threshold);
 }
 
+// The 24 m x 24 m window of the Willow map (0.10 m cells) around (x, y) metres.
+TestGrid willow_window(const TestGrid& map, double x, double y) {
+  const int c0 = std::max(0, static_cast<int>((x - 12) / 0.1));
+  const int r0 = std::max(0, static_cast<int>((y - 12) / 0.1));
+  const int c1 = std::min(map.width, static_cast<int>((x + 12) / 0.1));
+  const int r1 = std::min(map.height, static_cast<int>((y + 12) / 0.1));
+  TestGrid g(c1 - c0, r1 - r0, 0.1, Vec2(c0 * 0.1, r0 * 0.1));
+  for (int r = r0; r < r1; ++r)
+    for (int cc = c0; cc < c1; ++cc)
+      g.at(cc - c0, r - r0) = map.p[static_cast<std::size_t>(r) * map.width + cc];
+  return g;
+}
+
 TEST(ExtractFidelity, SyntheticCity) {
   ExtractorOptions o;
   o.tracking = false;
@@ -40,7 +54,7 @@ TEST(ExtractFidelity, SyntheticCity) {
                     "mean %.2f m p95 %.2f m\n",
                     block, street, shift, m.iou, 100.0 * m.occupied_fraction, m.boundary_mean_m,
                     m.boundary_p95_m);
-        EXPECT_GT(m.iou, 0.89);
+        EXPECT_GT(m.iou, 0.90);  // the floor for every grid
         EXPECT_LT(m.occupied_fraction, 0.002);  // the target
         EXPECT_LT(m.boundary_mean_m, 0.6);
         sum += m.iou;
@@ -49,7 +63,7 @@ TEST(ExtractFidelity, SyntheticCity) {
     }
   }
   std::printf("city mean IoU %.4f\n", sum / n);
-  EXPECT_GT(sum / n, 0.924);
+  EXPECT_GT(sum / n, 0.929);
 }
 
 // Tougher city layouts: street grids rotated against the cell axes (blocks cut by the grid edge
@@ -131,17 +145,11 @@ TEST(ExtractFidelity, WillowGarageSlamMap) {
     double x, y, yaw, min_iou;
   };
   // ego poses (m, rad in the map's frame) in corridors and rooms of the office
-  const Case cases[] = {{20, 10, 1.57, 0.94}, {28, 5, 0.0, 0.935}, {30, 33, 2.8, 0.975},
-                        {20, 45, -1.2, 0.87}, {40, 20, 1.57, 0.84}, {12, 30, 1.2, 0.79}};
+  const Case cases[] = {{20, 10, 1.57, 0.94}, {28, 5, 0.0, 0.945}, {30, 33, 2.8, 0.975},
+                        {20, 45, -1.2, 0.865}, {40, 20, 1.57, 0.85}, {12, 30, 1.2, 0.81}};
   double sum = 0.0;
   for (const Case& c : cases) {
-    const int c0 = std::max(0, static_cast<int>((c.x - 12) / 0.1));
-    const int r0 = std::max(0, static_cast<int>((c.y - 12) / 0.1));
-    const int c1 = std::min(map.width, static_cast<int>((c.x + 12) / 0.1));
-    const int r1 = std::min(map.height, static_cast<int>((c.y + 12) / 0.1));
-    TestGrid g(c1 - c0, r1 - r0, 0.1, Vec2(c0 * 0.1, r0 * 0.1));
-    for (int r = r0; r < r1; ++r)
-      for (int cc = c0; cc < c1; ++cc) g.at(cc - c0, r - r0) = map.p[static_cast<std::size_t>(r) * map.width + cc];
+    const TestGrid g = willow_window(map, c.x, c.y);
     const FidelityMetrics m = run(g, Pose2{c.x, c.y, c.yaw}, o);
     std::printf("willow (%.0f, %.0f): IoU %.4f occupied %.4f%% boundary mean %.3f m p95 %.3f m\n",
                 c.x, c.y, m.iou, 100.0 * m.occupied_fraction, m.boundary_mean_m, m.boundary_p95_m);
@@ -151,7 +159,64 @@ TEST(ExtractFidelity, WillowGarageSlamMap) {
     sum += m.iou;
   }
   std::printf("willow mean IoU %.4f\n", sum / 6);
-  EXPECT_GT(sum / 6, 0.895);
+  EXPECT_GT(sum / 6, 0.90);
+}
+
+// The reference, a plain least-squares fit with five enclosing circles
+// (extract_baseline.hpp), on the same grids and relevant free space: the extractor must beat it
+// on every grid. Measured: baseline city mean 0.59, Willow 0.85; extractor 0.932 / 0.904.
+TEST(ExtractFidelity, BeatsTheLeastSquaresBaselineWithCircles) {
+  ExtractorOptions o;
+  o.tracking = false;
+  struct Score {
+    double ours = 0, base = 0;
+  };
+  auto score = [&](const TestGrid& g, const Pose2& ego, const ExtractorOptions& opt) {
+    Extractor ex(opt);
+    const ExtractionResult& r = ex.extract(g.view(), ego);
+    EXPECT_TRUE(r.segment_found) << r.message;
+    const cv::Mat& rel = ex.relevant_free_mask();
+    const PfsMap b = baseline::least_squares_with_circles(rel, g);
+    EXPECT_EQ(b.control_points.size(), 70u);
+    return Score{evaluate_fidelity(r.map, g.view(), rel, opt.occupied_threshold).iou,
+                 evaluate_fidelity(b, g.view(), rel, opt.occupied_threshold).iou};
+  };
+  Score city_sum;
+  unsigned k = 0;
+  for (double block : {20.0, 28.0}) {
+    for (double street : {8.0, 12.0}) {
+      for (double shift : {0.0, 9.0}) {
+        const TestGrid g = testgrids::city_grid(block, street, shift, 1u + k++);
+        const Score s = score(g, Pose2{shift, -10.0, M_PI / 2}, o);
+        std::printf("city %.0f / %.0f / %.0f: extractor %.4f baseline %.4f\n", block, street,
+                    shift, s.ours, s.base);
+        EXPECT_GT(s.ours, s.base + 0.15);  // measured margins 0.18-0.54
+        city_sum.ours += s.ours / 8;
+        city_sum.base += s.base / 8;
+      }
+    }
+  }
+  std::printf("city mean: extractor %.4f baseline %.4f\n", city_sum.ours, city_sum.base);
+  EXPECT_GT(city_sum.ours - city_sum.base, 0.3);
+
+  const TestGrid map = testgrids::load_trinary_pgm(
+      std::string(PFS_FIXTURE_DIR) + "/willow/willow-2010-02-18-0.10.pgm", 0.10, Vec2(0, 0), 0.65,
+      0.196);
+  ExtractorOptions ow = o;
+  ow.vehicle_radius_m = 0.3;
+  const Pose2 poses[] = {{20, 10, 1.57}, {28, 5, 0.0},   {30, 33, 2.8},
+                         {20, 45, -1.2}, {40, 20, 1.57}, {12, 30, 1.2}};
+  Score willow_sum;
+  for (const Pose2& ego : poses) {
+    const Score s = score(willow_window(map, ego.x_m, ego.y_m), ego, ow);
+    std::printf("willow (%.0f, %.0f): extractor %.4f baseline %.4f\n", ego.x_m, ego.y_m, s.ours,
+                s.base);
+    EXPECT_GT(s.ours, s.base + 0.015);  // measured margins 0.024-0.13
+    willow_sum.ours += s.ours / 6;
+    willow_sum.base += s.base / 6;
+  }
+  std::printf("willow mean: extractor %.4f baseline %.4f\n", willow_sum.ours, willow_sum.base);
+  EXPECT_GT(willow_sum.ours - willow_sum.base, 0.04);
 }
 
 // The whole Willow map (56.6 m x 60.8 m) at once: the free space reaches the map's edge, so the

@@ -14,6 +14,21 @@ constexpr double kPushMarginCells = 0.5;
 // but one known-limit case under 0.2 % occupied for ~0.1 % IoU; more rounds (or a smaller
 // margin) make the tracked curve jitter as much as the single-frame one (docs/extraction.md).
 constexpr int kVerifyRounds = 1;
+// Share of the measured excess a violated check adds to its sample's push offset (plus the
+// margin) after a fit iteration. The fit moves the curve only part of the way towards a moved
+// sample (its neighbours hold it), so over the iterations the offset grows anyway, and adding
+// the whole excess every time overshoots. The verification round is the last solve, which must
+// come out clean, so its push is larger than the excess. Measured (docs/extraction.md) against
+// 1.0 / 1.0: 0.7 / 1.5 gave city mean IoU +0.43 %, Willow +0.43 %, and a lower worst occupied
+// fraction (city 0.17 -> 0.15 %); 0.7 / 0.7 left the rotated known-limit case at 0.37 %.
+constexpr double kPushGain = 0.7;
+constexpr double kVerifyPushGain = 1.5;
+// Half window (cells) over which a boundary tangent is measured for the turning-angle part of
+// the parameterisation. It must hide cell staircases (>= 3) and, larger, also the small wiggles
+// of a real boundary (laser fans, the pockets between parked cars) that cost control points
+// without giving back much area: 3 -> 10 cells gave city mean IoU +0.25 %, Willow +0.33 %;
+// 16 cells no more (docs/extraction.md).
+constexpr double kTangentHalfWindowCells = 10.0;
 
 void bspline_basis(int p, double u, double* w, double* dw) {
   if (p == 2) {  // the default, written out
@@ -78,7 +93,8 @@ void SplineFitter::initial_parameters(const std::vector<FitSample>& s, int ancho
   t_.resize(static_cast<std::size_t>(m));
   offset_.assign(static_cast<std::size_t>(m), 0.0);
   cum_.resize(static_cast<std::size_t>(m) + 1);
-  // Tangent smoothed over +-k samples (about 3 cells) so crack staircases do not count as turns.
+  // Tangent smoothed over +-k samples (kTangentHalfWindowCells) so crack staircases and small
+  // wiggles do not count as turns.
   double mean_step = 0.0;
   for (int i = 0; i < m; ++i) {
     const FitSample& a = s[static_cast<std::size_t>(i)];
@@ -87,7 +103,8 @@ void SplineFitter::initial_parameters(const std::vector<FitSample>& s, int ancho
   }
   const double length = mean_step;
   mean_step /= std::max(1, m);
-  const int k = std::max(1, static_cast<int>(std::lround(3.0 / std::max(mean_step, 1e-9))));
+  const int k = std::max(
+      1, static_cast<int>(std::lround(kTangentHalfWindowCells / std::max(mean_step, 1e-9))));
   auto tangent_angle = [&](int i) {
     const FitSample& a = s[static_cast<std::size_t>(((i - k) % m + m) % m)];
     const FitSample& b = s[static_cast<std::size_t>((i + k) % m)];
@@ -262,7 +279,9 @@ void SplineFitter::fit(const std::vector<FitSample>& s, const std::vector<HardCh
     bool violated = false;
     for (int i = 0; i < m; ++i) {
       if (push_[static_cast<std::size_t>(i)] > 0.0) {
-        offset_[static_cast<std::size_t>(i)] += push_[static_cast<std::size_t>(i)] + kPushMarginCells;
+        const double gain = it + 1 >= iterations ? kVerifyPushGain : kPushGain;
+        offset_[static_cast<std::size_t>(i)] += gain * push_[static_cast<std::size_t>(i)] +
+                                                kPushMarginCells;
         violated = true;
       }
     }
