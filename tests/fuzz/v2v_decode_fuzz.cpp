@@ -46,12 +46,17 @@ void decode_and_check(const std::vector<std::uint8_t>& bytes) {
   check(map.control_points.size() <= 255 && map.primitives.size() <= 255);
   check(map.attributes.size() == map.control_points.size());
   for (const auto& p : map.control_points) check(std::isfinite(p.x()) && std::isfinite(p.y()));
+  // Steps are 8-bit codes (format 4): what the header says is exactly a code's step.
+  check(header.position_step_m > 0.0 &&
+        pfs::v2v_step_of_code(pfs::v2v_step_code_of(header.position_step_m)) == header.position_step_m);
+  check(map.primitives.empty() ||
+        pfs::v2v_step_of_code(pfs::v2v_step_code_of(header.primitive_step_m)) == header.primitive_step_m);
   pfs::V2vEncodeOptions opt;
   opt.position_step_m = header.position_step_m;
   opt.max_position_step_m = header.position_step_m;
   opt.max_bytes = 1 << 16;
   opt.allow_coarsening = false;
-  opt.primitive_step_m = header.primitive_step_m;  // format 3: the primitives' own precision
+  opt.primitive_step_m = header.primitive_step_m;  // the primitives' own precision (step code)
   opt.yaw_bits = header.yaw_bits;
   opt.curve_search = pfs::V2vEncodeOptions::CurveSearch::kNever;
   std::vector<std::uint8_t> again;
