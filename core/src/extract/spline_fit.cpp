@@ -145,8 +145,8 @@ void SplineFitter::initial_parameters(const std::vector<FitSample>& s, int ancho
   std::fill(offset_.begin(), offset_.end(), 0.0);
 }
 
-void SplineFitter::evaluate(const Eigen::MatrixXd& cps, double t, double& x, double& y,
-                            double* dx, double* dy) const {
+void SplineFitter::evaluate_general(const Eigen::MatrixXd& cps, double t, double& x, double& y,
+                                    double* dx, double* dy) const {
   int k = static_cast<int>(t);
   if (t < 0) --k;
   const double u = t - k;

@@ -56,9 +56,40 @@ class SplineFitter {
 
   /// Curve point and derivative at global parameter t in [0, n).
   void evaluate(const Eigen::MatrixXd& cps, double t, double& x, double& y, double* dx,
-                double* dy) const;
+                double* dy) const {
+    if (p_ == 2) {
+      evaluate_quadratic(cps, t, x, y, dx, dy);
+      return;
+    }
+    evaluate_general(cps, t, x, y, dx, dy);
+  }
 
  private:
+  // The default degree written out and inlined: the fit evaluates the curve at every sample
+  // and every hard check in every round (tens of thousands of calls a frame), and the general
+  // path's basis loop and modulo were a fifth of the extraction time. Same weights as
+  // bspline_basis.
+  void evaluate_quadratic(const Eigen::MatrixXd& cps, double t, double& x, double& y,
+                          double* dx, double* dy) const {
+    int k = static_cast<int>(t);
+    if (t < 0) --k;
+    const double u = t - k;
+    while (k >= n_) k -= n_;
+    while (k < 0) k += n_;
+    const int k1 = k + 1 == n_ ? 0 : k + 1;
+    const int k2 = k1 + 1 == n_ ? 0 : k1 + 1;
+    const double w0 = 0.5 * (1 - u) * (1 - u), w1 = 0.5 * (-2 * u * u + 2 * u + 1),
+                 w2 = 0.5 * u * u;
+    const double* cx = cps.data();
+    const double* cy = cps.data() + n_;
+    x = w0 * cx[k] + w1 * cx[k1] + w2 * cx[k2];
+    y = w0 * cy[k] + w1 * cy[k1] + w2 * cy[k2];
+    if (dx) *dx = (u - 1) * cx[k] + (1 - 2 * u) * cx[k1] + u * cx[k2];
+    if (dy) *dy = (u - 1) * cy[k] + (1 - 2 * u) * cy[k1] + u * cy[k2];
+  }
+  void evaluate_general(const Eigen::MatrixXd& cps, double t, double& x, double& y, double* dx,
+                        double* dy) const;
+
   /// rhs_only: the parameters and weights are those of the previous solve (only the push
   /// offsets moved), so its factorisation is reused.
   void solve(const std::vector<FitSample>& samples, const Eigen::MatrixXd* prior_Y,
