@@ -24,28 +24,61 @@ bool in_primitive(const Primitive& p, const Vec2& q) {
   return std::abs(u) <= 0.5 * p.length_m && std::abs(v) <= 0.5 * p.width_m;
 }
 
-// Points along the PFS boundary (curve + primitive outlines), spaced below `step_m`.
-void pfs_boundary_points(const PfsMap& map, double step_m, std::vector<Vec2>& out) {
+// Points along the boundary of the PFS free region, spaced below `step_m`: the curve where no
+// primitive covers its inner side, and the primitive outlines whose outer side is free (inside
+// the curve, as `curve_inside` says per cell, and in no primitive). An outline inside another
+// primitive (the shared side of an object split in two) or outside the curve bounds no free
+// space, so it is not part of the boundary the distances compare.
+void pfs_boundary_points(const PfsMap& map, const GridView& grid, const cv::Mat& curve_inside,
+                         double step_m, std::vector<Vec2>& out) {
   out.clear();
   if (map.empty()) return;
+  const double probe_m = 2.0 * step_m;
+  auto in_no_primitive = [&](const Vec2& q) {
+    for (const Primitive& p : map.primitives)
+      if (in_primitive(p, q)) return false;
+    return true;
+  };
+  auto free_at = [&](const Vec2& q) {
+    const Vec2 c = (q - grid.origin_m) / grid.resolution_m;
+    const int x = static_cast<int>(std::floor(c.x())), y = static_cast<int>(std::floor(c.y()));
+    if (x < 0 || y < 0 || x >= grid.width || y >= grid.height) return false;
+    return curve_inside.at<std::uint8_t>(y, x) != 0 && in_no_primitive(q);
+  };
   std::vector<Vec2> poly;
   sample_closed_bspline(map.control_points, map.degree, 16, poly);
+  double area2 = 0.0;  // twice the signed area: > 0 counter-clockwise (interior on the left)
   for (std::size_t i = 0; i < poly.size(); ++i) {
     const Vec2& a = poly[i];
     const Vec2& b = poly[(i + 1) % poly.size()];
-    const int k = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step_m)));
-    for (int j = 0; j < k; ++j) out.push_back(a + (b - a) * (double(j) / k));
+    area2 += a.x() * b.y() - b.x() * a.y();
+  }
+  const double side = area2 >= 0.0 ? 1.0 : -1.0;
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const Vec2& a = poly[i];
+    const Vec2& b = poly[(i + 1) % poly.size()];
+    const double len = (b - a).norm();
+    if (len <= 0.0) continue;
+    const Vec2 inward = side * Vec2(-(b - a).y(), (b - a).x()) / len;
+    const int k = std::max(1, static_cast<int>(std::ceil(len / step_m)));
+    for (int j = 0; j < k; ++j) {
+      const Vec2 q = a + (b - a) * (double(j) / k);
+      if (in_no_primitive(q + probe_m * inward)) out.push_back(q);
+    }
   }
   for (const Primitive& p : map.primitives) {
     if (p.kind == Primitive::Kind::kCircle) {
       const int k = std::max(8, static_cast<int>(std::ceil(2 * M_PI * p.radius_m / step_m)));
       for (int j = 0; j < k; ++j) {
         const double a = 2 * M_PI * j / k;
-        out.push_back(p.center_m + p.radius_m * Vec2(std::cos(a), std::sin(a)));
+        const Vec2 n(std::cos(a), std::sin(a));
+        const Vec2 q = p.center_m + p.radius_m * n;
+        if (free_at(q + probe_m * n)) out.push_back(q);
       }
     } else {
       const double c = std::cos(p.yaw_rad), s = std::sin(p.yaw_rad);
       const Vec2 ax(c, s), ay(-s, c);
+      // Counter-clockwise, so the outward normal of edge a -> b is on its right.
       const Vec2 corners[4] = {p.center_m + 0.5 * p.length_m * ax + 0.5 * p.width_m * ay,
                                p.center_m - 0.5 * p.length_m * ax + 0.5 * p.width_m * ay,
                                p.center_m - 0.5 * p.length_m * ax - 0.5 * p.width_m * ay,
@@ -53,8 +86,14 @@ void pfs_boundary_points(const PfsMap& map, double step_m, std::vector<Vec2>& ou
       for (int e = 0; e < 4; ++e) {
         const Vec2& a = corners[e];
         const Vec2& b = corners[(e + 1) % 4];
-        const int k = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step_m)));
-        for (int j = 0; j < k; ++j) out.push_back(a + (b - a) * (double(j) / k));
+        const double len = (b - a).norm();
+        if (len <= 0.0) continue;
+        const Vec2 outward = Vec2((b - a).y(), -(b - a).x()) / len;
+        const int k = std::max(1, static_cast<int>(std::ceil(len / step_m)));
+        for (int j = 0; j < k; ++j) {
+          const Vec2 q = a + (b - a) * (double(j) / k);
+          if (free_at(q + probe_m * outward)) out.push_back(q);
+        }
       }
     }
   }
@@ -217,7 +256,14 @@ FidelityMetrics evaluate_fidelity(const PfsMap& map, const GridView& grid,
       if (!relevant_at(x, y + 1)) edge(c + Vec2(0, 0.5 * res), Vec2(res, 0));
     }
   }
-  pfs_boundary_points(map, 0.125 * res, pfs_pts);
+  cv::Mat curve_inside;
+  {
+    PfsMap curve_only;
+    curve_only.degree = map.degree;
+    curve_only.control_points = map.control_points;
+    rasterize_pfs_free(curve_only, grid, curve_inside);
+  }
+  pfs_boundary_points(map, grid, curve_inside, 0.125 * res, pfs_pts);
   const Vec2 lo = grid.origin_m, hi = grid.origin_m + Vec2(grid.width * res, grid.height * res);
   std::vector<double> d;
   if (!rel_pts.empty() && !pfs_pts.empty()) {

@@ -219,6 +219,46 @@ TEST(ExtractFidelity, BeatsTheLeastSquaresBaselineWithCircles) {
   EXPECT_GT(willow_sum.ours - willow_sum.base, 0.04);
 }
 
+// Open ground with buildings (campus_grid): the layout the remark on its real outdoor
+// grids suggests (blocks surrounded by free space; the reference baseline scores 0.887 here
+// against the "about 0.88"). Measured: mean 0.968 (target 0.95), 11 of 12 grids >= 0.92;
+// the one below 0.90 (0.882) is a complex of overlapping buildings whose rectangles give away
+// its courtyards (known limit, docs/extraction.md). Before splits could take a post's slot:
+// mean 0.954, 0.889 and 0.815 below 0.90.
+TEST(ExtractFidelity, BuildingsInOpenGround) {
+  ExtractorOptions o;
+  o.tracking = false;
+  double sum = 0.0, base_sum = 0.0;
+  int n = 0, below_090 = 0;
+  for (int buildings : {3, 5, 8}) {
+    for (unsigned seed = 1; seed <= 4; ++seed) {
+      const TestGrid g = testgrids::campus_grid(buildings, seed);
+      Extractor ex(o);
+      const ExtractionResult& r = ex.extract(g.view(), Pose2{0, -10, M_PI / 2});
+      ASSERT_TRUE(r.segment_found) << r.message;
+      const cv::Mat& rel = ex.relevant_free_mask();
+      const FidelityMetrics m = evaluate_fidelity(r.map, g.view(), rel, o.occupied_threshold);
+      const double base =
+          evaluate_fidelity(baseline::least_squares_with_circles(rel, g), g.view(), rel,
+                            o.occupied_threshold)
+              .iou;
+      std::printf("campus %d buildings seed %u: IoU %.4f occupied %.4f%% (baseline %.4f)\n",
+                  buildings, seed, m.iou, 100.0 * m.occupied_fraction, base);
+      EXPECT_GT(m.iou, 0.87);
+      EXPECT_GE(m.iou, base);
+      EXPECT_LT(m.occupied_fraction, 0.002);  // the target
+      below_090 += m.iou < 0.90;
+      sum += m.iou;
+      base_sum += base;
+      ++n;
+    }
+  }
+  std::printf("campus mean IoU %.4f (baseline %.4f), %d of %d below 0.90\n", sum / n,
+              base_sum / n, below_090, n);
+  EXPECT_GT(sum / n, 0.96);
+  EXPECT_LE(below_090, 1);
+}
+
 // The whole Willow map (56.6 m x 60.8 m) at once: the free space reaches the map's edge, so the
 // curve is held inside the grid by the edge limit (it ran up to 1.25 m past the edge before).
 TEST(ExtractFidelity, WillowGarageWholeMapStaysInsideTheGrid) {

@@ -80,6 +80,34 @@ struct TestGrid {
 /// their own.
 /// `grid_yaw_rad` rotates the whole street pattern about the grid centre; `cars` = false leaves
 /// the kerbs empty.
+/// Open ground with buildings standing in it (a campus, a business park): 80 m x 80 m at
+/// 0.16 m, free everywhere up to the grid edge but for `buildings` oriented blocks of 8-26 m x
+/// 6-18 m (0.5 m occupied walls, unknown inside; some with a wing, so L-shaped; they may
+/// overlap into one complex) kept 4 m clear of the ego pose (0, -10), and six posts / trees.
+/// The issue's reference (a least-squares fit with five circles) scores about 0.89 on these,
+/// close to the 0.88 the issue quotes for its real outdoor grids (docs/extraction.md).
+inline TestGrid campus_grid(int buildings, unsigned seed) {
+  TestGrid g(500, 500, 0.16, Vec2(-40, -40), kFree);
+  std::mt19937 rng(seed * 17u + static_cast<unsigned>(buildings));
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int placed = 0;
+  for (int tries = 0; placed < buildings && tries < 200; ++tries) {
+    const double cx = -34 + 68 * u(rng), cy = -34 + 68 * u(rng);
+    const double length = 8 + 18 * u(rng), width = 6 + 12 * u(rng), yaw = u(rng) * M_PI;
+    if (std::hypot(cx, cy + 10) < std::max(length, width) / 2 + 4) continue;
+    g.rotated_rect(cx, cy, length, width, yaw, kOcc);
+    g.rotated_rect(cx, cy, length - 1.0, width - 1.0, yaw, kUnknown);
+    if (u(rng) < 0.4) {  // a wing across one end
+      const double ex = cx + std::cos(yaw) * length / 2, ey = cy + std::sin(yaw) * length / 2;
+      g.rotated_rect(ex, ey, width, width * 0.8, yaw + M_PI / 2, kOcc);
+      g.rotated_rect(ex, ey, width - 1.0, width * 0.8 - 1.0, yaw + M_PI / 2, kUnknown);
+    }
+    ++placed;
+  }
+  for (int k = 0; k < 6; ++k) g.disc(-36 + 72 * u(rng), -36 + 72 * u(rng), 0.3 + 0.4 * u(rng), kOcc);
+  return g;
+}
+
 inline TestGrid city_grid(double block_m = 24.0, double street_m = 10.0, double shift_m = 0.0,
                           unsigned seed = 1, double res = 0.16, int cells = 500,
                           double car_gap_m = 0.3, double grid_yaw_rad = 0.0, bool cars = true) {

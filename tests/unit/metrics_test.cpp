@@ -72,5 +72,41 @@ TEST(Metrics, IouOccupancyAndBoundaryDistance) {
   EXPECT_THROW(evaluate_fidelity(square(-2, -2, 2, 2), g, wrong), std::invalid_argument);
 }
 
+// The boundary is the PFS free region's: an object covered by two rectangles that share a side
+// (a split object) has its outline round both, not along the shared side, and a primitive
+// reaching beyond the curve has no outline there.
+TEST(Metrics, BoundaryIsTheFreeRegionsNotEveryOutline) {
+  std::vector<float> p(20 * 20, 1.0f);
+  const GridView g = geometry(p, 20, 20);
+  // relevant: [-4, 4]^2 (cells 2..17) minus the object [-2, 2] x [-1, 1] (cells x 6..13,
+  // y 8..11)
+  cv::Mat rel(20, 20, CV_8U, cv::Scalar(0));
+  rel(cv::Rect(2, 2, 16, 16)).setTo(255);
+  rel(cv::Rect(6, 8, 8, 4)).setTo(0);
+  PfsMap one = square(-4, -4, 4, 4);
+  one.primitives.push_back(Primitive::rectangle(Vec2(0, 0), 4.0, 2.0, 0.0));
+  PfsMap split = square(-4, -4, 4, 4);
+  split.primitives.push_back(Primitive::rectangle(Vec2(-1, 0), 2.0, 2.0, 0.0));
+  split.primitives.push_back(Primitive::rectangle(Vec2(1, 0), 2.0, 2.0, 0.0));
+  const FidelityMetrics a = evaluate_fidelity(one, g, rel);
+  const FidelityMetrics b = evaluate_fidelity(split, g, rel);
+  EXPECT_DOUBLE_EQ(a.iou, 1.0);
+  EXPECT_DOUBLE_EQ(b.iou, 1.0);
+  // Both maps bound exactly the relevant region: every distance is sampling-sized (< res / 4),
+  // where the shared side x = 0 would add points up to 1 m from any relevant edge.
+  EXPECT_LT(a.boundary_p95_m, 0.125);
+  EXPECT_LT(b.boundary_p95_m, 0.125);
+  EXPECT_NEAR(b.boundary_mean_m, a.boundary_mean_m, 0.005);  // the shared side: ~+0.015 m
+  // A rectangle sticking out of the curve: the part beyond it bounds nothing.
+  PfsMap beyond = square(-4, -4, 4, 4);
+  beyond.primitives.push_back(Primitive::rectangle(Vec2(0, -4), 4.0, 2.0, 0.0));  // y -5..-3
+  cv::Mat rel2(20, 20, CV_8U, cv::Scalar(0));
+  rel2(cv::Rect(2, 2, 16, 16)).setTo(255);  // [-4, 4]^2 minus [-2, 2] x [-4, -3]
+  rel2(cv::Rect(6, 2, 8, 2)).setTo(0);
+  const FidelityMetrics c = evaluate_fidelity(beyond, g, rel2);
+  EXPECT_DOUBLE_EQ(c.iou, 1.0);
+  EXPECT_LT(c.boundary_p95_m, 0.125);
+}
+
 }  // namespace
 }  // namespace pfs

@@ -31,8 +31,11 @@ struct FidelityMetrics {
 /// Compares the map with the relevant free space `relevant_mask` (CV_8U, nonzero = relevant,
 /// the grid's size; e.g. Extractor::relevant_free_mask()). Boundary distances pool, for every
 /// point of the relevant region's boundary (its cell edges, sampled at res/4, holes included), the
-/// distance to the PFS boundary (curve and primitive outlines), and for every point of the PFS
-/// boundary inside the grid (sampled at res/8), the distance to the relevant boundary. Occupied = free probability
+/// distance to the PFS boundary, and for every point of the PFS boundary inside the grid (sampled
+/// at res/8), the distance to the relevant boundary. The PFS boundary is the boundary of the PFS
+/// free region: the curve where no primitive covers its inner side, and the primitive outlines
+/// whose outer side is free (inside the curve and in no other primitive), so the shared side of
+/// an object split into two primitives, or an outline beyond the curve, does not count. Occupied = free probability
 /// <= occupied_threshold in the (unfiltered) grid. Throws std::invalid_argument on a size
 /// mismatch or an invalid grid view.
 FidelityMetrics evaluate_fidelity(const PfsMap& map, const GridView& grid,

@@ -48,6 +48,11 @@ constexpr double kMergeGapM = 4.0;          // objects farther apart never share
 constexpr double kFoldCostCells = 10.0;     // estimated free cells lost per perimeter cell
 constexpr double kKeyholeCostCells = 10.0;  // same, for the detour into a keyhole
 constexpr double kMinSplitGainCells = 150.0;  // least gain for a second rectangle
+// A split may take the slot of the object cheapest to fold when it gives back this many times
+// that object's estimated fold cost. The estimate misses long keyholes (a post amid covered
+// blocks, docs/extraction.md), so the factor is large: 3 made one bad trade on the test grids
+// (city 20 / 12 / 0: -0.4 %), 5-7 none; 10 missed a good one.
+constexpr double kTradeGainFactor = 5.0;
 
 struct Group {
   bool alive = false, folded = false, circle_wins = false;
@@ -822,13 +827,34 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     groups[c].split_gain = 0.0;
     if (groups[c].alive) ++used;
   }
-  if (used < kmax) {
+  if (used < kmax || used > 1) {
     for (std::size_t c = 0; c < nc; ++c) {
       Group& gr = groups[c];
       if (!gr.alive) continue;
       gr.given = static_cast<double>(gr.circle_wins ? given_away(relevant, gr.ci)
                                                     : given_away(relevant, gr.rc));
       if (gr.given > kMinSplitGainCells) try_split(c);
+    }
+    // No primitive spare: trade one. Fold the object that is cheapest to fold (by the merge
+    // loop's estimate) when another object's split gives back kTradeGainFactor times that
+    // estimate: a complex of buildings or a block with its parked cars against a post.
+    while (used == kmax) {
+      std::size_t bs = nc, bf = nc;
+      for (std::size_t c = 0; c < nc; ++c)
+        if (groups[c].alive && !groups[c].split &&
+            (bs == nc || groups[c].split_gain > groups[bs].split_gain))
+          bs = c;
+      if (bs == nc) break;
+      for (std::size_t c = 0; c < nc; ++c)
+        if (c != bs && groups[c].alive && !groups[c].split &&
+            (bf == nc || groups[c].perimeter < groups[bf].perimeter))
+          bf = c;
+      if (bf == nc || groups[bs].split_gain <= kMinSplitGainCells ||
+          groups[bs].split_gain < kTradeGainFactor * kFoldCostCells * groups[bf].perimeter)
+        break;
+      groups[bf].alive = false;
+      groups[bf].folded = true;
+      groups[bs].split = true;
     }
     while (used < kmax) {
       std::size_t bs = nc;
