@@ -53,6 +53,7 @@ constexpr double kMinSplitGainCells = 150.0;  // least gain for a second rectang
 // blocks, docs/extraction.md), so the factor is large: 3 made one bad trade on the test grids
 // (city 20 / 12 / 0: -0.4 %), 5-7 none; 10 missed a good one.
 constexpr double kTradeGainFactor = 5.0;
+constexpr int kMaxTrades = 2;  // split searches per frame when no slot is spare (~0.4 ms each)
 
 struct Group {
   bool alive = false, folded = false, circle_wins = false;
@@ -60,6 +61,7 @@ struct Group {
   double prim_area = 0.0;  // cells of its primitive
   double given = 0.0;      // relevant cells whose centre is in its primitive (counted exactly)
   bool split = false;      // covered by two rectangles ra, rb instead of one primitive
+  bool split_tried = false;  // trade search: its split was already tried
   double split_gain = 0.0;  // relevant cells the split gives back
   Rect ra{}, rb{};
   Circle ca{}, cb{};                 // a part's circle, used when it gives away less
@@ -679,7 +681,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
   // the gain is counted exactly (relevant cells given away by one primitive minus by two).
   // Splits are made, largest gain first, only while a primitive is spare: folding another object
   // to free one (by the merge loop's estimate) lost more than the split gained on the city.
-  auto try_split = [&](std::size_t gi) {
+  auto try_split = [&](std::size_t gi, bool round_parts) {
     Group& gr = groups[gi];
     const Rect base = gr.rc;
     const double cs = std::cos(base.yaw), sn = std::sin(base.yaw);
@@ -760,7 +762,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
                           static_cast<double>(given_away(relevant, rb));
       if (gain > gr.split_gain) gr.split_gain = gain, gr.ra = ra, gr.rb = rb, best_ax = ax, best_k = bk;
     }
-    if (best_ax < 0) return;
+    if (best_ax < 0 || !round_parts) return;
     // A part may be round (a roundabout's island, with the unseen wedge behind it as the other
     // part): its smallest enclosing circle, of its cells' corners so that it covers them, is
     // used instead of its rectangle when it gives away fewer relevant cells.
@@ -824,6 +826,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
   int used = 0;
   for (std::size_t c = 0; c < nc; ++c) {
     groups[c].split = false;
+    groups[c].split_tried = false;
     groups[c].split_gain = 0.0;
     if (groups[c].alive) ++used;
   }
@@ -833,25 +836,32 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
       if (!gr.alive) continue;
       gr.given = static_cast<double>(gr.circle_wins ? given_away(relevant, gr.ci)
                                                     : given_away(relevant, gr.rc));
-      if (gr.given > kMinSplitGainCells) try_split(c);
+      if (used < kmax && gr.given > kMinSplitGainCells) try_split(c, true);
     }
-    // No primitive spare: trade one. Fold the object that is cheapest to fold (by the merge
-    // loop's estimate) when another object's split gives back kTradeGainFactor times that
-    // estimate: a complex of buildings or a block with its parked cars against a post.
-    while (used == kmax) {
+    // No primitive spare: trade one. The object that gives away the most (a split gives back at
+    // most that) is tried split, and the object cheapest to fold by the merge loop's estimate
+    // (in practice a post) is folded when the split gives back kTradeGainFactor times that
+    // estimate: a complex of buildings, or a block with its parked cars, against a post. At most
+    // kMaxTrades objects are tried: a split search over a block's cells costs ~0.4 ms.
+    for (int trade = 0; used == kmax && trade < kMaxTrades; ++trade) {
       std::size_t bs = nc, bf = nc;
       for (std::size_t c = 0; c < nc; ++c)
-        if (groups[c].alive && !groups[c].split &&
-            (bs == nc || groups[c].split_gain > groups[bs].split_gain))
+        if (groups[c].alive && !groups[c].split && !groups[c].split_tried &&
+            (bs == nc || groups[c].given > groups[bs].given))
           bs = c;
-      if (bs == nc) break;
       for (std::size_t c = 0; c < nc; ++c)
         if (c != bs && groups[c].alive && !groups[c].split &&
             (bf == nc || groups[c].perimeter < groups[bf].perimeter))
           bf = c;
-      if (bf == nc || groups[bs].split_gain <= kMinSplitGainCells ||
-          groups[bs].split_gain < kTradeGainFactor * kFoldCostCells * groups[bf].perimeter)
-        break;
+      if (bs == nc || bf == nc) break;
+      const double needed =
+          std::max(kMinSplitGainCells, kTradeGainFactor * kFoldCostCells * groups[bf].perimeter);
+      if (groups[bs].given <= needed) break;
+      // Rectangles only (the round-part pass would double the cost): the objects worth a
+      // trade are building complexes and blocks with cars, not islands.
+      try_split(bs, false);
+      groups[bs].split_tried = true;
+      if (groups[bs].split_gain <= needed) continue;
       groups[bf].alive = false;
       groups[bf].folded = true;
       groups[bs].split = true;
