@@ -679,8 +679,10 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
   // parts, each covered by its own rectangle in the same frame (the cells' corners bound them,
   // so every cell of the object stays covered). The split position minimises the two areas;
   // the gain is counted exactly (relevant cells given away by one primitive minus by two).
-  // Splits are made, largest gain first, only while a primitive is spare: folding another object
-  // to free one (by the merge loop's estimate) lost more than the split gained on the city.
+  // Splits are made, largest gain first, while a primitive is spare; with none spare, a split
+  // may take the slot of the object cheapest to fold only when it gives back kTradeGainFactor
+  // times that object's fold estimate (below): with the plain estimate, folding to free a slot
+  // lost more than the split gained on the city.
   auto try_split = [&](std::size_t gi, bool round_parts) {
     Group& gr = groups[gi];
     const Rect base = gr.rc;
@@ -830,7 +832,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     groups[c].split_gain = 0.0;
     if (groups[c].alive) ++used;
   }
-  if (used < kmax || used > 1) {
+  if (used < kmax || used > 1) {  // a slot spare, or two objects to trade a slot between
     for (std::size_t c = 0; c < nc; ++c) {
       Group& gr = groups[c];
       if (!gr.alive) continue;
