@@ -562,6 +562,20 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     if (hole_info[i].area > hole_info[static_cast<std::size_t>(cand[smallest])].area)
       cand[smallest] = static_cast<int>(i);
   }
+  // The corners of each row's cell extent [mn, mx] over rows ya..yb into hull_in: their convex
+  // hull is the hull of the cells' corners, which a primitive must cover.
+  auto row_extent_corners = [&](const std::vector<int>& mnv, const std::vector<int>& mxv, int ya,
+                                int yb) {
+    hull_in.clear();
+    for (int y = ya; y <= yb; ++y) {
+      const int mn = mnv[static_cast<std::size_t>(y)], mx = mxv[static_cast<std::size_t>(y)];
+      if (mx < mn) continue;
+      hull_in.push_back({double(mn), double(y)});
+      hull_in.push_back({double(mn), double(y + 1)});
+      hull_in.push_back({double(mx + 1), double(y)});
+      hull_in.push_back({double(mx + 1), double(y + 1)});
+    }
+  };
   const std::size_t slot = hull_slot;
   for (std::size_t c = 0; c < cand.size(); ++c) {
     const HoleInfo& hi = hole_info[static_cast<std::size_t>(cand[c])];
@@ -576,15 +590,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
       mn = std::min(mn, rx0);
       mx = std::max(mx, rx1);
     });
-    hull_in.clear();
-    for (int y = hi.y_min; y <= hi.y_max; ++y) {
-      const int mn = row_min[static_cast<std::size_t>(y)], mx = row_max[static_cast<std::size_t>(y)];
-      if (mx < mn) continue;
-      hull_in.push_back({double(mn), double(y)});
-      hull_in.push_back({double(mn), double(y + 1)});
-      hull_in.push_back({double(mx + 1), double(y)});
-      hull_in.push_back({double(mx + 1), double(y + 1)});
-    }
+    row_extent_corners(row_min, row_max, hi.y_min, hi.y_max);
     convex_hull(hull_in, hull_out);
     Group& gr = groups[c];
     gr.alive = true;
@@ -798,15 +804,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     for (int part = 0; part < 2; ++part) {
       const std::vector<int>& mnv = part == 0 ? row_min : part_min;
       const std::vector<int>& mxv = part == 0 ? row_max : part_max;
-      hull_in.clear();
-      for (int y = gr.y_min; y <= gr.y_max; ++y) {
-        const int mn = mnv[static_cast<std::size_t>(y)], mx = mxv[static_cast<std::size_t>(y)];
-        if (mx < mn) continue;
-        hull_in.push_back({double(mn), double(y)});
-        hull_in.push_back({double(mn), double(y + 1)});
-        hull_in.push_back({double(mx + 1), double(y)});
-        hull_in.push_back({double(mx + 1), double(y + 1)});
-      }
+      row_extent_corners(mnv, mxv, gr.y_min, gr.y_max);
       const Rect& r = part == 0 ? gr.ra : gr.rb;
       const double rect_given = static_cast<double>(given_away(relevant, r));
       double part_given = rect_given;
