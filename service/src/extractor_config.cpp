@@ -86,8 +86,14 @@ const std::vector<Entry>& table() {
       {"max_absorbed_hole_area_m2", &ExtractorOptions::max_absorbed_hole_area_m2, "m^2", 0.0,
        1e6, false, false, {}, nullptr,
        "Objects inside the free space that get no primitive are cut out of it by a keyhole in "
-       "the outer boundary; those of at most this area are left inside the curve instead (not "
-       "conservative; 0 keeps every occupied cell out)."},
+       "the outer boundary; those of at most this area (trees, posts, unobserved patches) are "
+       "left inside the curve instead, smallest first, within absorbed_occupied_fraction (0 "
+       "keeps every object out)."},
+      {"absorbed_occupied_fraction", &ExtractorOptions::absorbed_occupied_fraction, "", 0.0,
+       0.01, false, false, {}, nullptr,
+       "Budget of absorbed objects: their occupied cells at most this share of the relevant "
+       "free space's cells (0 absorbs none and keeps every occupied cell of an object out; the "
+       "issue's limit for the whole map is 0.002)."},
   };
   return entries;
 }

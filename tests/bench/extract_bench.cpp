@@ -65,3 +65,15 @@ void BM_ExtractRoad(benchmark::State& state) {
 BENCHMARK(BM_ExtractRoad)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
+
+namespace {
+
+// Open ground scanned by a laser (25 trees, 8 buildings, ragged walls, unknown shadows): many
+// small objects, most of them absorbed or folded, the rest of the frame as in the city.
+void BM_ExtractScannedOpenGround(benchmark::State& state) {
+  static const TestGrid g = pfs::testgrids::scanned_campus_grid(8, 4);
+  run(state, g, pfs::Pose2{0.0, -10.0, M_PI / 2}, true);
+}
+BENCHMARK(BM_ExtractScannedOpenGround)->Unit(benchmark::kMicrosecond);
+
+}  // namespace

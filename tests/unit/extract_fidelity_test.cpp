@@ -63,7 +63,7 @@ TEST(ExtractFidelity, SyntheticCity) {
     }
   }
   std::printf("city mean IoU %.4f\n", sum / n);
-  EXPECT_GT(sum / n, 0.929);
+  EXPECT_GT(sum / n, 0.935);  // measured 0.940 (0.934 before absorbing the posts)
 }
 
 // Tougher city layouts: street grids rotated against the cell axes (blocks cut by the grid edge
@@ -164,7 +164,7 @@ TEST(ExtractFidelity, WillowGarageSlamMap) {
 
 // The reference, a plain least-squares fit with five enclosing circles
 // (extract_baseline.hpp), on the same grids and relevant free space: the extractor must beat it
-// on every grid. Measured: baseline city mean 0.59, Willow 0.85; extractor 0.932 / 0.904.
+// on every grid. Measured: baseline city mean 0.59, Willow 0.85; extractor 0.940 / 0.906.
 TEST(ExtractFidelity, BeatsTheLeastSquaresBaselineWithCircles) {
   ExtractorOptions o;
   o.tracking = false;
@@ -221,8 +221,8 @@ TEST(ExtractFidelity, BeatsTheLeastSquaresBaselineWithCircles) {
 
 // Open ground with buildings (campus_grid): the layout the remark on its real outdoor
 // grids suggests (blocks surrounded by free space; the reference baseline scores 0.887 here
-// against the "about 0.88"). Measured: mean 0.967 (target 0.95), 11 of 12 grids >= 0.92;
-// the one below 0.90 (0.882) is a complex of overlapping buildings whose rectangles give away
+// against the "about 0.88"). Measured: mean 0.971 (target 0.95), 11 of 12 grids >= 0.93;
+// the one below 0.90 (0.889) is a complex of overlapping buildings whose rectangles give away
 // its courtyards (known limit, docs/extraction.md). Before splits could take a post's slot:
 // mean 0.954, 0.889 and 0.815 below 0.90.
 TEST(ExtractFidelity, BuildingsInOpenGround) {
@@ -259,6 +259,55 @@ TEST(ExtractFidelity, BuildingsInOpenGround) {
   EXPECT_LE(below_090, 1);
 }
 
+// Open ground scanned by a laser along a driven path (scanned_campus_grid): ragged walls,
+// shadows, unknown ground beyond the range and 25 trees in the open, which the 5 primitives
+// cannot all take. Absorbing the smallest objects within the occupied budget
+// (absorbed_occupied_fraction) instead of folding each into a keyhole is what makes these grids
+// work: measured mean 0.947 (worst 0.902) against 0.885 (worst 0.841) with absorption off, and
+// the baseline 0.915; occupied 0.11-0.21 %, one grid 0.205 % (docs/extraction.md, known limits).
+TEST(ExtractFidelity, ScannedOpenGroundWithTrees) {
+  ExtractorOptions on;
+  on.tracking = false;
+  ExtractorOptions off = on;
+  off.absorbed_occupied_fraction = 0.0;
+  double sum_on = 0.0, sum_off = 0.0, occ_sum = 0.0;
+  int n = 0;
+  for (int buildings : {3, 5, 8}) {
+    for (unsigned seed = 1; seed <= 4; ++seed) {
+      const TestGrid g = testgrids::scanned_campus_grid(buildings, seed);
+      const Pose2 ego{0, -10, M_PI / 2};
+      Extractor ex(on), ex_off(off);
+      const ExtractionResult& r = ex.extract(g.view(), ego);
+      const ExtractionResult& r_off = ex_off.extract(g.view(), ego);
+      ASSERT_TRUE(r.segment_found) << r.message;
+      ASSERT_TRUE(r_off.segment_found) << r_off.message;
+      const cv::Mat& rel = ex.relevant_free_mask();
+      const FidelityMetrics m = evaluate_fidelity(r.map, g.view(), rel, on.occupied_threshold);
+      const FidelityMetrics m_off =
+          evaluate_fidelity(r_off.map, g.view(), ex_off.relevant_free_mask(), on.occupied_threshold);
+      const double base =
+          evaluate_fidelity(baseline::least_squares_with_circles(rel, g), g.view(), rel,
+                            on.occupied_threshold)
+              .iou;
+      std::printf("scanned %d buildings seed %u: IoU %.4f occupied %.4f%% (absorbing off %.4f, "
+                  "baseline %.4f)\n",
+                  buildings, seed, m.iou, 100.0 * m.occupied_fraction, m_off.iou, base);
+      EXPECT_GT(m.iou, 0.89);
+      EXPECT_GT(m.iou, base);
+      EXPECT_LT(m.occupied_fraction, 0.0022);
+      sum_on += m.iou;
+      sum_off += m_off.iou;
+      occ_sum += m.occupied_fraction;
+      ++n;
+    }
+  }
+  std::printf("scanned mean IoU %.4f (absorbing off %.4f), mean occupied %.4f%%\n", sum_on / n,
+              sum_off / n, 100.0 * occ_sum / n);
+  EXPECT_GT(sum_on / n, 0.94);
+  EXPECT_GT(sum_on / n - sum_off / n, 0.04);
+  EXPECT_LT(occ_sum / n, 0.002);  // the limit, met on average
+}
+
 // The whole Willow map (56.6 m x 60.8 m) at once: the free space reaches the map's edge, so the
 // curve is held inside the grid by the edge limit (it ran up to 1.25 m past the edge before).
 TEST(ExtractFidelity, WillowGarageWholeMapStaysInsideTheGrid) {
@@ -280,8 +329,8 @@ TEST(ExtractFidelity, WillowGarageWholeMapStaysInsideTheGrid) {
     EXPECT_LE(q.y(), map.height * map.res + 1e-9);
   }
   const FidelityMetrics m = evaluate_fidelity(r.map, map.view(), ex.relevant_free_mask());
-  // Far beyond the budget (a whole office for 70 control points): measured IoU 0.48, occupied
-  // 0.30 %; asserted so that neither gets worse (docs/extraction.md, known limits).
+  // Far beyond the budget (a whole office for 70 control points): measured IoU 0.56 (0.48 before
+  // small objects were absorbed), occupied 0.29 %; asserted so that neither gets worse (docs/extraction.md, known limits).
   std::printf("willow whole map: IoU %.4f occupied %.4f%%\n", m.iou, 100.0 * m.occupied_fraction);
   EXPECT_GT(m.iou, 0.45);
   EXPECT_LT(m.occupied_fraction, 0.004);

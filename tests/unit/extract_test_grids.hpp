@@ -1,6 +1,7 @@
 // Synthetic occupancy grids with known answers for the extraction tests and benchmark.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
@@ -105,6 +106,117 @@ inline TestGrid campus_grid(int buildings, unsigned seed) {
     ++placed;
   }
   for (int k = 0; k < 6; ++k) g.disc(-36 + 72 * u(rng), -36 + 72 * u(rng), 0.3 + 0.4 * u(rng), kOcc);
+  return g;
+}
+
+/// Open ground with buildings as a laser SLAM map shows it: the campus_grid world (solid
+/// buildings, some L-shaped, `trees` trees of 0.3-0.9 m radius, eight parked cars) scanned by a
+/// 360-degree laser of `range_m` from poses every 1.5 m along a driven path (a loop 28 m from
+/// the grid centre, a spine through the ego pose (0, -10) and a cross street), 720 beams. A cell
+/// is occupied when beams ended in it at least a quarter as often as they passed through it,
+/// free when only passed, unknown when never reached: building interiors, shadows behind
+/// buildings and trees, the ground beyond the range and between far beams stay unknown, walls
+/// are ragged where beams graze them. The closest test set to a real outdoor grid that the repo
+/// can make (docs/extraction.md, "Scanned open ground").
+inline TestGrid scanned_campus_grid(int buildings, unsigned seed, int trees = 25,
+                                    double range_m = 30.0) {
+  constexpr int n = 500;
+  constexpr double res = 0.16;
+  const Vec2 origin(-40, -40);
+  std::vector<std::uint8_t> truth(static_cast<std::size_t>(n) * n, 0);
+  std::mt19937 rng(seed * 31u + static_cast<unsigned>(buildings));
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  struct Seg {
+    Vec2 a, b;
+  };
+  const double cross_a = 4 + 8 * u(rng), cross_b = 4 + 8 * u(rng);
+  const std::vector<Seg> path = {{{-28, -28}, {28, -28}},    {{28, -28}, {28, 28}},
+                                 {{28, 28}, {-28, 28}},      {{-28, 28}, {-28, -28}},
+                                 {{0, -28}, {0, 28}},        {{-28, cross_a}, {28, cross_b}}};
+  auto near_path = [&](const Vec2& q, double margin_m) {
+    for (const Seg& sg : path) {
+      const Vec2 d = sg.b - sg.a;
+      const double t = std::clamp((q - sg.a).dot(d) / d.squaredNorm(), 0.0, 1.0);
+      if ((q - sg.a - t * d).norm() < margin_m) return true;
+    }
+    return false;
+  };
+  auto centre = [&](int c, int r) -> Vec2 { return Vec2(origin.x() + (c + 0.5) * res, origin.y() + (r + 0.5) * res); };
+  auto paint_box = [&](double cx, double cy, double length, double width, double yaw) {
+    const double cs = std::cos(yaw), sn = std::sin(yaw);
+    for (int r = 0; r < n; ++r)
+      for (int c = 0; c < n; ++c) {
+        const Vec2 q = centre(c, r);
+        const double dx = q.x() - cx, dy = q.y() - cy;
+        if (std::abs(cs * dx + sn * dy) <= length / 2 && std::abs(-sn * dx + cs * dy) <= width / 2)
+          truth[static_cast<std::size_t>(r) * n + static_cast<std::size_t>(c)] = 1;
+      }
+  };
+  auto box_clear = [&](double cx, double cy, double length, double width, double yaw) {
+    const double cs = std::cos(yaw), sn = std::sin(yaw);
+    for (int i = 0; i <= 20; ++i)
+      for (int j = 0; j <= 20; ++j) {
+        const double a = (i / 20.0 - 0.5) * length, b = (j / 20.0 - 0.5) * width;
+        if (near_path(Vec2(cx + cs * a - sn * b, cy + sn * a + cs * b), 4.0)) return false;
+      }
+    return true;
+  };
+  int placed = 0;
+  for (int tries = 0; placed < buildings && tries < 400; ++tries) {
+    const double cx = -36 + 72 * u(rng), cy = -36 + 72 * u(rng);
+    const double length = 8 + 18 * u(rng), width = 6 + 12 * u(rng), yaw = u(rng) * M_PI;
+    if (!box_clear(cx, cy, length, width, yaw)) continue;
+    bool wing = u(rng) < 0.4;
+    const double ex = cx + std::cos(yaw) * length / 2, ey = cy + std::sin(yaw) * length / 2;
+    if (wing && !box_clear(ex, ey, width, width * 0.8, yaw + M_PI / 2)) wing = false;
+    paint_box(cx, cy, length, width, yaw);
+    if (wing) paint_box(ex, ey, width, width * 0.8, yaw + M_PI / 2);
+    ++placed;
+  }
+  for (int k = 0, tries = 0; k < trees && tries < 1000; ++tries) {
+    const Vec2 p(-38 + 76 * u(rng), -38 + 76 * u(rng));
+    if (near_path(p, 2.5)) continue;
+    const double radius = 0.3 + 0.6 * u(rng);
+    for (int r = 0; r < n; ++r)
+      for (int c = 0; c < n; ++c)
+        if ((centre(c, r) - p).norm() <= radius)
+          truth[static_cast<std::size_t>(r) * n + static_cast<std::size_t>(c)] = 1;
+    ++k;
+  }
+  for (int k = 0; k < 8; ++k) {  // parked cars beside the path
+    const Seg& sg = path[rng() % path.size()];
+    const double f = u(rng), side = u(rng) < 0.5 ? -1.0 : 1.0;
+    const Vec2 d = (sg.b - sg.a).normalized();
+    const Vec2 p = sg.a + f * (sg.b - sg.a) + Vec2(-d.y(), d.x()) * (side * 3.2);
+    if (near_path(p, 2.4)) continue;
+    paint_box(p.x(), p.y(), 4.2, 1.8, std::atan2(d.y(), d.x()));
+  }
+  std::vector<int> passed(truth.size(), 0), ended(truth.size(), 0);
+  for (const Seg& sg : path) {
+    const double len = (sg.b - sg.a).norm();
+    for (double a = 0; a <= len; a += 1.5) {
+      const Vec2 p = sg.a + (sg.b - sg.a) * (a / len);
+      for (int beam = 0; beam < 720; ++beam) {
+        const double th = beam * M_PI / 360, cs = std::cos(th), sn = std::sin(th);
+        for (double rr = 0; rr < range_m; rr += 0.08) {
+          const int c = static_cast<int>(std::floor((p.x() + cs * rr - origin.x()) / res));
+          const int r = static_cast<int>(std::floor((p.y() + sn * rr - origin.y()) / res));
+          if (c < 0 || r < 0 || c >= n || r >= n) break;
+          const std::size_t i = static_cast<std::size_t>(r) * n + static_cast<std::size_t>(c);
+          if (truth[i]) {
+            ++ended[i];
+            break;
+          }
+          ++passed[i];
+        }
+      }
+    }
+  }
+  TestGrid g(n, n, res, origin, kUnknown);
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    if (ended[i] > 0 && ended[i] * 4 >= passed[i]) g.p[i] = kOcc;
+    else if (passed[i] > 0) g.p[i] = kFree;
+  }
   return g;
 }
 

@@ -198,6 +198,9 @@ void validate(const ExtractorOptions& o) {
           "tracking_forgetting must be in (0, 1]");
   require(std::isfinite(o.max_absorbed_hole_area_m2) && o.max_absorbed_hole_area_m2 >= 0.0,
           "max_absorbed_hole_area_m2 must be >= 0");
+  require(std::isfinite(o.absorbed_occupied_fraction) && o.absorbed_occupied_fraction >= 0.0 &&
+              o.absorbed_occupied_fraction <= 1.0,
+          "absorbed_occupied_fraction must be in [0, 1]");
 }
 
 Pose2 ctrv_motion(double speed_mps, double yaw_rate_radps, double dt_s) {
@@ -225,6 +228,7 @@ struct Extractor::Impl {
   std::vector<P2> hull_in, hull_out, hull_pool, merge_tmp;
   std::size_t hull_slot = 0;
   std::vector<int> cand, group_of;
+  std::vector<int> absorb_order;  // folded holes small enough to absorb, smallest first
   std::vector<Group> groups;
   std::vector<double> cost;
   std::vector<double> bins;  // split search: per bin along an axis, extents of cell centres
@@ -290,6 +294,7 @@ void Extractor::Impl::prepare(const GridView& g) {
   merge_tmp.assign(hull_slot, P2{0, 0});
   circle_scratch.reserve(hull_slot);
   cand.reserve(kMaxCandidates);
+  absorb_order.reserve(hole_info.capacity());
   group_of.assign(kMaxCandidates, 0);
   groups.assign(kMaxCandidates, Group{});
   cost.assign(kMaxCandidates * kMaxCandidates, 0.0);
@@ -904,8 +909,47 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
                                            gr.rc.length * res, gr.rc.width * res, gr.rc.yaw));
     }
   }
+  // Absorbing: an object that gets no primitive and is small (a tree, a post, a bollard, an
+  // unobserved patch) is left inside the curve rather than folded, smallest first, while the
+  // occupied cells of the absorbed objects stay within absorbed_occupied_fraction of the
+  // relevant free space. A keyhole to a tree in open ground costs the curve a detour of tens of
+  // square metres; the tree itself is a few cells (docs/extraction.md, "Absorbing small
+  // objects"). Unobserved cells cost no budget: the map only has to keep occupied ones out.
+  if (absorb_cells > 0 && opt.absorbed_occupied_fraction > 0.0) {
+    long long relevant_cells = 0;
+    for (int y = y0; y <= y1; ++y) {
+      const std::uint64_t* r = relevant.row(y);
+      for (int wi = w0; wi <= w1; ++wi) relevant_cells += __builtin_popcountll(r[wi]);
+    }
+    const long long budget = static_cast<long long>(
+        std::floor(opt.absorbed_occupied_fraction * static_cast<double>(relevant_cells)));
+    absorb_order.clear();
+    for (std::size_t i = 0; i < hole_info.size(); ++i)
+      if (hole_info[i].kind == 0 && hole_info[i].area <= absorb_cells)
+        absorb_order.push_back(static_cast<int>(i));
+    std::sort(absorb_order.begin(), absorb_order.end(), [&](int a, int b) {
+      return hole_info[static_cast<std::size_t>(a)].area <
+             hole_info[static_cast<std::size_t>(b)].area;
+    });
+    const float occ = static_cast<float>(opt.occupied_threshold);
+    long long spent = 0;
+    for (int i : absorb_order) {
+      HoleInfo& hi = hole_info[static_cast<std::size_t>(i)];
+      long long occupied = 0;  // the hole's occupied cells, counted in the grid as the metric does
+      flood_fill(holes, hi.seed_x, hi.seed_y, false, comp, stack, [&](int ry, int rx0, int rx1) {
+        for (int q = rx0; q <= rx1; ++q) occupied += g.at(q, ry) <= occ;
+      });
+      for (int y = hi.y_min; y <= hi.y_max; ++y) {  // undo the fill into comp
+        std::uint64_t* cr = comp.row(y);
+        const std::uint64_t* h = holes.row(y);
+        for (int wi = hi.x_min >> 6; wi <= hi.x_max >> 6; ++wi) cr[wi] &= ~h[wi];
+      }
+      if (spent + occupied > budget) continue;  // a smaller one further on may still fit
+      spent += occupied;
+      hi.kind = 2;
+    }
+  }
   for (HoleInfo& hi : hole_info) {
-    if (hi.kind == 0 && hi.area <= absorb_cells) hi.kind = 2;
     if (hi.kind == 0) continue;
     // Primitive or absorbed: fill the hole into work (the curve need not go around it).
     flood_fill(holes, hi.seed_x, hi.seed_y, false, work, stack, [](int, int, int) {});

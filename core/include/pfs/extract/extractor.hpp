@@ -47,9 +47,13 @@ struct ExtractorOptions {
   /// Weight in (0, 1] of the previous frame's information after prediction (1 = no forgetting).
   double tracking_forgetting = 0.5;
   /// Objects surrounded by free space that get no primitive are folded into the outer boundary
-  /// by a keyhole cut; those of at most this area (m^2) are instead left inside the curve
-  /// (not conservative: 0 keeps every occupied cell out; see docs/extraction.md).
-  double max_absorbed_hole_area_m2 = 0.0;
+  /// by a keyhole cut; those of at most this area (m^2: trees, posts, unobserved patches) are
+  /// instead left inside the curve, smallest first, within `absorbed_occupied_fraction`
+  /// (docs/extraction.md, "Absorbing small objects"). 0 keeps every object out.
+  double max_absorbed_hole_area_m2 = 4.0;
+  /// Budget of absorbed objects: their occupied cells at most this share of the relevant free
+  /// space's cells (0 absorbs none, and so keeps every occupied cell of an object out).
+  double absorbed_occupied_fraction = 0.001;
 };
 
 /// Per-stage wall time of one extraction, in microseconds.
