@@ -50,9 +50,11 @@ constexpr double kKeyholeCostCells = 10.0;  // same, for the detour into a keyho
 constexpr double kMinSplitGainCells = 150.0;  // least gain for a second rectangle
 // A split may take the slot of the object cheapest to fold when it gives back this many times
 // that object's estimated fold cost. The estimate misses long keyholes (a post amid covered
-// blocks, docs/extraction.md), so the factor is large: 3 made one bad trade on the test grids
-// (city 20 / 12 / 0: -0.4 %), 5-7 none; 10 missed a good one.
-constexpr double kTradeGainFactor = 5.0;
+// blocks, docs/extraction.md), so the factor is above 1. Before small objects were absorbed,
+// posts were the cheapest to fold and 3 made one bad trade (city 20 / 12 / 0: -0.4 %); now the
+// posts are absorbed, the candidates are cars and small sheds, and 2 is the best measured
+// (scanned open ground +0.3 %, its worst grid +1.2 %, city 20 / 12 / 0 +0.4 %; 1.5 no better).
+constexpr double kTradeGainFactor = 2.0;
 constexpr int kMaxTrades = 2;  // split searches per frame when no slot is spare (~0.4 ms each)
 
 struct Group {
