@@ -2,6 +2,7 @@
 #include "pfs/extract/extractor.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -992,13 +993,16 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     return labels[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
                   static_cast<std::size_t>(x)];
   };
-  // March from (x, y) (exclusive) along d; returns the length or -1 if the seed is in the way.
-  auto march = [&](int x, int y, int d, bool apply, bool& crosses_primitive) {
+  // March from (x, y) (exclusive) along d; returns the length, -1 if the seed is in the way, or
+  // limit + 1 once the length exceeds `limit` (the cut can no longer be the cheapest).
+  auto march = [&](int x, int y, int d, bool apply, bool& crosses_primitive,
+                   long long limit = std::numeric_limits<long long>::max()) {
     int len = 0;
     x += kDx[d];
     y += kDy[d];
     while (!connected_cell(x, y)) {
-      if (x == seed_cx && y == seed_cy) return -1;
+      if (x == seed_cx && y == seed_cy) return -1LL;
+      if (len > limit) return limit + 1;
       if (holes.get(x, y)) {
         HoleInfo& other = hole_info[static_cast<std::size_t>(label_at(x, y) - 1)];
         if (other.kind == 1) crosses_primitive = true;
@@ -1012,7 +1016,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
       x += kDx[d];
       y += kDy[d];
     }
-    return len;
+    return static_cast<long long>(len);
   };
   // The extreme cell of hole `label` on line `line` facing direction d (false if none).
   auto extreme = [&](const HoleInfo& hi, int label, int d, int line, int& ex, int& ey) {
@@ -1037,30 +1041,55 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     int best_d = -1;
     bool best_shadow = false;
     const double keyhole_extra = kKeyholeCostCells * 2.0 * ((hi.x_max - hi.x_min + 1) + (hi.y_max - hi.y_min + 1));
+    // The keyholes first: one line each (the first with a cell of the hole from the middle on).
+    long long mid_len[4];
+    bool mid_prim[4];
+    double cheapest_keyhole = 1e300;
     for (int d = 0; d < 4; ++d) {
       const bool vertical = d == 1 || d == 3;
       const int l0 = vertical ? hi.x_min : hi.y_min, l1 = vertical ? hi.x_max : hi.y_max;
-      long long shadow = 0;
-      bool ok = true, prim = false, even = true;
-      int mid_len = -1, prev_len = -1;
-      for (int line = l0; line <= l1 && ok; ++line) {
+      mid_len[d] = -1;
+      mid_prim[d] = false;
+      for (int line = (l0 + l1) / 2; line <= l1 && mid_len[d] < 0; ++line) {
         int ex, ey;
         if (!extreme(hi, label, d, line, ex, ey)) continue;
-        const int len = march(ex, ey, d, false, prim);
+        mid_len[d] = march(ex, ey, d, false, mid_prim[d]);
+        if (mid_len[d] < 0) break;  // the seed is in the way: neither cut in this direction
+      }
+      if (mid_len[d] >= 0)
+        cheapest_keyhole = std::min(cheapest_keyhole, static_cast<double>(mid_len[d]) +
+                                                          keyhole_extra +
+                                                          (mid_prim[d] ? 1e12 : 0.0));
+    }
+    // Then the shadows, each abandoned once it costs more than the cheapest keyhole (a march
+    // across a large unobserved area was most of this stage's time on cluttered grids).
+    const long long bound = cheapest_keyhole >= 1e12
+                                ? std::numeric_limits<long long>::max() / 4
+                                : static_cast<long long>(std::ceil(cheapest_keyhole)) + 1;
+    for (int d = 0; d < 4; ++d) {
+      if (mid_len[d] < 0) continue;
+      const bool vertical = d == 1 || d == 3;
+      const int l0 = vertical ? hi.x_min : hi.y_min, l1 = vertical ? hi.x_max : hi.y_max;
+      long long shadow = 0, prev_len = -1;
+      bool ok = true, prim = mid_prim[d], even = true;
+      for (int line = l0; line <= l1 && ok && shadow < bound; ++line) {
+        int ex, ey;
+        if (!extreme(hi, label, d, line, ex, ey)) continue;
+        const long long len = march(ex, ey, d, false, prim, bound - shadow);
         if (len < 0) ok = false;
         // A shadow whose lines end far apart would reach the connected set at two places and
         // could enclose free cells: only even shadows (ends adjacent) are allowed.
         if (prev_len >= 0 && std::abs(len - prev_len) > 1) even = false;
         prev_len = len;
         shadow += len;
-        if (line >= (l0 + l1) / 2 && mid_len < 0) mid_len = len;
       }
-      if (!ok || mid_len < 0) continue;
-      const double penalty = prim ? 1e12 : 0.0;
-      if (even && static_cast<double>(shadow) + penalty < best_cost)
-        best_cost = static_cast<double>(shadow) + penalty, best_d = d, best_shadow = true;
-      if (mid_len + keyhole_extra + penalty < best_cost)
-        best_cost = mid_len + keyhole_extra + penalty, best_d = d, best_shadow = false;
+      if (!ok) continue;
+      if (even && shadow < bound) {
+        const double c = static_cast<double>(shadow) + (prim ? 1e12 : 0.0);
+        if (c < best_cost) best_cost = c, best_d = d, best_shadow = true;
+      }
+      const double k = static_cast<double>(mid_len[d]) + keyhole_extra + (mid_prim[d] ? 1e12 : 0.0);
+      if (k < best_cost) best_cost = k, best_d = d, best_shadow = false;
     }
     if (best_d < 0) continue;  // every way out crosses the segment's seed: leave it (rare)
     const bool vertical = best_d == 1 || best_d == 3;
