@@ -146,7 +146,7 @@ TEST(ExtractFidelity, WillowGarageSlamMap) {
   };
   // ego poses (m, rad in the map's frame) in corridors and rooms of the office
   const Case cases[] = {{20, 10, 1.57, 0.94}, {28, 5, 0.0, 0.945}, {30, 33, 2.8, 0.975},
-                        {20, 45, -1.2, 0.865}, {40, 20, 1.57, 0.85}, {12, 30, 1.2, 0.81}};
+                        {20, 45, -1.2, 0.865}, {40, 20, 1.57, 0.865}, {12, 30, 1.2, 0.835}};
   double sum = 0.0;
   for (const Case& c : cases) {
     const TestGrid g = willow_window(map, c.x, c.y);
@@ -159,12 +159,12 @@ TEST(ExtractFidelity, WillowGarageSlamMap) {
     sum += m.iou;
   }
   std::printf("willow mean IoU %.4f\n", sum / 6);
-  EXPECT_GT(sum / 6, 0.90);
+  EXPECT_GT(sum / 6, 0.905);  // measured 0.912
 }
 
 // The reference, a plain least-squares fit with five enclosing circles
 // (extract_baseline.hpp), on the same grids and relevant free space: the extractor must beat it
-// on every grid. Measured: baseline city mean 0.59, Willow 0.85; extractor 0.940 / 0.906.
+// on every grid. Measured: baseline city mean 0.59, Willow 0.85; extractor 0.940 / 0.912.
 TEST(ExtractFidelity, BeatsTheLeastSquaresBaselineWithCircles) {
   ExtractorOptions o;
   o.tracking = false;
@@ -263,7 +263,7 @@ TEST(ExtractFidelity, BuildingsInOpenGround) {
 // shadows, unknown ground beyond the range and 25 trees in the open, which the 5 primitives
 // cannot all take. Absorbing the smallest objects within the occupied budget
 // (absorbed_occupied_fraction) instead of folding each into a keyhole is what makes these grids
-// work: measured mean 0.950 (worst 0.914) against 0.886 (worst 0.859) with absorption off, and
+// work: measured mean 0.950 (worst 0.914) against 0.882 (worst 0.851) with absorption off, and
 // the baseline 0.915; occupied 0.11-0.17 %, one grid 0.212 % (docs/extraction.md, known limits).
 TEST(ExtractFidelity, ScannedOpenGroundWithTrees) {
   ExtractorOptions on;

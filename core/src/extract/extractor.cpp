@@ -56,7 +56,13 @@ constexpr double kMinSplitGainCells = 150.0;  // least gain for a second rectang
 // posts are absorbed, the candidates are cars and small sheds, and 2 is the best measured
 // (scanned open ground +0.3 %, its worst grid +1.2 %, city 20 / 12 / 0 +0.4 %; 1.5 no better).
 constexpr double kTradeGainFactor = 2.0;
-constexpr int kMaxTrades = 2;  // split searches per frame when no slot is spare (~0.4 ms each)
+constexpr int kMaxTrades = 2;
+// The merge loop's cost of leaving an absorbable object inside the curve, per cell of it: its
+// cells are lost to the IoU, and its occupied cells spend the absorbing budget that another
+// object would need to avoid a keyhole. 1 took that budget from trees in open ground for trees
+// beside buildings (scanned open ground -0.1 %, worst grid -0.5 %); 4-8 keep the gain on the
+// Willow rooms (+0.5 %) without that loss (docs/extraction.md, "Absorbing small objects").
+constexpr double kAbsorbCostFactor = 8.0;  // split searches per frame when no slot is spare (~0.4 ms each)
 
 struct Group {
   bool alive = false, folded = false, circle_wins = false;
@@ -157,6 +163,7 @@ struct HoleInfo {
   int x_min, x_max, y_min, y_max;
   int kind;  // 0 folded (keyhole), 1 primitive, 2 absorbed
   bool connected;
+  bool absorb_first;  // left without a primitive because absorbing it was cheaper than a merge
 };
 
 }  // namespace
@@ -520,7 +527,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
         const int x = wi * 64 + __builtin_ctzll(v);
         const int label = static_cast<int>(hole_info.size()) + 1;
         // Visited cells go into `outside` for the moment (undone below) and leave `comp`.
-        HoleInfo hi{x, y, 0, 0, 0, 0, 0, 0, false};
+        HoleInfo hi{x, y, 0, 0, 0, 0, 0, 0, false, false};
         (void)label;
         const FillStats st = flood_fill(holes, x, y, false, outside, stack,
                                         [&](int ry, int rx0, int rx1) {
@@ -544,6 +551,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     for (int wi = w0; wi <= w1; ++wi) o[wi] &= ~h[wi];
   }
   const double res = g.resolution_m;
+  long long relevant_cells = 0;  // counted once, when absorbing needs it
   const long long absorb_cells =
       static_cast<long long>(std::floor(opt.max_absorbed_hole_area_m2 / (res * res) + 1e-9));
   // Which objects get primitives. Candidates are the largest holes; each starts as a group of its
@@ -648,6 +656,26 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     for (std::size_t b = a + 1; b < nc; ++b)
       cost[a * kMaxCandidates + b] =
           near_enough(groups[a], groups[b]) ? merge_cost(a, b, nullptr) : 1e300;
+  // An object small enough to be absorbed (below) costs kAbsorbCostFactor times its own cells
+  // when it gets no primitive, not a keyhole: a tree or a cupboard next to a building or a wall
+  // is left inside the curve rather than merged into that object's primitive when the merge
+  // gives away much more, while the absorbing budget lasts (counted here by area, which bounds
+  // the occupied cells the budget counts).
+  long long absorb_left = 0;
+  if (absorb_cells > 0 && opt.absorbed_occupied_fraction > 0.0) {
+    for (int y = y0; y <= y1; ++y) {
+      const std::uint64_t* r = relevant.row(y);
+      for (int wi = w0; wi <= w1; ++wi) relevant_cells += __builtin_popcountll(r[wi]);
+    }
+    absorb_left = static_cast<long long>(
+        std::floor(opt.absorbed_occupied_fraction * static_cast<double>(relevant_cells)));
+  }
+  auto fold_cost = [&](const Group& gr) {
+    const double keyhole = kFoldCostCells * gr.perimeter;
+    const long long a = static_cast<long long>(gr.area);
+    return a <= absorb_cells && a <= absorb_left ? std::min(keyhole, kAbsorbCostFactor * gr.area)
+                                                 : keyhole;
+  };
   int alive = static_cast<int>(nc);
   while (alive > kmax) {
     double best_merge = 1e300;
@@ -664,7 +692,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     std::size_t bf = 0;
     for (std::size_t a = 0; a < nc; ++a) {
       if (!groups[a].alive) continue;
-      const double c = kFoldCostCells * groups[a].perimeter;
+      const double c = fold_cost(groups[a]);
       if (c < best_fold) best_fold = c, bf = a;
     }
     if (best_merge < best_fold) {
@@ -683,6 +711,12 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
             near_enough(groups[lo], groups[hi]) ? merge_cost(lo, hi, nullptr) : 1e300;
       }
     } else {
+      if (best_fold < kFoldCostCells * groups[bf].perimeter) {
+        absorb_left -= static_cast<long long>(groups[bf].area);
+        for (std::size_t c = 0; c < nc; ++c)
+          if (group_of[c] == static_cast<int>(bf))
+            hole_info[static_cast<std::size_t>(cand[c])].absorb_first = true;
+      }
       groups[bf].alive = false;
       groups[bf].folded = true;
     }
@@ -919,10 +953,11 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
   // square metres; the tree itself is a few cells (docs/extraction.md, "Absorbing small
   // objects"). Unobserved cells cost no budget: the map only has to keep occupied ones out.
   if (absorb_cells > 0 && opt.absorbed_occupied_fraction > 0.0) {
-    long long relevant_cells = 0;
-    for (int y = y0; y <= y1; ++y) {
-      const std::uint64_t* r = relevant.row(y);
-      for (int wi = w0; wi <= w1; ++wi) relevant_cells += __builtin_popcountll(r[wi]);
+    if (relevant_cells == 0) {
+      for (int y = y0; y <= y1; ++y) {
+        const std::uint64_t* r = relevant.row(y);
+        for (int wi = w0; wi <= w1; ++wi) relevant_cells += __builtin_popcountll(r[wi]);
+      }
     }
     const long long budget = static_cast<long long>(
         std::floor(opt.absorbed_occupied_fraction * static_cast<double>(relevant_cells)));
@@ -930,9 +965,13 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     for (std::size_t i = 0; i < hole_info.size(); ++i)
       if (hole_info[i].kind == 0 && hole_info[i].area <= absorb_cells)
         absorb_order.push_back(static_cast<int>(i));
+    // The objects the merge loop counted on being absorbed first (their area, which bounds
+    // their occupied cells, was taken from the budget there), then the smallest.
     std::sort(absorb_order.begin(), absorb_order.end(), [&](int a, int b) {
-      return hole_info[static_cast<std::size_t>(a)].area <
-             hole_info[static_cast<std::size_t>(b)].area;
+      const HoleInfo& ha = hole_info[static_cast<std::size_t>(a)];
+      const HoleInfo& hb = hole_info[static_cast<std::size_t>(b)];
+      if (ha.absorb_first != hb.absorb_first) return ha.absorb_first;
+      return ha.area < hb.area;
     });
     const float occ = static_cast<float>(opt.occupied_threshold);
     long long spent = 0;
