@@ -185,16 +185,19 @@ TEST(V2vRealMaps, ExtractorMapsFitTheBudgetWithTheCurveAndPrimitivesWithin2cm) {
   std::printf("[ v2v real ] within %zu bytes with curve and primitives <= %.3f m: %zu of %zu\n",
               kPayloadBudget, kTargetError_m, within, corpus.size());
   // Regression guards a few bytes above the measured sizes of nearest-point rounding (full
-  // corpus: median 216, max 252 with the spline fit of December 2026 — 218 / 248 before it; the
+  // corpus: median 213, max 246 since small objects are absorbed — 216 / 252 with the spline
+  // fit of December 2026, 218 / 248 before it; the
   // sanitizer build's quarter of the Willow windows: median 221): the coding must not get worse
   // on real maps, while an extractor change may move a map by a few bytes. Whatever it needs
   // there, every map must be SENT (above: no throw, within the budget): format 4's step codes
-  // reach 3.936 m, where the city maps' 255 mm of format 3 did not always suffice. Within the budget with curve and primitives within 1.91 cm: 6 of 85 maps
-  // measured (format 2: 4, by the control points); the sanitizer build's 38 have 1, too few
+  // reach 3.936 m, where the city maps' 255 mm of format 3 did not always suffice. Within the
+  // budget with curve and primitives within 1.91 cm: 10 of 85 maps measured since the extractor
+  // absorbs small objects (7 before; format 2: 4, by the control points); the sanitizer build's 38 have 1, too few
   // to hold without following every extractor change, so only the full corpus asserts it.
   EXPECT_LE(at(needed, 0.5), full_corpus ? 221u : 225u);
   EXPECT_LE(needed.back(), 255u);
-  // The coarsest step any real map needs (measured 0.280 m, the 70-point city street networks;
+  // The coarsest step any real map needs (measured 0.256 m, 0.280 m before small objects were
+  // absorbed: the 70-point city street networks;
   // format 3 capped at 0.255 m and threw on two of them): far below the format's 3.936 m.
   EXPECT_LE(step_m.back(), 0.4);
   if (full_corpus) {
