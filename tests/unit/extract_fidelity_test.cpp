@@ -221,8 +221,8 @@ TEST(ExtractFidelity, BeatsTheLeastSquaresBaselineWithCircles) {
 
 // Open ground with buildings (campus_grid): the layout the remark on its real outdoor
 // grids suggests (blocks surrounded by free space; the reference baseline scores 0.887 here
-// against the "about 0.88"). Measured: mean 0.971 (target 0.95), 11 of 12 grids >= 0.93;
-// the one below 0.90 (0.889) is a complex of overlapping buildings whose rectangles give away
+// against the "about 0.88"). Measured: mean 0.972 (target 0.95), 11 of 12 grids >= 0.93;
+// the one below 0.90 (0.896) is a complex of overlapping buildings whose rectangles give away
 // its courtyards (known limit, docs/extraction.md). Before splits could take a post's slot:
 // mean 0.954, 0.889 and 0.815 below 0.90.
 TEST(ExtractFidelity, BuildingsInOpenGround) {

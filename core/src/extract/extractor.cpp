@@ -75,6 +75,7 @@ struct Group {
   Rect ra{}, rb{};
   Circle ca{}, cb{};                 // a part's circle, used when it gives away less
   bool a_circle = false, b_circle = false;
+  int split_axis = -1, split_bin = -1;  // the rectangle-only split found (axis of rc, last bin)
   double perimeter = 0.0;  // of its hull, cells
   int x_min = 0, x_max = 0, y_min = 0, y_max = 0;
   std::size_t hull_n = 0;
@@ -731,6 +732,73 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
   // may take the slot of the object cheapest to fold only when it gives back kTradeGainFactor
   // times that object's fold estimate (below): with the plain estimate, folding to free a slot
   // lost more than the split gained on the city.
+  // Refines the split try_split found: each part keeps the best of its rectangle in the frame
+  // of the whole object, its own minimum-area rectangle (a wing of a building complex is rarely
+  // aligned with the complex) and its smallest enclosing circle (a part may be round: a
+  // roundabout's island, with the unseen wedge behind it as the other part), each of its cells'
+  // corners so that it covers them, by relevant cells given away.
+  auto refine_split = [&](std::size_t gi) {
+    Group& gr = groups[gi];
+    const Rect base = gr.rc;
+    const double cs = std::cos(base.yaw), sn = std::sin(base.yaw);
+    const int nb[2] = {static_cast<int>(std::ceil(base.length)) + 3,
+                       static_cast<int>(std::ceil(base.width)) + 3};
+    const double off[2] = {0.5 * base.length + 1.0, 0.5 * base.width + 1.0};
+    const int best_ax = gr.split_axis, best_k = gr.split_bin;
+    for (int y = gr.y_min; y <= gr.y_max; ++y) {
+      row_min[static_cast<std::size_t>(y)] = part_min[static_cast<std::size_t>(y)] = width;
+      row_max[static_cast<std::size_t>(y)] = part_max[static_cast<std::size_t>(y)] = -1;
+    }
+    for (std::size_t c = 0; c < nc; ++c) {
+      if (group_of[c] != static_cast<int>(gi)) continue;
+      const HoleInfo& hi = hole_info[static_cast<std::size_t>(cand[c])];
+      flood_fill(holes, hi.seed_x, hi.seed_y, false, comp, stack, [&](int ry, int rx0, int rx1) {
+        const double yc = ry + 0.5 - base.cy;
+        const std::size_t yi = static_cast<std::size_t>(ry);
+        for (int x = rx0; x <= rx1; ++x) {
+          const double xc = x + 0.5 - base.cx;
+          const double a = best_ax == 0 ? xc * cs + yc * sn : -xc * sn + yc * cs;
+          const int k = std::clamp(static_cast<int>(std::floor(a + off[best_ax])), 0, nb[best_ax] - 1);
+          int& mn = k <= best_k ? row_min[yi] : part_min[yi];
+          int& mx = k <= best_k ? row_max[yi] : part_max[yi];
+          mn = std::min(mn, x);
+          mx = std::max(mx, x);
+        }
+      });
+    }
+    for (int y = gr.y_min; y <= gr.y_max; ++y) {  // undo the fills into comp
+      std::uint64_t* cr = comp.row(y);
+      const std::uint64_t* hr = holes.row(y);
+      for (int wi = gr.x_min >> 6; wi <= gr.x_max >> 6; ++wi) cr[wi] &= ~hr[wi];
+    }
+    double given_parts = 0.0;
+    for (int part = 0; part < 2; ++part) {
+      const std::vector<int>& mnv = part == 0 ? row_min : part_min;
+      const std::vector<int>& mxv = part == 0 ? row_max : part_max;
+      row_extent_corners(mnv, mxv, gr.y_min, gr.y_max);
+      Rect& r = part == 0 ? gr.ra : gr.rb;
+      double rect_given = static_cast<double>(given_away(relevant, r));
+      double part_given = rect_given;
+      if (hull_in.size() >= 4) {
+        convex_hull(hull_in, hull_out);
+        // The part's own minimum-area rectangle: a wing of a building complex is rarely
+        // aligned with the rectangle of the whole complex.
+        const Rect own = min_area_rect(hull_out);
+        const double own_given = static_cast<double>(given_away(relevant, own));
+        if (own_given < rect_given) r = own, rect_given = part_given = own_given;
+        circle_scratch.assign(hull_out.begin(), hull_out.end());
+        const Circle ci = min_enclosing_circle(circle_scratch);
+        const double circle_given = static_cast<double>(given_away(relevant, ci));
+        if (circle_given < rect_given) {
+          part_given = circle_given;
+          (part == 0 ? gr.ca : gr.cb) = ci;
+          (part == 0 ? gr.a_circle : gr.b_circle) = true;
+        }
+      }
+      given_parts += part_given;
+    }
+    gr.split_gain = gr.given - given_parts;
+  };
   auto try_split = [&](std::size_t gi, bool round_parts) {
     Group& gr = groups[gi];
     const Rect base = gr.rc;
@@ -812,58 +880,9 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
                           static_cast<double>(given_away(relevant, rb));
       if (gain > gr.split_gain) gr.split_gain = gain, gr.ra = ra, gr.rb = rb, best_ax = ax, best_k = bk;
     }
-    if (best_ax < 0 || !round_parts) return;
-    // A part may be round (a roundabout's island, with the unseen wedge behind it as the other
-    // part): its smallest enclosing circle, of its cells' corners so that it covers them, is
-    // used instead of its rectangle when it gives away fewer relevant cells.
-    for (int y = gr.y_min; y <= gr.y_max; ++y) {
-      row_min[static_cast<std::size_t>(y)] = part_min[static_cast<std::size_t>(y)] = width;
-      row_max[static_cast<std::size_t>(y)] = part_max[static_cast<std::size_t>(y)] = -1;
-    }
-    for (std::size_t c = 0; c < nc; ++c) {
-      if (group_of[c] != static_cast<int>(gi)) continue;
-      const HoleInfo& hi = hole_info[static_cast<std::size_t>(cand[c])];
-      flood_fill(holes, hi.seed_x, hi.seed_y, false, comp, stack, [&](int ry, int rx0, int rx1) {
-        const double yc = ry + 0.5 - base.cy;
-        const std::size_t yi = static_cast<std::size_t>(ry);
-        for (int x = rx0; x <= rx1; ++x) {
-          const double xc = x + 0.5 - base.cx;
-          const double a = best_ax == 0 ? xc * cs + yc * sn : -xc * sn + yc * cs;
-          const int k = std::clamp(static_cast<int>(std::floor(a + off[best_ax])), 0, nb[best_ax] - 1);
-          int& mn = k <= best_k ? row_min[yi] : part_min[yi];
-          int& mx = k <= best_k ? row_max[yi] : part_max[yi];
-          mn = std::min(mn, x);
-          mx = std::max(mx, x);
-        }
-      });
-    }
-    for (int y = gr.y_min; y <= gr.y_max; ++y) {  // undo the fills into comp
-      std::uint64_t* cr = comp.row(y);
-      const std::uint64_t* hr = holes.row(y);
-      for (int wi = gr.x_min >> 6; wi <= gr.x_max >> 6; ++wi) cr[wi] &= ~hr[wi];
-    }
-    double given_parts = 0.0;
-    for (int part = 0; part < 2; ++part) {
-      const std::vector<int>& mnv = part == 0 ? row_min : part_min;
-      const std::vector<int>& mxv = part == 0 ? row_max : part_max;
-      row_extent_corners(mnv, mxv, gr.y_min, gr.y_max);
-      const Rect& r = part == 0 ? gr.ra : gr.rb;
-      const double rect_given = static_cast<double>(given_away(relevant, r));
-      double part_given = rect_given;
-      if (hull_in.size() >= 4) {
-        convex_hull(hull_in, hull_out);
-        circle_scratch.assign(hull_out.begin(), hull_out.end());
-        const Circle ci = min_enclosing_circle(circle_scratch);
-        const double circle_given = static_cast<double>(given_away(relevant, ci));
-        if (circle_given < rect_given) {
-          part_given = circle_given;
-          (part == 0 ? gr.ca : gr.cb) = ci;
-          (part == 0 ? gr.a_circle : gr.b_circle) = true;
-        }
-      }
-      given_parts += part_given;
-    }
-    gr.split_gain = gr.given - given_parts;
+    gr.split_axis = best_ax;
+    gr.split_bin = best_k;
+    if (best_ax >= 0 && round_parts) refine_split(gi);
   };
   int used = 0;
   for (std::size_t c = 0; c < nc; ++c) {
@@ -899,10 +918,13 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
       const double needed =
           std::max(kMinSplitGainCells, kTradeGainFactor * kFoldCostCells * groups[bf].perimeter);
       if (groups[bs].given <= needed) break;
-      // Rectangles only (the round-part pass would double the cost): the objects worth a
-      // trade are building complexes and blocks with cars, not islands.
+      // The search in the object's frame first (the refinement would double the cost of every
+      // trade search): the objects worth a trade are building complexes and blocks with cars.
       try_split(bs, false);
       groups[bs].split_tried = true;
+      // The parts' own rectangles and circles (refine_split) can give back more than the frame
+      // of the whole object; worth a second pass over the object only when close to paying.
+      if (groups[bs].split_axis >= 0 && groups[bs].split_gain > 0.5 * needed) refine_split(bs);
       if (groups[bs].split_gain <= needed) continue;
       groups[bf].alive = false;
       groups[bf].folded = true;
