@@ -272,8 +272,15 @@ TEST(ExtractFidelity, ScannedOpenGroundWithTrees) {
   off.absorbed_occupied_fraction = 0.0;
   double sum_on = 0.0, sum_off = 0.0, occ_sum = 0.0;
   int n = 0;
+  // The laser scan of each grid is slow under the sanitizers (~2.5 s a grid): that build scans
+  // one seed per building count and checks every grid; the means need all twelve.
+#if defined(__SANITIZE_ADDRESS__)
+  constexpr unsigned kSeeds = 1;
+#else
+  constexpr unsigned kSeeds = 4;
+#endif
   for (int buildings : {3, 5, 8}) {
-    for (unsigned seed = 1; seed <= 4; ++seed) {
+    for (unsigned seed = 1; seed <= kSeeds; ++seed) {
       const TestGrid g = testgrids::scanned_campus_grid(buildings, seed);
       const Pose2 ego{0, -10, M_PI / 2};
       Extractor ex(on), ex_off(off);
@@ -303,9 +310,11 @@ TEST(ExtractFidelity, ScannedOpenGroundWithTrees) {
   }
   std::printf("scanned mean IoU %.4f (absorbing off %.4f), mean occupied %.4f%%\n", sum_on / n,
               sum_off / n, 100.0 * occ_sum / n);
-  EXPECT_GT(sum_on / n, 0.945);
-  EXPECT_GT(sum_on / n - sum_off / n, 0.04);
-  EXPECT_LT(occ_sum / n, 0.002);  // the limit, met on average
+  if (kSeeds == 4) {
+    EXPECT_GT(sum_on / n, 0.945);
+    EXPECT_GT(sum_on / n - sum_off / n, 0.04);
+    EXPECT_LT(occ_sum / n, 0.002);  // the limit, met on average
+  }
 }
 
 // The whole Willow map (56.6 m x 60.8 m) at once: the free space reaches the map's edge, so the
