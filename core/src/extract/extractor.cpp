@@ -755,15 +755,33 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
       flood_fill(holes, hi.seed_x, hi.seed_y, false, comp, stack, [&](int ry, int rx0, int rx1) {
         const double yc = ry + 0.5 - base.cy;
         const std::size_t yi = static_cast<std::size_t>(ry);
-        for (int x = rx0; x <= rx1; ++x) {
+        // Whether cell x is in part a (its bin at most best_k), as try_split's bins have it.
+        auto in_a = [&](int x) {
           const double xc = x + 0.5 - base.cx;
           const double a = best_ax == 0 ? xc * cs + yc * sn : -xc * sn + yc * cs;
-          const int k = std::clamp(static_cast<int>(std::floor(a + off[best_ax])), 0, nb[best_ax] - 1);
-          int& mn = k <= best_k ? row_min[yi] : part_min[yi];
-          int& mx = k <= best_k ? row_max[yi] : part_max[yi];
-          mn = std::min(mn, x);
-          mx = std::max(mx, x);
+          return std::clamp(static_cast<int>(std::floor(a + off[best_ax])), 0, nb[best_ax] - 1) <=
+                 best_k;
+        };
+        auto add = [&](bool part_a, int xa, int xb) {
+          int& mn = part_a ? row_min[yi] : part_min[yi];
+          int& mx = part_a ? row_max[yi] : part_max[yi];
+          mn = std::min(mn, xa);
+          mx = std::max(mx, xb);
+        };
+        // The bin coordinate is linear in x along a row, so each part is one end of the run:
+        // find where membership changes by bisection instead of testing every cell.
+        const bool first = in_a(rx0), last = in_a(rx1);
+        if (first == last) {
+          add(first, rx0, rx1);
+          return;
         }
+        int lo = rx0, hi_x = rx1;  // in_a(lo) == first, in_a(hi_x) != first
+        while (hi_x - lo > 1) {
+          const int mid = lo + (hi_x - lo) / 2;
+          (in_a(mid) == first ? lo : hi_x) = mid;
+        }
+        add(first, rx0, lo);
+        add(last, hi_x, rx1);
       });
     }
     for (int y = gr.y_min; y <= gr.y_max; ++y) {  // undo the fills into comp
