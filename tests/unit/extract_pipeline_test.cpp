@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 #include "extract_test_grids.hpp"
 #include "pfs/bspline.hpp"
@@ -165,6 +166,58 @@ TEST(ExtractPipeline, MorePrimitivesThanBudgetStayConservative) {
   const FidelityMetrics m = evaluate_fidelity(r.map, g.view(), ex.relevant_free_mask());
   EXPECT_LT(m.occupied_fraction, 0.002);
   EXPECT_GT(m.iou, 0.9);
+}
+
+// Objects that get no primitive: with no absorbing budget every one is cut out of the free
+// region by a keyhole; with a budget the smallest are left inside the curve, smallest first,
+// until their occupied cells would exceed it; max_absorbed_hole_area_m2 caps the size.
+TEST(ExtractPipeline, SmallObjectsAreAbsorbedSmallestFirstWithinTheBudget) {
+  TestGrid g = small_grid(kFree);
+  const Vec2 centre[8] = {{-12, -12}, {0, -12}, {12, -12}, {-12, 0},
+                          {12, 0},    {-12, 12}, {0, 12},  {12, 12}};
+  int occupied[8] = {};
+  for (int k = 0; k < 8; ++k) {
+    const double radius = 0.3 + 0.1 * k;  // 0.28 .. 3.1 m^2, shuffled over the lattice below
+    const Vec2 c = centre[(3 * k + 1) % 8];
+    g.disc(c.x(), c.y(), radius, kOcc);
+    for (int r = 0; r < g.height; ++r)
+      for (int q = 0; q < g.width; ++q)
+        occupied[k] += (g.center(q, r) - c).norm() <= radius;
+  }
+  ExtractorOptions o = single_frame();
+  o.max_primitives = 0;
+  const Pose2 ego{0, 0, 0};
+  // Which objects' centres are in the PFS free region.
+  auto absorbed = [&](const ExtractorOptions& opt, cv::Mat* relevant) {
+    Extractor ex(opt);
+    const ExtractionResult& r = ex.extract(g.view(), ego);
+    EXPECT_TRUE(r.segment_found);
+    EXPECT_TRUE(r.map.primitives.empty());
+    if (relevant) *relevant = ex.relevant_free_mask().clone();
+    cv::Mat pfs;
+    rasterize_pfs_free(r.map, g.view(), pfs);
+    std::vector<int> in;
+    for (int k = 0; k < 8; ++k) {
+      const Vec2 c = centre[(3 * k + 1) % 8];
+      if (pfs_free_at(pfs, g, c.x(), c.y())) in.push_back(k);
+    }
+    return in;
+  };
+  o.absorbed_occupied_fraction = 0.0;
+  cv::Mat relevant;
+  EXPECT_TRUE(absorbed(o, &relevant).empty());  // every object folded
+  const double relevant_cells = cv::countNonZero(relevant);
+  // A budget for the five smallest (their painted cells bound what the holes hold) and less
+  // than the sixth on top.
+  o.absorbed_occupied_fraction =
+      (occupied[0] + occupied[1] + occupied[2] + occupied[3] + occupied[4] + 2) / relevant_cells;
+  EXPECT_EQ(absorbed(o, nullptr), (std::vector<int>{0, 1, 2, 3, 4}));
+  // A budget for all, but only objects of at most 0.6 m^2 (radius 0.3 and 0.4 m).
+  o.absorbed_occupied_fraction = 0.01;
+  o.max_absorbed_hole_area_m2 = 0.6;
+  EXPECT_EQ(absorbed(o, nullptr), (std::vector<int>{0, 1}));
+  o.max_absorbed_hole_area_m2 = 4.0;
+  EXPECT_EQ(absorbed(o, nullptr), (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7}));
 }
 
 // A block with one car parked 0.3 m off its facade is one object (the gap is narrower than the
