@@ -545,12 +545,16 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
       }
     }
   }
-  // Undo the temporary marking of holes in `outside`.
-  for (int y = y0; y <= y1; ++y) {
-    std::uint64_t* o = outside.row(y);
-    const std::uint64_t* h = holes.row(y);
-    for (int wi = w0; wi <= w1; ++wi) o[wi] &= ~h[wi];
-  }
+  // Clears the hole cells from `grid` in rows ya..yb, words of columns xa..xb: undoes a
+  // temporary flood fill of holes into it (a fill never leaves the hole's bounding box).
+  auto clear_holes = [&](BitGrid& grid, int ya, int yb, int xa, int xb) {
+    for (int y = ya; y <= yb; ++y) {
+      std::uint64_t* r = grid.row(y);
+      const std::uint64_t* h = holes.row(y);
+      for (int wi = xa >> 6; wi <= xb >> 6; ++wi) r[wi] &= ~h[wi];
+    }
+  };
+  clear_holes(outside, y0, y1, x0, x1);  // the temporary marking of holes in `outside`
   const double res = g.resolution_m;
   long long relevant_cells = 0;  // counted once, when absorbing needs it
   const long long absorb_cells =
@@ -623,11 +627,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     evaluate_group(gr, c * slot);
     group_of[c] = static_cast<int>(c);
   }
-  for (int y = y0; y <= y1; ++y) {  // undo the fills into comp
-    std::uint64_t* cr = comp.row(y);
-    const std::uint64_t* h = holes.row(y);
-    for (int wi = w0; wi <= w1; ++wi) cr[wi] &= ~h[wi];
-  }
+  clear_holes(comp, y0, y1, x0, x1);  // undo the fills into comp
   const double gap = kMergeGapM / res;
   auto near_enough = [&](const Group& a, const Group& b) {
     const double dx = std::max({0, a.x_min - b.x_max, b.x_min - a.x_max});
@@ -784,11 +784,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
         add(last, hi_x, rx1);
       });
     }
-    for (int y = gr.y_min; y <= gr.y_max; ++y) {  // undo the fills into comp
-      std::uint64_t* cr = comp.row(y);
-      const std::uint64_t* hr = holes.row(y);
-      for (int wi = gr.x_min >> 6; wi <= gr.x_max >> 6; ++wi) cr[wi] &= ~hr[wi];
-    }
+    clear_holes(comp, gr.y_min, gr.y_max, gr.x_min, gr.x_max);  // undo the fills into comp
     double given_parts = 0.0;
     for (int part = 0; part < 2; ++part) {
       const std::vector<int>& mnv = part == 0 ? row_min : part_min;
@@ -852,11 +848,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
         }
       });
     }
-    for (int y = gr.y_min; y <= gr.y_max; ++y) {  // undo the fills into comp
-      std::uint64_t* cr = comp.row(y);
-      const std::uint64_t* hr = holes.row(y);
-      for (int wi = gr.x_min >> 6; wi <= gr.x_max >> 6; ++wi) cr[wi] &= ~hr[wi];
-    }
+    clear_holes(comp, gr.y_min, gr.y_max, gr.x_min, gr.x_max);  // undo the fills into comp
     auto combine = [](double* d, const double* a, const double* b) {
       d[0] = std::min(a[0], b[0]), d[1] = std::max(a[1], b[1]);
       d[2] = std::min(a[2], b[2]), d[3] = std::max(a[3], b[3]);
@@ -1021,11 +1013,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
       flood_fill(holes, hi.seed_x, hi.seed_y, false, comp, stack, [&](int ry, int rx0, int rx1) {
         for (int q = rx0; q <= rx1; ++q) occupied += g.at(q, ry) <= occ;
       });
-      for (int y = hi.y_min; y <= hi.y_max; ++y) {  // undo the fill into comp
-        std::uint64_t* cr = comp.row(y);
-        const std::uint64_t* h = holes.row(y);
-        for (int wi = hi.x_min >> 6; wi <= hi.x_max >> 6; ++wi) cr[wi] &= ~h[wi];
-      }
+      clear_holes(comp, hi.y_min, hi.y_max, hi.x_min, hi.x_max);  // undo the fill into comp
       if (spent + occupied > budget) continue;  // a smaller one further on may still fit
       spent += occupied;
       hi.kind = 2;
