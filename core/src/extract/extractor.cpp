@@ -2,9 +2,9 @@
 #include "pfs/extract/extractor.hpp"
 
 #include <algorithm>
-#include <limits>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -56,13 +56,13 @@ constexpr double kMinSplitGainCells = 150.0;  // least gain for a second rectang
 // posts are absorbed, the candidates are cars and small sheds, and 2 is the best measured
 // (scanned open ground +0.3 %, its worst grid +1.2 %, city 20 / 12 / 0 +0.4 %; 1.5 no better).
 constexpr double kTradeGainFactor = 2.0;
-constexpr int kMaxTrades = 2;
+constexpr int kMaxTrades = 2;  // split searches per frame when no slot is spare (~0.4 ms each)
 // The merge loop's cost of leaving an absorbable object inside the curve, per cell of it: its
 // cells are lost to the IoU, and its occupied cells spend the absorbing budget that another
 // object would need to avoid a keyhole. 1 took that budget from trees in open ground for trees
 // beside buildings (scanned open ground -0.1 %, worst grid -0.5 %); 4-8 keep the gain on the
 // Willow rooms (+0.5 %) without that loss (docs/extraction.md, "Absorbing small objects").
-constexpr double kAbsorbCostFactor = 8.0;  // split searches per frame when no slot is spare (~0.4 ms each)
+constexpr double kAbsorbCostFactor = 8.0;
 
 struct Group {
   bool alive = false, folded = false, circle_wins = false;
@@ -723,15 +723,6 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     }
     --alive;
   }
-  // Two rectangles for one object: an object that is not convex (a block with a row of parked
-  // cars, a C-shaped room) is split by a line parallel to a side of its rectangle into two
-  // parts, each covered by its own rectangle in the same frame (the cells' corners bound them,
-  // so every cell of the object stays covered). The split position minimises the two areas;
-  // the gain is counted exactly (relevant cells given away by one primitive minus by two).
-  // Splits are made, largest gain first, while a primitive is spare; with none spare, a split
-  // may take the slot of the object cheapest to fold only when it gives back kTradeGainFactor
-  // times that object's fold estimate (below): with the plain estimate, folding to free a slot
-  // lost more than the split gained on the city.
   // Refines the split try_split found: each part keeps the best of its rectangle in the frame
   // of the whole object, its own minimum-area rectangle (a wing of a building complex is rarely
   // aligned with the complex) and its smallest enclosing circle (a part may be round: a
@@ -813,6 +804,15 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     }
     gr.split_gain = gr.given - given_parts;
   };
+  // Two rectangles for one object: an object that is not convex (a block with a row of parked
+  // cars, a C-shaped room) is split by a line parallel to a side of its rectangle into two
+  // parts, each covered by its own rectangle in the same frame (the cells' corners bound them,
+  // so every cell of the object stays covered). The split position minimises the two areas;
+  // the gain is counted exactly (relevant cells given away by one primitive minus by two).
+  // Splits are made, largest gain first, while a primitive is spare; with none spare, a split
+  // may take the slot of the object cheapest to fold only when it gives back kTradeGainFactor
+  // times that object's fold estimate (below): with the plain estimate, folding to free a slot
+  // lost more than the split gained on the city.
   auto try_split = [&](std::size_t gi, bool round_parts) {
     Group& gr = groups[gi];
     const Rect base = gr.rc;
@@ -1014,7 +1014,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
         for (int q = rx0; q <= rx1; ++q) occupied += g.at(q, ry) <= occ;
       });
       clear_holes(comp, hi.y_min, hi.y_max, hi.x_min, hi.x_max);  // undo the fill into comp
-      if (spent + occupied > budget) continue;  // a smaller one further on may still fit
+      if (spent + occupied > budget) continue;  // one with fewer occupied cells may still fit
       spent += occupied;
       hi.kind = 2;
     }
