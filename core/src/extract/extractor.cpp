@@ -556,7 +556,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
   };
   clear_holes(outside, y0, y1, x0, x1);  // the temporary marking of holes in `outside`
   const double res = g.resolution_m;
-  long long relevant_cells = 0;  // counted once, when absorbing needs it
+  long long relevant_cells = 0;  // counted before the merge loop when absorbing is on
   const long long absorb_cells =
       static_cast<long long>(std::floor(opt.max_absorbed_hole_area_m2 / (res * res) + 1e-9));
   // Which objects get primitives. Candidates are the largest holes; each starts as a group of its
@@ -985,12 +985,6 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
   // square metres; the tree itself is a few cells (docs/extraction.md, "Absorbing small
   // objects"). Unobserved cells cost no budget: the map only has to keep occupied ones out.
   if (absorb_cells > 0 && opt.absorbed_occupied_fraction > 0.0) {
-    if (relevant_cells == 0) {
-      for (int y = y0; y <= y1; ++y) {
-        const std::uint64_t* r = relevant.row(y);
-        for (int wi = w0; wi <= w1; ++wi) relevant_cells += __builtin_popcountll(r[wi]);
-      }
-    }
     const long long budget = static_cast<long long>(
         std::floor(opt.absorbed_occupied_fraction * static_cast<double>(relevant_cells)));
     absorb_order.clear();
