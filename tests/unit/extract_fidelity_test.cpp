@@ -263,8 +263,9 @@ TEST(ExtractFidelity, BuildingsInOpenGround) {
 // shadows, unknown ground beyond the range and 25 trees in the open, which the 5 primitives
 // cannot all take. Absorbing the smallest objects within the occupied budget
 // (absorbed_occupied_fraction) instead of folding each into a keyhole is what makes these grids
-// work: measured mean 0.950 (worst 0.914) against 0.882 (worst 0.851) with absorption off, and
-// the baseline 0.915; occupied 0.11-0.17 %, one grid 0.212 % (docs/extraction.md, known limits).
+// work: measured mean 0.961 (worst 0.926) against 0.882 (worst 0.851) with absorption off, and
+// the baseline 0.915; occupied 0.12-0.198 % (docs/extraction.md: the budget of 0.15 % is the
+// largest that keeps every grid here under the 0.2 %).
 TEST(ExtractFidelity, ScannedOpenGroundWithTrees) {
   ExtractorOptions on;
   on.tracking = false;
@@ -299,9 +300,9 @@ TEST(ExtractFidelity, ScannedOpenGroundWithTrees) {
       std::printf("scanned %d buildings seed %u: IoU %.4f occupied %.4f%% (absorbing off %.4f, "
                   "baseline %.4f)\n",
                   buildings, seed, m.iou, 100.0 * m.occupied_fraction, m_off.iou, base);
-      EXPECT_GT(m.iou, 0.90);
+      EXPECT_GT(m.iou, 0.915);
       EXPECT_GT(m.iou, base);
-      EXPECT_LT(m.occupied_fraction, 0.0022);
+      EXPECT_LT(m.occupied_fraction, 0.002);  // the limit
       sum_on += m.iou;
       sum_off += m_off.iou;
       occ_sum += m.occupied_fraction;
@@ -311,9 +312,9 @@ TEST(ExtractFidelity, ScannedOpenGroundWithTrees) {
   std::printf("scanned mean IoU %.4f (absorbing off %.4f), mean occupied %.4f%%\n", sum_on / n,
               sum_off / n, 100.0 * occ_sum / n);
   if (kSeeds == 4) {
-    EXPECT_GT(sum_on / n, 0.945);
-    EXPECT_GT(sum_on / n - sum_off / n, 0.04);
-    EXPECT_LT(occ_sum / n, 0.002);  // the limit, met on average
+    EXPECT_GT(sum_on / n, 0.955);
+    EXPECT_GT(sum_on / n - sum_off / n, 0.06);
+    EXPECT_LT(occ_sum / n, 0.0018);
   }
 }
 

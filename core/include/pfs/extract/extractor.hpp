@@ -53,7 +53,7 @@ struct ExtractorOptions {
   double max_absorbed_hole_area_m2 = 4.0;
   /// Budget of absorbed objects: their occupied cells at most this share of the relevant free
   /// space's cells (0 absorbs none, and so keeps every occupied cell of an object out).
-  double absorbed_occupied_fraction = 0.001;
+  double absorbed_occupied_fraction = 0.0015;
 };
 
 /// Per-stage wall time of one extraction, in microseconds.
