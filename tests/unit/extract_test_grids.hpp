@@ -123,7 +123,7 @@ inline TestGrid scanned_campus_grid(int buildings, unsigned seed, int trees = 25
   constexpr int n = 500;
   constexpr double res = 0.16;
   const Vec2 origin(-40, -40);
-  std::vector<std::uint8_t> truth(static_cast<std::size_t>(n) * n, 0);
+  TestGrid world(n, n, res, origin, kFree);  // the true world: buildings, trees, cars occupied
   std::mt19937 rng(seed * 31u + static_cast<unsigned>(buildings));
   std::uniform_real_distribution<double> u(0.0, 1.0);
   struct Seg {
@@ -140,17 +140,6 @@ inline TestGrid scanned_campus_grid(int buildings, unsigned seed, int trees = 25
       if ((q - sg.a - t * d).norm() < margin_m) return true;
     }
     return false;
-  };
-  auto centre = [&](int c, int r) -> Vec2 { return Vec2(origin.x() + (c + 0.5) * res, origin.y() + (r + 0.5) * res); };
-  auto paint_box = [&](double cx, double cy, double length, double width, double yaw) {
-    const double cs = std::cos(yaw), sn = std::sin(yaw);
-    for (int r = 0; r < n; ++r)
-      for (int c = 0; c < n; ++c) {
-        const Vec2 q = centre(c, r);
-        const double dx = q.x() - cx, dy = q.y() - cy;
-        if (std::abs(cs * dx + sn * dy) <= length / 2 && std::abs(-sn * dx + cs * dy) <= width / 2)
-          truth[static_cast<std::size_t>(r) * n + static_cast<std::size_t>(c)] = 1;
-      }
   };
   auto box_clear = [&](double cx, double cy, double length, double width, double yaw) {
     const double cs = std::cos(yaw), sn = std::sin(yaw);
@@ -169,18 +158,14 @@ inline TestGrid scanned_campus_grid(int buildings, unsigned seed, int trees = 25
     bool wing = u(rng) < 0.4;
     const double ex = cx + std::cos(yaw) * length / 2, ey = cy + std::sin(yaw) * length / 2;
     if (wing && !box_clear(ex, ey, width, width * 0.8, yaw + M_PI / 2)) wing = false;
-    paint_box(cx, cy, length, width, yaw);
-    if (wing) paint_box(ex, ey, width, width * 0.8, yaw + M_PI / 2);
+    world.rotated_rect(cx, cy, length, width, yaw, kOcc);
+    if (wing) world.rotated_rect(ex, ey, width, width * 0.8, yaw + M_PI / 2, kOcc);
     ++placed;
   }
   for (int k = 0, tries = 0; k < trees && tries < 1000; ++tries) {
     const Vec2 p(-38 + 76 * u(rng), -38 + 76 * u(rng));
     if (near_path(p, 2.5)) continue;
-    const double radius = 0.3 + 0.6 * u(rng);
-    for (int r = 0; r < n; ++r)
-      for (int c = 0; c < n; ++c)
-        if ((centre(c, r) - p).norm() <= radius)
-          truth[static_cast<std::size_t>(r) * n + static_cast<std::size_t>(c)] = 1;
+    world.disc(p.x(), p.y(), 0.3 + 0.6 * u(rng), kOcc);
     ++k;
   }
   for (int k = 0; k < 8; ++k) {  // parked cars beside the path
@@ -189,9 +174,9 @@ inline TestGrid scanned_campus_grid(int buildings, unsigned seed, int trees = 25
     const Vec2 d = (sg.b - sg.a).normalized();
     const Vec2 p = sg.a + f * (sg.b - sg.a) + Vec2(-d.y(), d.x()) * (side * 3.2);
     if (near_path(p, 2.4)) continue;
-    paint_box(p.x(), p.y(), 4.2, 1.8, std::atan2(d.y(), d.x()));
+    world.rotated_rect(p.x(), p.y(), 4.2, 1.8, std::atan2(d.y(), d.x()), kOcc);
   }
-  std::vector<int> passed(truth.size(), 0), ended(truth.size(), 0);
+  std::vector<int> passed(world.p.size(), 0), ended(world.p.size(), 0);
   for (const Seg& sg : path) {
     const double len = (sg.b - sg.a).norm();
     for (double a = 0; a <= len; a += 1.5) {
@@ -203,7 +188,7 @@ inline TestGrid scanned_campus_grid(int buildings, unsigned seed, int trees = 25
           const int r = static_cast<int>(std::floor((p.y() + sn * rr - origin.y()) / res));
           if (c < 0 || r < 0 || c >= n || r >= n) break;
           const std::size_t i = static_cast<std::size_t>(r) * n + static_cast<std::size_t>(c);
-          if (truth[i]) {
+          if (world.p[i] == kOcc) {
             ++ended[i];
             break;
           }
@@ -213,7 +198,7 @@ inline TestGrid scanned_campus_grid(int buildings, unsigned seed, int trees = 25
     }
   }
   TestGrid g(n, n, res, origin, kUnknown);
-  for (std::size_t i = 0; i < truth.size(); ++i) {
+  for (std::size_t i = 0; i < world.p.size(); ++i) {
     if (ended[i] > 0 && ended[i] * 4 >= passed[i]) g.p[i] = kOcc;
     else if (passed[i] > 0) g.p[i] = kFree;
   }
