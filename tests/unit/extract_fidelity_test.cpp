@@ -221,10 +221,10 @@ TEST(ExtractFidelity, BeatsTheLeastSquaresBaselineWithCircles) {
 
 // Open ground with buildings (campus_grid): the layout the remark on its real outdoor
 // grids suggests (blocks surrounded by free space; the reference baseline scores 0.887 here
-// against the "about 0.88"). Measured: mean 0.972 (target 0.95), 11 of 12 grids >= 0.93;
-// the one below 0.90 (0.896) is a complex of overlapping buildings whose rectangles give away
-// its courtyards (known limit, docs/extraction.md). Before splits could take a post's slot:
-// mean 0.954, 0.889 and 0.815 below 0.90.
+// against the "about 0.88"). Measured: mean 0.986 (target 0.95), every grid >= 0.973.
+// Complexes of overlapping buildings, whose rectangles gave away their courtyards, are folded
+// instead (kFoldInsteadFactor): before that mean 0.972 with one grid at 0.896; before splits
+// could take a post's slot mean 0.954, 0.889 and 0.815 below 0.90.
 TEST(ExtractFidelity, BuildingsInOpenGround) {
   ExtractorOptions o;
   o.tracking = false;
@@ -244,7 +244,7 @@ TEST(ExtractFidelity, BuildingsInOpenGround) {
               .iou;
       std::printf("campus %d buildings seed %u: IoU %.4f occupied %.4f%% (baseline %.4f)\n",
                   buildings, seed, m.iou, 100.0 * m.occupied_fraction, base);
-      EXPECT_GT(m.iou, 0.87);
+      EXPECT_GT(m.iou, 0.96);
       EXPECT_GE(m.iou, base);
       EXPECT_LT(m.occupied_fraction, 0.002);  // the target
       below_090 += m.iou < 0.90;
@@ -255,8 +255,8 @@ TEST(ExtractFidelity, BuildingsInOpenGround) {
   }
   std::printf("campus mean IoU %.4f (baseline %.4f), %d of %d below 0.90\n", sum / n,
               base_sum / n, below_090, n);
-  EXPECT_GT(sum / n, 0.96);
-  EXPECT_LE(below_090, 1);
+  EXPECT_GT(sum / n, 0.98);
+  EXPECT_EQ(below_090, 0);
 }
 
 // Open ground scanned by a laser along a driven path (scanned_campus_grid): ragged walls,

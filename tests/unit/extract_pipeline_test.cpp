@@ -258,6 +258,46 @@ TEST(ExtractPipeline, NonConvexObjectGetsTwoRectanglesWhenAPrimitiveIsSpare) {
   }
 }
 
+// An object that any one or two rectangles fit badly is folded instead: the curve wraps it. A
+// cross of two 32 m x 5 m buildings in open ground: its rectangle (45 degrees to the arms) gives
+// away the four courtyards between the arms, more than twice the estimated cost of folding, and
+// a split into two parts gives back almost nothing; the curve keeps the courtyards. An L of the
+// same arms gives away as much with one rectangle, but two fit it, so it keeps them.
+TEST(ExtractPipeline, ACrossOfBuildingsIsWrappedByTheCurveAnLKeepsTwoRectangles) {
+  for (const bool cross : {true, false}) {
+    TestGrid g(500, 500, 0.16, Vec2(-40, -40), kFree);
+    g.rect(-16, -2.5, 16, 2.5, kOcc);
+    if (cross)
+      g.rect(-2.5, -16, 2.5, 16, kOcc);
+    else
+      g.rect(-16, -2.5, -11, 16, kOcc);
+    Extractor ex(single_frame());
+    const ExtractionResult& r = ex.extract(g.view(), Pose2{0, -30, M_PI / 2});
+    ASSERT_TRUE(r.segment_found) << r.message;
+    cv::Mat pfs;
+    rasterize_pfs_free(r.map, g.view(), pfs);
+    const FidelityMetrics m = evaluate_fidelity(r.map, g.view(), ex.relevant_free_mask());
+    const char* what = cross ? "cross" : "L";
+    EXPECT_LT(m.occupied_fraction, 0.0005) << what;
+    for (const double x : {-14.0, 0.0, 14.0}) EXPECT_FALSE(pfs_free_at(pfs, g, x, 0.0)) << what;
+    if (cross) {
+      EXPECT_TRUE(r.map.primitives.empty());
+      EXPECT_FALSE(pfs_free_at(pfs, g, 0.0, 14.0));
+      EXPECT_FALSE(pfs_free_at(pfs, g, 0.0, -14.0));
+      // The middle of each courtyard stays free.
+      for (const double sx : {-1.0, 1.0})
+        for (const double sy : {-1.0, 1.0}) EXPECT_TRUE(pfs_free_at(pfs, g, 9 * sx, 9 * sy));
+      EXPECT_GT(m.iou, 0.98);
+    } else {
+      ASSERT_EQ(r.map.primitives.size(), 2u);
+      for (const Primitive& p : r.map.primitives) EXPECT_EQ(p.kind, Primitive::Kind::kRectangle);
+      EXPECT_FALSE(pfs_free_at(pfs, g, -13.5, 14.0));
+      EXPECT_TRUE(pfs_free_at(pfs, g, 0.0, 8.0));  // the L's inner corner
+      EXPECT_GT(m.iou, 0.99);
+    }
+  }
+}
+
 // A round object with an unseen wedge behind it (a roundabout's island and its shadow) is one
 // non-convex object. With a primitive spare it is split in two, and the round part gets its
 // circle instead of its rectangle, whose corners would give away free space round the island.

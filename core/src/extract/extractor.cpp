@@ -63,6 +63,14 @@ constexpr int kMaxTrades = 2;  // split searches per frame when no slot is spare
 // beside buildings (scanned open ground -0.1 %, worst grid -0.5 %); 4-8 keep the gain on the
 // Willow rooms (+0.5 %) without that loss (docs/extraction.md, "Absorbing small objects").
 constexpr double kAbsorbCostFactor = 8.0;
+// An object whose best primitive gives away more than this many times its fold estimate is
+// folded instead (a complex of overlapping buildings, whose courtyards its rectangle covers: the
+// curve wraps it far more closely). Measured on buildings in open ground, 3 / 2.5 / 2 / 1.75 /
+// 1.5: mean IoU 0.972 / 0.980 / 0.986 / 0.986 / 0.986; the city, varied and Willow sets never
+// trigger it; on the scanned open ground 2 changes nothing, 1.75 and 1.5 fold ragged buildings
+// whose walls the curve then crosses (highest occupied fraction 0.199 % and 0.28 %).
+constexpr double kFoldInsteadFactor = 2.0;
+constexpr double kSplitStillBadShare = 0.5;
 
 struct Group {
   bool alive = false, folded = false, circle_wins = false;
@@ -894,20 +902,37 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     gr.split_bin = best_k;
     if (best_ax >= 0 && round_parts) refine_split(gi);
   };
+  auto own_given = [&](const Group& gr) {
+    return static_cast<double>(gr.circle_wins ? given_away(relevant, gr.ci)
+                                              : given_away(relevant, gr.rc));
+  };
   int used = 0;
   for (std::size_t c = 0; c < nc; ++c) {
-    groups[c].split = false;
-    groups[c].split_tried = false;
-    groups[c].split_gain = 0.0;
-    if (groups[c].alive) ++used;
+    Group& gr = groups[c];
+    gr.split = false;
+    gr.split_tried = false;
+    gr.split_gain = 0.0;
+    if (!gr.alive) continue;
+    gr.given = own_given(gr);
+    // An object that its primitive fits badly, giving away more than kFoldInsteadFactor times
+    // its fold estimate, is folded instead when two rectangles would not fit it either (they
+    // would still give away half its estimate): a complex of overlapping buildings, whose
+    // courtyards its rectangles cover, but not an L-shaped building, which two fit.
+    const double estimate = kFoldCostCells * gr.perimeter;
+    if (gr.given > kFoldInsteadFactor * estimate) {
+      try_split(c, false);
+      if (gr.given - gr.split_gain > kSplitStillBadShare * estimate) {
+        gr.alive = false;
+        gr.folded = true;
+        continue;
+      }
+    }
+    ++used;
   }
   if (used < kmax || used > 1) {  // a slot spare, or two objects to trade a slot between
     for (std::size_t c = 0; c < nc; ++c) {
-      Group& gr = groups[c];
-      if (!gr.alive) continue;
-      gr.given = static_cast<double>(gr.circle_wins ? given_away(relevant, gr.ci)
-                                                    : given_away(relevant, gr.rc));
-      if (used < kmax && gr.given > kMinSplitGainCells) try_split(c, true);
+      const Group& gr = groups[c];
+      if (gr.alive && used < kmax && gr.given > kMinSplitGainCells) try_split(c, true);
     }
     // No primitive spare: trade one. The object that gives away the most (a split gives back at
     // most that) is tried split, and the object cheapest to fold by the merge loop's estimate
@@ -940,14 +965,37 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
       groups[bf].folded = true;
       groups[bs].split = true;
     }
+    // A spare slot goes to the larger of two gains: a split's (counted exactly), or a folded
+    // object's primitive back (its fold estimate minus what the primitive gives away; objects
+    // counted on to be absorbed and objects a primitive fits badly, above, are not taken back).
     while (used < kmax) {
-      std::size_t bs = nc;
+      std::size_t bs = nc, bu = nc;
+      double back_gain = 0.0;
       for (std::size_t c = 0; c < nc; ++c)
         if (groups[c].alive && !groups[c].split && groups[c].split_gain > kMinSplitGainCells &&
             (bs == nc || groups[c].split_gain > groups[bs].split_gain))
           bs = c;
-      if (bs == nc) break;
-      groups[bs].split = true;
+      for (std::size_t c = 0; c < nc; ++c) {
+        const Group& gr = groups[c];
+        if (gr.alive || !gr.folded) continue;
+        bool absorbable = false;
+        for (std::size_t d = 0; d < nc; ++d)
+          absorbable = absorbable || (group_of[d] == static_cast<int>(c) &&
+                                      hole_info[static_cast<std::size_t>(cand[d])].absorb_first);
+        if (absorbable) continue;
+        const double given = own_given(gr);
+        const double keyhole = kFoldCostCells * gr.perimeter;
+        if (given > kFoldInsteadFactor * keyhole || keyhole - given <= back_gain) continue;
+        back_gain = keyhole - given, bu = c;
+      }
+      if (bs == nc && bu == nc) break;
+      if (bu != nc && (bs == nc || back_gain > groups[bs].split_gain)) {
+        groups[bu].alive = true;
+        groups[bu].folded = false;
+        groups[bu].given = own_given(groups[bu]);
+      } else {
+        groups[bs].split = true;
+      }
       ++used;
     }
   }
