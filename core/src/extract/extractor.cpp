@@ -70,6 +70,9 @@ constexpr double kAbsorbCostFactor = 8.0;
 // trigger it; on the scanned open ground 2 changes nothing, 1.75 and 1.5 fold ragged buildings
 // whose walls the curve then crosses (highest occupied fraction 0.199 % and 0.28 %).
 constexpr double kFoldInsteadFactor = 2.0;
+// ... unless a split in its own frame fits it: it is folded only when the split still gives away
+// more than this share of the estimate (an L, which two rectangles fit, gives away ~0.05 of it;
+// the complexes of the open-ground grids 0.98-2.0, the cross of the pipeline test 2.5).
 constexpr double kSplitStillBadShare = 0.5;
 
 struct Group {
