@@ -1,6 +1,7 @@
 #include "pfsd/grid_file.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
@@ -123,9 +124,28 @@ GridFile load_grid_file(const std::string& yaml_path) {
     throw map.error("image", "cannot read image file '" + g.image_path +
                                  "' (not a readable PGM or PNG image)");
   }
-  if (pixels.depth() != CV_8U || pixels.channels() < 1 || pixels.channels() > 4) {
+  if ((pixels.depth() != CV_8U && pixels.depth() != CV_16U) || pixels.channels() < 1 ||
+      pixels.channels() > 4) {
     throw map.error("image", "image file '" + g.image_path +
-                                 "' must have 8-bit gray, gray+alpha, RGB or RGBA pixels");
+                                 "' must have 8-bit or 16-bit gray, gray+alpha, RGB or RGBA "
+                                 "pixels");
+  }
+  if (pixels.depth() == CV_16U) {
+    // ROS 1's map_server reads a 16-bit image through SDL_image, which keeps the high byte of
+    // each sample (png_set_strip_16); so does this. A raw map's values are occupancies 0..100,
+    // which the high byte would lose.
+    if (g.mode == GridMode::kRaw) {
+      throw map.error("mode", "image file '" + g.image_path +
+                                  "' has 16-bit pixels; mode raw needs 8-bit values 0..100");
+    }
+    cv::Mat eight(pixels.rows, pixels.cols, CV_MAKETYPE(CV_8U, pixels.channels()));
+    for (int r = 0; r < pixels.rows; ++r) {
+      const std::uint16_t* in = pixels.ptr<std::uint16_t>(r);
+      unsigned char* out = eight.ptr<unsigned char>(r);
+      for (int k = 0; k < pixels.cols * pixels.channels(); ++k)
+        out[k] = static_cast<unsigned char>(in[k] >> 8);
+    }
+    pixels = eight;
   }
   if (static_cast<long long>(pixels.cols) * pixels.rows > kMaxGridCells) {
     throw map.error("image", "image file '" + g.image_path + "' has " +

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <string>
@@ -185,11 +186,36 @@ TEST(GridFile, MissingOrUnreadableFilesNameTheFile) {
   expect_error(dir.write("c.yaml", "image: [unterminated\n"), {"c.yaml", "not valid YAML"});
 }
 
-TEST(GridFile, SixteenBitImagesAreRejected) {
+// ROS 1's map_server keeps the high byte of a 16-bit sample (SDL_image); so does the reader. A
+// raw map's occupancies 0..100 would not survive that, so raw 16-bit images are refused.
+TEST(GridFile, SixteenBitImagesKeepTheirHighByte) {
   TempDir dir;
-  cv::Mat img(2, 2, CV_16UC1, cv::Scalar(1000));
+  // One row: 0 (occupied), 0xCDFF (high byte 205: unknown), 0xFE00 (254: free), and 0x66FF
+  // (102: occupancy 0.6, between the thresholds; as 16-bit 0.6 too).
+  cv::Mat img(1, 4, CV_16UC1);
+  img.at<std::uint16_t>(0, 0) = 0;
+  img.at<std::uint16_t>(0, 1) = 0xCDFF;
+  img.at<std::uint16_t>(0, 2) = 0xFE00;
+  img.at<std::uint16_t>(0, 3) = 0x66FF;
   ASSERT_TRUE(cv::imwrite(dir.file("g.png"), img));
-  expect_error(dir.write("g.yaml", yaml("g.png")), {"g.png", "8-bit"});
+  const GridFile g = load_grid_file(dir.write("g.yaml", yaml("g.png")));
+  ASSERT_EQ(g.width, 4);
+  const pfs::GridView v = g.view();
+  EXPECT_FLOAT_EQ(v.at(0, 0), 0.0F);
+  EXPECT_FLOAT_EQ(v.at(1, 0), 0.5F);
+  EXPECT_FLOAT_EQ(v.at(2, 0), 1.0F);
+  EXPECT_FLOAT_EQ(v.at(3, 0), 0.5F);
+  // Scale mode on a 16-bit RGB image: the high bytes, averaged over the channels.
+  cv::Mat rgb(1, 1, CV_16UC3, cv::Scalar(0x66FF, 0x66FF, 0x66FF));
+  ASSERT_TRUE(cv::imwrite(dir.file("c.png"), rgb));
+  const GridFile c = load_grid_file(dir.write("c.yaml", yaml("c.png", "mode: scale\n")));
+  const double occ = (255.0 - 0x66) / 255.0;
+  EXPECT_NEAR(c.view().at(0, 0), 1.0 - (1.0 + 98.0 * (occ - 0.196) / (0.65 - 0.196)) / 100.0,
+              1e-6);
+  expect_error(dir.write("r.yaml", yaml("g.png", "mode: raw\n")), {"r.yaml", "mode", "16-bit"});
+  cv::Mat f(2, 2, CV_32FC1, cv::Scalar(0.5));
+  ASSERT_TRUE(cv::imwrite(dir.file("f.tiff"), f));
+  expect_error(dir.write("f.yaml", yaml("f.tiff")), {"f.tiff", "8-bit or 16-bit"});
 }
 
 TEST(GridFile, BadKeysAndValuesNameFileLineAndKey) {
