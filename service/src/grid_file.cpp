@@ -130,6 +130,12 @@ GridFile load_grid_file(const std::string& yaml_path) {
                                  "' must have 8-bit or 16-bit gray, gray+alpha, RGB or RGBA "
                                  "pixels");
   }
+  if (static_cast<long long>(pixels.cols) * pixels.rows > kMaxGridCells) {
+    throw map.error("image", "image file '" + g.image_path + "' has " +
+                                 std::to_string(pixels.cols) + "x" + std::to_string(pixels.rows) +
+                                 " pixels, more than the " + std::to_string(kMaxGridCells) +
+                                 " cells accepted");
+  }
   if (pixels.depth() == CV_16U) {
     // ROS 1's map_server reads a 16-bit image through SDL_image, which keeps the high byte of
     // each sample (png_set_strip_16); so does this. A raw map's values are occupancies 0..100,
@@ -146,12 +152,6 @@ GridFile load_grid_file(const std::string& yaml_path) {
         out[k] = static_cast<unsigned char>(in[k] >> 8);
     }
     pixels = eight;
-  }
-  if (static_cast<long long>(pixels.cols) * pixels.rows > kMaxGridCells) {
-    throw map.error("image", "image file '" + g.image_path + "' has " +
-                                 std::to_string(pixels.cols) + "x" + std::to_string(pixels.rows) +
-                                 " pixels, more than the " + std::to_string(kMaxGridCells) +
-                                 " cells accepted");
   }
 
   g.width = pixels.cols;
