@@ -4,6 +4,7 @@
 // little below the measured values (docs/extraction.md lists them) so a regression fails.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -14,6 +15,8 @@
 #include "pfs/bspline.hpp"
 #include "pfs/extract/extractor.hpp"
 #include "pfs/metrics.hpp"
+
+#include <opencv2/core.hpp>
 
 namespace pfs {
 namespace {
@@ -316,6 +319,69 @@ TEST(ExtractFidelity, ScannedOpenGroundWithTrees) {
     EXPECT_GT(sum_on / n - sum_off / n, 0.06);
     EXPECT_LT(occ_sum / n, 0.0018);
   }
+}
+
+// The same world in finer cells: each cell of a scanned open-ground grid (0.16 m) split into 2 x 2
+// cells of 0.08 m, as a real map saved at a finer resolution would be. The primitive budget's
+// costs are in metres (extractor.cpp), so both grids get the same objects folded, merged and
+// split, and so nearly the same map. Measured: the two maps' free regions overlap with IoU
+// 0.990 on average, 0.979 at worst; fidelity 0.961 / 0.961, worst occupied fraction 0.198 % /
+// 0.213 %. With those costs in cells (10, 10, 150 cells, the tuning at 0.16 m) the finer grid
+// folded buildings the coarse one covered: overlap 0.969, worst 0.925, occupied 0.259 %.
+TestGrid split_cells(const TestGrid& g, int f) {
+  TestGrid out(g.width * f, g.height * f, g.res / f, g.origin, testgrids::kUnknown);
+  for (int y = 0; y < out.height; ++y)
+    for (int x = 0; x < out.width; ++x)
+      out.at(x, y) = g.p[static_cast<std::size_t>(y / f) * g.width + x / f];
+  return out;
+}
+
+TEST(ExtractFidelity, FinerCellsOfTheSameWorldGiveTheSameMap) {
+  ExtractorOptions o;
+  o.tracking = false;
+#if defined(__SANITIZE_ADDRESS__)
+  constexpr unsigned kSeeds = 1;  // the scans are slow under the sanitizers (above)
+#else
+  constexpr unsigned kSeeds = 4;
+#endif
+  double overlap_sum = 0.0, overlap_min = 1.0, iou_coarse = 0.0, iou_fine = 0.0;
+  int n = 0;
+  for (int buildings : {3, 5, 8}) {
+    for (unsigned seed = 1; seed <= kSeeds; ++seed) {
+      const TestGrid coarse = testgrids::scanned_campus_grid(buildings, seed);
+      const TestGrid fine = split_cells(coarse, 2);
+      const Pose2 ego{0, -10, M_PI / 2};
+      Extractor ec(o), ef(o);
+      const ExtractionResult& rc = ec.extract(coarse.view(), ego);
+      const ExtractionResult& rf = ef.extract(fine.view(), ego);
+      ASSERT_TRUE(rc.segment_found) << rc.message;
+      ASSERT_TRUE(rf.segment_found) << rf.message;
+      const FidelityMetrics mc =
+          evaluate_fidelity(rc.map, coarse.view(), ec.relevant_free_mask(), o.occupied_threshold);
+      const FidelityMetrics mf =
+          evaluate_fidelity(rf.map, fine.view(), ef.relevant_free_mask(), o.occupied_threshold);
+      cv::Mat a, b;  // both maps' free regions on the fine grid
+      rasterize_pfs_free(rc.map, fine.view(), a);
+      rasterize_pfs_free(rf.map, fine.view(), b);
+      const double overlap =
+          static_cast<double>(cv::countNonZero(a & b)) / std::max(1, cv::countNonZero(a | b));
+      std::printf("scanned %d buildings seed %u: maps overlap %.4f; IoU 0.16 m %.4f, 0.08 m %.4f "
+                  "(occupied %.4f%%)\n",
+                  buildings, seed, overlap, mc.iou, mf.iou, 100.0 * mf.occupied_fraction);
+      EXPECT_GT(overlap, 0.97);
+      EXPECT_NEAR(mf.iou, mc.iou, 0.02);
+      EXPECT_LT(mf.occupied_fraction, 0.0023);  // known limit: a little above 0.2 % (docs)
+      overlap_sum += overlap;
+      overlap_min = std::min(overlap_min, overlap);
+      iou_coarse += mc.iou;
+      iou_fine += mf.iou;
+      ++n;
+    }
+  }
+  std::printf("maps overlap mean %.4f worst %.4f; mean IoU 0.16 m %.4f, 0.08 m %.4f\n",
+              overlap_sum / n, overlap_min, iou_coarse / n, iou_fine / n);
+  EXPECT_GT(overlap_sum / n, 0.985);
+  EXPECT_NEAR(iou_fine / n, iou_coarse / n, 0.005);
 }
 
 // The whole Willow map (56.6 m x 60.8 m) at once: the free space reaches the map's edge, so the

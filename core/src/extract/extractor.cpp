@@ -46,9 +46,16 @@ constexpr int kDy[4] = {0, 1, 0, -1};
 
 constexpr std::size_t kMaxCandidates = 24;  // holes considered for primitives
 constexpr double kMergeGapM = 4.0;          // objects farther apart never share a primitive
-constexpr double kFoldCostCells = 10.0;     // estimated free cells lost per perimeter cell
-constexpr double kKeyholeCostCells = 10.0;  // same, for the detour into a keyhole
-constexpr double kMinSplitGainCells = 150.0;  // least gain for a second rectangle
+// The primitive budget's costs are in metres, turned into cells per grid (Impl::prepare), so
+// that the same world in finer cells gets the same objects folded, merged and split: they were
+// 10, 10 and 150 cells, tuned at 0.16 m, and at 0.08 m folded buildings whose walls the curve
+// then crossed (docs/extraction.md, "Grid resolution"). The split gain is 1.5 m^2 (59 cells at
+// 0.16 m, the former 150 cells at Willow's 0.1 m): 3.84 m^2 cost Willow 0.2 %, and nothing else
+// measured moves between 1 and 3.84 m^2. (The spline fit's tangent window and push margin stay
+// in cells: spline_fit.cpp.)
+constexpr double kFoldCostM = 1.6;        // estimated free width lost along an object's perimeter
+constexpr double kKeyholeCostM = 1.6;     // same, for the detour into a keyhole
+constexpr double kMinSplitGainM2 = 1.5;   // least gain for a second rectangle
 // A split may take the slot of the object cheapest to fold when it gives back this many times
 // that object's estimated fold cost. The estimate misses long keyholes (a post amid covered
 // blocks, docs/extraction.md), so the factor is above 1. Before small objects were absorbed,
@@ -239,6 +246,8 @@ struct Extractor::Impl {
   // Sized per grid geometry.
   int width = 0, height = 0;
   double resolution_m = 0.0;
+  // kFoldCostM, kKeyholeCostM and kMinSplitGainM2 in this grid's cells.
+  double fold_cost_cells = 0.0, keyhole_cost_cells = 0.0, min_split_gain_cells = 0.0;
   Disc disc;
   BitGrid free_raw, free_f, eroded, segment, rejected, relevant, comp, outside, holes, work;
   MorphScratch morph;
@@ -293,6 +302,9 @@ void Extractor::Impl::prepare(const GridView& g) {
   width = g.width;
   height = g.height;
   resolution_m = g.resolution_m;
+  fold_cost_cells = kFoldCostM / resolution_m;
+  keyhole_cost_cells = kKeyholeCostM / resolution_m;
+  min_split_gain_cells = kMinSplitGainM2 / (resolution_m * resolution_m);
   disc.build(opt.vehicle_radius_m / resolution_m);
   for (BitGrid* b : {&free_raw, &free_f, &eroded, &segment, &rejected, &relevant, &comp, &outside,
                      &holes, &work}) {
@@ -574,8 +586,8 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
   // own with the smaller of its bounding circle and rectangle. While there are more groups than
   // primitives, the cheaper of two moves is made: merge the two nearby groups whose joint
   // primitive gives away the least extra free space, or fold the group whose keyhole costs the
-  // least (an estimate: kFoldCostCells per cell of hull perimeter, for the curve's detour). A
-  // group is never merged with one farther than kMergeGap away. Holes that are no candidate are
+  // least (an estimate: kFoldCostM of free width along the hull's perimeter, for the curve's
+  // detour). A group is never merged with one farther than kMergeGap away. Holes that are no candidate are
   // folded (or absorbed when tiny and allowed).
   const int kmax = opt.max_primitives;
   const int ncand = static_cast<int>(std::min<std::size_t>(hole_info.size(), kMaxCandidates));
@@ -683,7 +695,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
         std::floor(opt.absorbed_occupied_fraction * static_cast<double>(relevant_cells)));
   }
   auto fold_cost = [&](const Group& gr) {
-    const double keyhole = kFoldCostCells * gr.perimeter;
+    const double keyhole = fold_cost_cells * gr.perimeter;
     const long long a = static_cast<long long>(gr.area);
     return a <= absorb_cells && a <= absorb_left ? std::min(keyhole, kAbsorbCostFactor * gr.area)
                                                  : keyhole;
@@ -723,7 +735,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
             near_enough(groups[lo], groups[hi]) ? merge_cost(lo, hi, nullptr) : 1e300;
       }
     } else {
-      if (best_fold < kFoldCostCells * groups[bf].perimeter) {
+      if (best_fold < fold_cost_cells * groups[bf].perimeter) {
         absorb_left -= static_cast<long long>(groups[bf].area);
         for (std::size_t c = 0; c < nc; ++c)
           if (group_of[c] == static_cast<int>(bf))
@@ -921,7 +933,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     // its fold estimate, is folded instead when two rectangles would not fit it either (they
     // would still give away half its estimate): a complex of overlapping buildings, whose
     // courtyards its rectangles cover, but not an L-shaped building, which two fit.
-    const double estimate = kFoldCostCells * gr.perimeter;
+    const double estimate = fold_cost_cells * gr.perimeter;
     if (gr.given > kFoldInsteadFactor * estimate) {
       try_split(c, false);
       if (gr.given - gr.split_gain > kSplitStillBadShare * estimate) {
@@ -935,7 +947,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
   if (used < kmax || used > 1) {  // a slot spare, or two objects to trade a slot between
     for (std::size_t c = 0; c < nc; ++c) {
       const Group& gr = groups[c];
-      if (gr.alive && used < kmax && gr.given > kMinSplitGainCells) try_split(c, true);
+      if (gr.alive && used < kmax && gr.given > min_split_gain_cells) try_split(c, true);
     }
     // No primitive spare: trade one. The object that gives away the most (a split gives back at
     // most that) is tried split, and the object cheapest to fold by the merge loop's estimate
@@ -954,7 +966,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
           bf = c;
       if (bs == nc || bf == nc) break;
       const double needed =
-          std::max(kMinSplitGainCells, kTradeGainFactor * kFoldCostCells * groups[bf].perimeter);
+          std::max(min_split_gain_cells, kTradeGainFactor * fold_cost_cells * groups[bf].perimeter);
       if (groups[bs].given <= needed) break;
       // The search in the object's frame first (the refinement would double the cost of every
       // trade search): the objects worth a trade are building complexes and blocks with cars.
@@ -975,7 +987,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
       std::size_t bs = nc, bu = nc;
       double back_gain = 0.0;
       for (std::size_t c = 0; c < nc; ++c)
-        if (groups[c].alive && !groups[c].split && groups[c].split_gain > kMinSplitGainCells &&
+        if (groups[c].alive && !groups[c].split && groups[c].split_gain > min_split_gain_cells &&
             (bs == nc || groups[c].split_gain > groups[bs].split_gain))
           bs = c;
       for (std::size_t c = 0; c < nc; ++c) {
@@ -987,7 +999,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
                                       hole_info[static_cast<std::size_t>(cand[d])].absorb_first);
         if (absorbable) continue;
         const double given = own_given(gr);
-        const double keyhole = kFoldCostCells * gr.perimeter;
+        const double keyhole = fold_cost_cells * gr.perimeter;
         if (given > kFoldInsteadFactor * keyhole || keyhole - given <= back_gain) continue;
         back_gain = keyhole - given, bu = c;
       }
@@ -1085,7 +1097,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
   // Folding: every folded hole is joined to the outside by clearing cells of `work` along one
   // of the four axis directions until an already connected cell (outside, an earlier cut or a
   // hole joined by one). Two shapes of cut are weighed: a keyhole (one line of cells, cheap in
-  // area, but the curve must follow a narrow detour, estimated at kKeyholeCostCells per cell of
+  // area, but the curve must follow a narrow detour, estimated at kKeyholeCostM of width along
   // the hole's box perimeter) and a shadow (the hole's whole width swept to the boundary, which
   // the curve follows easily). Cuts are 4-connected, so the 8-connected region cannot leak
   // across them; they form a forest rooted outside, so the region stays one piece and its outer
@@ -1152,7 +1164,7 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     double best_cost = 1e300;
     int best_d = -1;
     bool best_shadow = false;
-    const double keyhole_extra = kKeyholeCostCells * 2.0 * ((hi.x_max - hi.x_min + 1) + (hi.y_max - hi.y_min + 1));
+    const double keyhole_extra = keyhole_cost_cells * 2.0 * ((hi.x_max - hi.x_min + 1) + (hi.y_max - hi.y_min + 1));
     // The keyholes first: one line each (the first with a cell of the hole from the middle on).
     long long mid_len[4];
     bool mid_prim[4];
