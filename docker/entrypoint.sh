@@ -65,8 +65,8 @@ collect_overrides() {
     add_override service.transport "$PFSD_TRANSPORT"
   fi
   if [ -n "${PFSD_LOG_LEVEL:-}" ]; then
-    case "$PFSD_LOG_LEVEL" in trace | debug | info | warn | warning | error | critical | off) ;;
-      *) die "PFSD_LOG_LEVEL must be trace, debug, info, warn, error, critical or off" ;; esac
+    case "$PFSD_LOG_LEVEL" in trace | debug | info | warn | error) ;;
+      *) die "PFSD_LOG_LEVEL must be trace, debug, info, warn or error" ;; esac
     add_override service.log_level "$PFSD_LOG_LEVEL"
   fi
   if [ -n "${PFSD_DEBUG_GRID:-}" ]; then
