@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "pfs/extract/extractor.hpp"
+#include "pfs/pfs_map.hpp"
 #include "pfsd/cli.hpp"
 #include "pfsd/extractor_config.hpp"
 #include "pfsd/grid_file.hpp"
@@ -97,6 +98,13 @@ void write_json(const std::string& path, const pfs::PfsMap& map,
   if (!out) throw Failure{kExitFailure, "cannot write JSON output file '" + path + "'"};
 }
 
+// The extractor works in the grid's aligned frame; the JSON is in the map frame (the frame of the
+// YAML's origin pose): with an origin yaw, the map is turned back by it about the origin.
+pfs::PfsMap to_map_frame(const GridFile& grid, const pfs::PfsMap& aligned) {
+  const pfs::Vec2 t = grid.from_aligned(pfs::Vec2::Zero());  // aligned = R(-yaw) (map - t)
+  return pfs::transformed(aligned, pfs::Pose2{t.x(), t.y(), grid.origin_yaw_rad});
+}
+
 int run_extract(const ExtractArgs& args) {
   try {
     const pfs::Pose2 ego = parse_ego(args.ego);
@@ -125,23 +133,32 @@ int run_extract(const ExtractArgs& args) {
     // Checked here, with the extent in the message, rather than left to the extractor's
     // generic exception.
     if (!grid.contains(ego.position())) {
+      const std::string rotated =
+          grid.origin_yaw_rad == 0.0
+              ? ""
+              : " in its own axes, turned by the origin yaw " + format(grid.origin_yaw_rad, 6) +
+                    " rad about the origin";
       throw Failure{kExitFailure,
                     "ego position (" + format(ego.x_m) + ", " + format(ego.y_m) +
                         ") m is outside the grid " + args.grid_yaml + ", which covers x in [" +
                         format(grid.origin_m.x()) + ", " + format(grid.max_x_m()) +
                         ") m and y in [" + format(grid.origin_m.y()) + ", " +
-                        format(grid.max_y_m()) + ") m"};
+                        format(grid.max_y_m()) + ") m" + rotated};
     }
 
-    const pfs::ExtractionResult& result = extractor->extract(grid.view(), ego);
+    const pfs::Pose2 ego_aligned = grid.to_aligned(ego);
+    const pfs::ExtractionResult& result = extractor->extract(grid.view(), ego_aligned);
     if (!result.segment_found) {
       std::cerr << "pfs extract: no free segment ahead of the ego pose; writing an empty map"
                 << (result.message.empty() ? "" : " (extractor: " + result.message + ")") << '\n';
     }
-    write_json(args.json, result.map, result.timing);
+    write_json(args.json,
+               grid.origin_yaw_rad == 0.0 ? result.map : to_map_frame(grid, result.map),
+               result.timing);
     if (!args.png.empty()) {
       try {
-        write_png(args.png, render_map(grid.view(), result.map, ego));
+        // Drawn in the image's own orientation (the aligned frame).
+        write_png(args.png, render_map(grid.view(), result.map, ego_aligned));
       } catch (const std::exception& e) {
         throw Failure{kExitFailure, e.what()};
       }
@@ -181,8 +198,8 @@ void add_extract_command(CLI::App& app, int& exit_code) {
   sub->add_option("grid", args->grid_yaml, "Grid file: map_server YAML naming a PGM or PNG image")
       ->required();
   sub->add_option("--ego", args->ego,
-                  "Vehicle pose X,Y,YAW in the grid's frame (m, m, rad); negative values as "
-                  "--ego=-1,2,0")
+                  "Vehicle pose X,Y,YAW in the frame of the grid's origin (m, m, rad); negative "
+                  "values as --ego=-1,2,0")
       ->required();
   sub->add_option("--config", args->config,
                   "YAML file with the extractor options under 'extractor:' (e.g. pfsd.yaml)");

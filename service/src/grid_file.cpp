@@ -38,6 +38,25 @@ GridMode read_mode(YamlMap& map) {
 
 }  // namespace
 
+pfs::Vec2 GridFile::to_aligned(const pfs::Vec2& p_m) const {
+  if (origin_yaw_rad == 0.0) return p_m;
+  const double c = std::cos(origin_yaw_rad), s = std::sin(origin_yaw_rad);
+  const pfs::Vec2 d = p_m - origin_m;
+  return origin_m + pfs::Vec2(c * d.x() + s * d.y(), -s * d.x() + c * d.y());
+}
+
+pfs::Vec2 GridFile::from_aligned(const pfs::Vec2& p) const {
+  if (origin_yaw_rad == 0.0) return p;
+  const double c = std::cos(origin_yaw_rad), s = std::sin(origin_yaw_rad);
+  const pfs::Vec2 d = p - origin_m;
+  return origin_m + pfs::Vec2(c * d.x() - s * d.y(), s * d.x() + c * d.y());
+}
+
+pfs::Pose2 GridFile::to_aligned(const pfs::Pose2& pose) const {
+  const pfs::Vec2 p = to_aligned(pose.position());
+  return {p.x(), p.y(), pose.yaw_rad - origin_yaw_rad};
+}
+
 pfs::GridView GridFile::view() const {
   pfs::GridView v;
   v.free_probability = free_probability.data();
@@ -89,13 +108,12 @@ GridFile load_grid_file(const std::string& yaml_path) {
   if (!(res > 0.0) || res > 1000.0) throw map.error("resolution", "must be in (0, 1000] m/cell");
   g.resolution_m = res;
   const std::vector<double> origin = map.require_doubles("origin", 3);
-  if (std::abs(origin[2]) > kYawTolerance_rad) {
-    std::ostringstream s;
-    s << "origin yaw " << origin[2]
-      << " rad is not supported: only grids aligned with their frame (yaw 0) can be extracted";
-    throw map.error("origin", s.str());
+  if (!std::isfinite(origin[0]) || !std::isfinite(origin[1]) || !std::isfinite(origin[2])) {
+    throw map.error("origin", "must be three finite numbers");
   }
   g.origin_m = pfs::Vec2(origin[0], origin[1]);
+  // map_saver prints 0.000000; a yaw that small is taken as none, so such maps stay exact.
+  g.origin_yaw_rad = std::abs(origin[2]) > kYawTolerance_rad ? origin[2] : 0.0;
   g.negate = read_negate(map);
   g.occupied_thresh = map.get_double("occupied_thresh", g.occupied_thresh, 0.0, 1.0);
   g.free_thresh = map.get_double("free_thresh", g.free_thresh, 0.0, 1.0);

@@ -4,10 +4,12 @@
 #include <sys/wait.h>
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pfs/bspline.hpp"
@@ -115,6 +117,47 @@ TEST(CliExtract, EgoOutsideTheGridNamesTheExtent) {
   EXPECT_TRUE(contains(r.err, "x in [-5.000, 43.000) m and y in [-8.000, 8.000) m")) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;  // one line
   EXPECT_FALSE(std::filesystem::exists(dir.file("m.json")));
+}
+
+// The same image with an origin yaw: the ego pose is read and the map written in the map frame,
+// so the map is the unrotated one turned by the yaw about the origin.
+TEST(CliExtract, OriginYawTurnsTheMapWithTheGrid) {
+  TempDir dir;
+  const double yaw = 0.7, c = std::cos(yaw), s = std::sin(yaw);
+  const double ox = -5.0, oy = -8.0;  // road.yaml's origin
+  dir.write("turned.yaml", "image: " + kGrids + "/road.png\nresolution: 0.16\norigin: [" +
+                               std::to_string(ox) + ", " + std::to_string(oy) + ", " +
+                               std::to_string(yaw) + "]\n");
+  auto turn = [&](double x, double y) {  // aligned (road.yaml's frame) -> turned map frame
+    return std::pair<double, double>{ox + c * (x - ox) - s * (y - oy), oy + s * (x - ox) + c * (y - oy)};
+  };
+  const auto [ex, ey] = turn(0.0, 0.5);
+  const PfsRun plain = pfs(dir, "extract " + kGrids + "/road.yaml --ego 0,0.5,0.1 --json " +
+                                     dir.file("a.json"));
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  const PfsRun turned =
+      pfs(dir, "extract " + dir.file("turned.yaml") + " --ego=" + std::to_string(ex) + "," +
+                   std::to_string(ey) + "," + std::to_string(0.1 + yaw) + " --json " +
+                   dir.file("b.json") + " --png " + dir.file("b.png"));
+  ASSERT_EQ(turned.status, 0) << turned.err;
+  const YAML::Node a = YAML::LoadFile(dir.file("a.json")), b = YAML::LoadFile(dir.file("b.json"));
+  ASSERT_EQ(a["boundary"]["control_points"].size(), 70U);
+  ASSERT_EQ(b["boundary"]["control_points"].size(), 70U);
+  for (std::size_t i = 0; i < 70; ++i) {
+    const YAML::Node p = a["boundary"]["control_points"][i], q = b["boundary"]["control_points"][i];
+    const auto [x, y] = turn(p[0].as<double>(), p[1].as<double>());
+    // The ego pose went through text with 6 decimals: the maps agree to well under a cell.
+    EXPECT_NEAR(q[0].as<double>(), x, 0.02) << i;
+    EXPECT_NEAR(q[1].as<double>(), y, 0.02) << i;
+  }
+  ASSERT_EQ(a["primitives"].size(), b["primitives"].size());
+  EXPECT_FALSE(cv::imread(dir.file("b.png")).empty());
+  // Outside: (0, 0.5) of the unturned frame is inside, its mirror across the origin is not.
+  const PfsRun out = pfs(dir, "extract " + dir.file("turned.yaml") + " --ego=" +
+                                  std::to_string(2 * ox - ex) + "," + std::to_string(2 * oy - ey) +
+                                  ",0 --json " + dir.file("c.json"));
+  EXPECT_EQ(out.status, 1);
+  EXPECT_TRUE(contains(out.err, "turned by the origin yaw 0.700000 rad")) << out.err;
 }
 
 TEST(CliExtract, BadEgoAndMissingOptionsAreCommandLineErrors) {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
@@ -228,8 +229,10 @@ TEST(GridFile, BadKeysAndValuesNameFileLineAndKey) {
                {"resolution", "(0, 1000]"});
   expect_error(dir.write("o.yaml", "image: g.pgm\nresolution: 1\norigin: [0, 0]\n"),
                {"o.yaml:3", "origin", "3 numbers"});
-  expect_error(dir.write("y.yaml", "image: g.pgm\nresolution: 1\norigin: [0, 0, 0.3]\n"),
-               {"origin", "yaw", "not supported"});
+  expect_error(dir.write("y.yaml", "image: g.pgm\nresolution: 1\norigin: [0, 0, .nan]\n"),
+               {"y.yaml:3", "origin", "finite"});
+  expect_error(dir.write("i.yaml", "image: g.pgm\nresolution: 1\norigin: [.inf, 0, 0]\n"),
+               {"origin", "finite"});
   expect_error(dir.write("m.yaml", yaml("g.pgm", "mode: fancy\n")), {"mode", "trinary, scale, raw"});
   expect_error(dir.write("n.yaml", "image: g.pgm\nresolution: 1\norigin: [0, 0, 0]\nnegate: 2\n"),
                {"n.yaml:4", "negate"});
@@ -241,6 +244,33 @@ TEST(GridFile, BadKeysAndValuesNameFileLineAndKey) {
   expect_error(dir.write("th.yaml", "image: g.pgm\nresolution: 1\norigin: [0, 0, 0]\n"
                                     "occupied_thresh: 1.5\n"),
                {"occupied_thresh", "out of range"});
+}
+
+// map_server's origin yaw turns the image's axes about the origin; map_saver's 0.000000 is none.
+TEST(GridFile, OriginYawTurnsTheGridAboutItsOrigin) {
+  TempDir dir;
+  dir.write("g.pgm", pgm(4, 2, {255, 255, 255, 255, 0, 0, 0, 0}));
+  const GridFile zero = load_grid_file(dir.write("z.yaml", "image: g.pgm\nresolution: 0.5\n"
+                                                           "origin: [1.0, 2.0, 0.0000000001]\n"));
+  EXPECT_EQ(zero.origin_yaw_rad, 0.0);
+  EXPECT_EQ(zero.to_aligned(pfs::Vec2(3.3, -7.1)), pfs::Vec2(3.3, -7.1));  // exact, untouched
+  const GridFile g = load_grid_file(
+      dir.write("q.yaml", "image: g.pgm\nresolution: 0.5\norigin: [1.0, 2.0, 1.5707963267948966]\n"));
+  EXPECT_DOUBLE_EQ(g.origin_yaw_rad, M_PI / 2);
+  EXPECT_EQ(g.width, 4);
+  EXPECT_EQ(g.height, 2);
+  // The grid's +x (its columns, 2 m) runs along the map's +y, its +y (rows, 1 m) along -x.
+  const pfs::Vec2 a = g.to_aligned(pfs::Vec2(0.5, 3.5));
+  EXPECT_NEAR(a.x(), 2.5, 1e-12);
+  EXPECT_NEAR(a.y(), 2.5, 1e-12);
+  EXPECT_TRUE(g.contains(pfs::Vec2(0.5, 3.5)));   // 0.5 m into the rows, 1.5 m along the columns
+  EXPECT_FALSE(g.contains(pfs::Vec2(1.5, 3.5)));  // behind the origin across the rows
+  EXPECT_FALSE(g.contains(pfs::Vec2(0.5, 4.5)));  // past the 2 m of columns
+  const pfs::Vec2 back = g.from_aligned(a);
+  EXPECT_NEAR(back.x(), 0.5, 1e-12);
+  EXPECT_NEAR(back.y(), 3.5, 1e-12);
+  const pfs::Pose2 pose = g.to_aligned(pfs::Pose2{0.5, 3.5, 2.0});
+  EXPECT_NEAR(pose.yaw_rad, 2.0 - M_PI / 2, 1e-12);
 }
 
 TEST(GridFile, NegateAcceptsBooleans) {

@@ -19,6 +19,10 @@ struct GridFile {
   std::string image_path;       ///< resolved: relative `image` paths are taken from the YAML's folder
   double resolution_m = 0.0;    ///< cell size [m/cell]
   pfs::Vec2 origin_m = pfs::Vec2::Zero();  ///< lower-left corner of the lower-left cell
+  /// Rotation of the image's axes in the map frame about origin_m (map_server's origin yaw,
+  /// counter-clockwise); the cell (c, r) has its lower-left corner at
+  /// origin_m + R(yaw) (c, r) resolution_m.
+  double origin_yaw_rad = 0.0;
   bool negate = false;
   double occupied_thresh = 0.65;
   double free_thresh = 0.196;
@@ -28,14 +32,22 @@ struct GridFile {
   /// Free probability per cell, row-major, row 0 at the origin (the image's bottom row).
   std::vector<float> free_probability;
 
-  /// A view for the extractor; valid while this object lives and is not modified.
+  /// A view for the extractor; valid while this object lives and is not modified. It is in
+  /// the grid's aligned frame: the map frame rotated by -origin_yaw_rad about origin_m (the map
+  /// frame itself when the yaw is 0); to_aligned() / from_aligned() convert.
   pfs::GridView view() const;
-  /// Extent of the grid in its frame: [min_x, max_x) x [min_y, max_y).
+  /// Extent of the grid in its aligned frame: [origin_m.x, max_x) x [origin_m.y, max_y).
   double max_x_m() const { return origin_m.x() + width * resolution_m; }
   double max_y_m() const { return origin_m.y() + height * resolution_m; }
+  /// Map frame -> aligned frame, and back; poses turn by the yaw too.
+  pfs::Vec2 to_aligned(const pfs::Vec2& p_m) const;
+  pfs::Vec2 from_aligned(const pfs::Vec2& p) const;
+  pfs::Pose2 to_aligned(const pfs::Pose2& pose) const;
+  /// Whether a map-frame point lies on the grid.
   bool contains(const pfs::Vec2& p_m) const {
-    return p_m.x() >= origin_m.x() && p_m.x() < max_x_m() && p_m.y() >= origin_m.y() &&
-           p_m.y() < max_y_m();
+    const pfs::Vec2 p = to_aligned(p_m);
+    return p.x() >= origin_m.x() && p.x() < max_x_m() && p.y() >= origin_m.y() &&
+           p.y() < max_y_m();
   }
 };
 
@@ -43,7 +55,7 @@ struct GridFile {
 inline constexpr long long kMaxGridCells = 64LL * 1024 * 1024;
 
 /// Loads a map_server YAML file and its image. Keys: image (required), resolution (required,
-/// > 0), origin (required, [x, y, yaw]; yaw must be 0), negate (0/1 or bool, default 0),
+/// > 0), origin (required, [x, y, yaw]), negate (0/1 or bool, default 0),
 /// occupied_thresh (default 0.65), free_thresh (default 0.196), mode (trinary|scale|raw,
 /// default trinary). Throws ConfigError naming the file, line and key for a missing or
 /// unreadable file, an unknown key, a wrong type or a bad value, and naming the image file when
