@@ -54,7 +54,7 @@ pfs::Vec2 GridFile::from_aligned(const pfs::Vec2& p) const {
 
 pfs::Pose2 GridFile::to_aligned(const pfs::Pose2& pose) const {
   const pfs::Vec2 p = to_aligned(pose.position());
-  return {p.x(), p.y(), pose.yaw_rad - origin_yaw_rad};
+  return {p.x(), p.y(), pfs::Pose2::wrap_angle(pose.yaw_rad - origin_yaw_rad)};
 }
 
 pfs::GridView GridFile::view() const {

@@ -587,8 +587,8 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
   // primitives, the cheaper of two moves is made: merge the two nearby groups whose joint
   // primitive gives away the least extra free space, or fold the group whose keyhole costs the
   // least (an estimate: kFoldCostM of free width along the hull's perimeter, for the curve's
-  // detour). A group is never merged with one farther than kMergeGap away. Holes that are no candidate are
-  // folded (or absorbed when tiny and allowed).
+  // detour). A group is never merged with one farther than kMergeGap away. Holes that are no
+  // candidate are folded (or absorbed when tiny and allowed).
   const int kmax = opt.max_primitives;
   const int ncand = static_cast<int>(std::min<std::size_t>(hole_info.size(), kMaxCandidates));
   cand.clear();
@@ -1164,7 +1164,8 @@ void Extractor::Impl::find_holes(const GridView& g, std::vector<Primitive>& prim
     double best_cost = 1e300;
     int best_d = -1;
     bool best_shadow = false;
-    const double keyhole_extra = keyhole_cost_cells * 2.0 * ((hi.x_max - hi.x_min + 1) + (hi.y_max - hi.y_min + 1));
+    const double keyhole_extra =
+        keyhole_cost_cells * 2.0 * ((hi.x_max - hi.x_min + 1) + (hi.y_max - hi.y_min + 1));
     // The keyholes first: one line each (the first with a cell of the hole from the middle on).
     long long mid_len[4];
     bool mid_prim[4];
