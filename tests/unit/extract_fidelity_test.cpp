@@ -30,6 +30,15 @@ FidelityMetrics run(const TestGrid& g, const Pose2& ego, const ExtractorOptions&
   return evaluate_fidelity(r.map, g.view(), ex.relevant_free_mask(), o.occupied_threshold);
 }
 
+// Seeds per building count of the scanned open-ground grids. The laser scan of each grid is slow
+// under the sanitizers (~2.5 s a grid): that build scans one seed per building count and checks
+// every grid (ScannedOpenGroundWithTrees checks its means only over all twelve).
+#if defined(__SANITIZE_ADDRESS__)
+constexpr unsigned kScannedSeeds = 1;
+#else
+constexpr unsigned kScannedSeeds = 4;
+#endif
+
 // The 24 m x 24 m window of the Willow map (0.10 m cells) around (x, y) metres.
 TestGrid willow_window(const TestGrid& map, double x, double y) {
   const int c0 = std::max(0, static_cast<int>((x - 12) / 0.1));
@@ -276,15 +285,8 @@ TEST(ExtractFidelity, ScannedOpenGroundWithTrees) {
   off.absorbed_occupied_fraction = 0.0;
   double sum_on = 0.0, sum_off = 0.0, occ_sum = 0.0;
   int n = 0;
-  // The laser scan of each grid is slow under the sanitizers (~2.5 s a grid): that build scans
-  // one seed per building count and checks every grid; the means need all twelve.
-#if defined(__SANITIZE_ADDRESS__)
-  constexpr unsigned kSeeds = 1;
-#else
-  constexpr unsigned kSeeds = 4;
-#endif
   for (int buildings : {3, 5, 8}) {
-    for (unsigned seed = 1; seed <= kSeeds; ++seed) {
+    for (unsigned seed = 1; seed <= kScannedSeeds; ++seed) {
       const TestGrid g = testgrids::scanned_campus_grid(buildings, seed);
       const Pose2 ego{0, -10, M_PI / 2};
       Extractor ex(on), ex_off(off);
@@ -314,7 +316,7 @@ TEST(ExtractFidelity, ScannedOpenGroundWithTrees) {
   }
   std::printf("scanned mean IoU %.4f (absorbing off %.4f), mean occupied %.4f%%\n", sum_on / n,
               sum_off / n, 100.0 * occ_sum / n);
-  if (kSeeds == 4) {
+  if (kScannedSeeds == 4) {
     EXPECT_GT(sum_on / n, 0.955);
     EXPECT_GT(sum_on / n - sum_off / n, 0.06);
     EXPECT_LT(occ_sum / n, 0.0018);
@@ -339,15 +341,10 @@ TestGrid split_cells(const TestGrid& g, int f) {
 TEST(ExtractFidelity, FinerCellsOfTheSameWorldGiveTheSameMap) {
   ExtractorOptions o;
   o.tracking = false;
-#if defined(__SANITIZE_ADDRESS__)
-  constexpr unsigned kSeeds = 1;  // the scans are slow under the sanitizers (above)
-#else
-  constexpr unsigned kSeeds = 4;
-#endif
   double overlap_sum = 0.0, overlap_min = 1.0, iou_coarse = 0.0, iou_fine = 0.0;
   int n = 0;
   for (int buildings : {3, 5, 8}) {
-    for (unsigned seed = 1; seed <= kSeeds; ++seed) {
+    for (unsigned seed = 1; seed <= kScannedSeeds; ++seed) {
       const TestGrid coarse = testgrids::scanned_campus_grid(buildings, seed);
       const TestGrid fine = split_cells(coarse, 2);
       const Pose2 ego{0, -10, M_PI / 2};
