@@ -98,12 +98,6 @@ void write_json(const std::string& path, const pfs::PfsMap& map,
   if (!out) throw Failure{kExitFailure, "cannot write JSON output file '" + path + "'"};
 }
 
-// The extractor works in the grid's aligned frame; the JSON is in the map frame (the frame of the
-// YAML's origin pose): with an origin yaw, the map is turned back by it about the origin.
-pfs::PfsMap to_map_frame(const GridFile& grid, const pfs::PfsMap& aligned) {
-  const pfs::Vec2 t = grid.from_aligned(pfs::Vec2::Zero());  // aligned = R(-yaw) (map - t)
-  return pfs::transformed(aligned, pfs::Pose2{t.x(), t.y(), grid.origin_yaw_rad});
-}
 
 int run_extract(const ExtractArgs& args) {
   try {
@@ -146,14 +140,17 @@ int run_extract(const ExtractArgs& args) {
                         format(grid.max_y_m()) + ") m" + rotated};
     }
 
-    const pfs::Pose2 ego_aligned = grid.to_aligned(ego);
+    // The extractor works in the grid's aligned frame; the JSON is in the map frame (the frame
+    // of the YAML's origin pose): with an origin yaw, the map is turned back about the origin.
+    const pfs::Pose2 ego_aligned = grid.aligned_in_map().between(ego);
     const pfs::ExtractionResult& result = extractor->extract(grid.view(), ego_aligned);
     if (!result.segment_found) {
       std::cerr << "pfs extract: no free segment ahead of the ego pose; writing an empty map"
                 << (result.message.empty() ? "" : " (extractor: " + result.message + ")") << '\n';
     }
     write_json(args.json,
-               grid.origin_yaw_rad == 0.0 ? result.map : to_map_frame(grid, result.map),
+               grid.origin_yaw_rad == 0.0 ? result.map
+                                          : pfs::transformed(result.map, grid.aligned_in_map()),
                result.timing);
     if (!args.png.empty()) {
       try {

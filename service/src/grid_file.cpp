@@ -38,25 +38,6 @@ GridMode read_mode(YamlMap& map) {
 
 }  // namespace
 
-pfs::Vec2 GridFile::to_aligned(const pfs::Vec2& p_m) const {
-  if (origin_yaw_rad == 0.0) return p_m;
-  const double c = std::cos(origin_yaw_rad), s = std::sin(origin_yaw_rad);
-  const pfs::Vec2 d = p_m - origin_m;
-  return origin_m + pfs::Vec2(c * d.x() + s * d.y(), -s * d.x() + c * d.y());
-}
-
-pfs::Vec2 GridFile::from_aligned(const pfs::Vec2& p) const {
-  if (origin_yaw_rad == 0.0) return p;
-  const double c = std::cos(origin_yaw_rad), s = std::sin(origin_yaw_rad);
-  const pfs::Vec2 d = p - origin_m;
-  return origin_m + pfs::Vec2(c * d.x() - s * d.y(), s * d.x() + c * d.y());
-}
-
-pfs::Pose2 GridFile::to_aligned(const pfs::Pose2& pose) const {
-  const pfs::Vec2 p = to_aligned(pose.position());
-  return {p.x(), p.y(), pfs::Pose2::wrap_angle(pose.yaw_rad - origin_yaw_rad)};
-}
-
 pfs::GridView GridFile::view() const {
   pfs::GridView v;
   v.free_probability = free_probability.data();

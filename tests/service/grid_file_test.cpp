@@ -253,23 +253,24 @@ TEST(GridFile, OriginYawTurnsTheGridAboutItsOrigin) {
   const GridFile zero = load_grid_file(dir.write("z.yaml", "image: g.pgm\nresolution: 0.5\n"
                                                            "origin: [1.0, 2.0, 0.0000000001]\n"));
   EXPECT_EQ(zero.origin_yaw_rad, 0.0);
-  EXPECT_EQ(zero.to_aligned(pfs::Vec2(3.3, -7.1)), pfs::Vec2(3.3, -7.1));  // exact, untouched
+  EXPECT_EQ(zero.aligned_in_map().inverse_transform(pfs::Vec2(3.3, -7.1)),
+            pfs::Vec2(3.3, -7.1));  // exact, untouched
   const GridFile g = load_grid_file(
       dir.write("q.yaml", "image: g.pgm\nresolution: 0.5\norigin: [1.0, 2.0, 1.5707963267948966]\n"));
   EXPECT_DOUBLE_EQ(g.origin_yaw_rad, M_PI / 2);
   EXPECT_EQ(g.width, 4);
   EXPECT_EQ(g.height, 2);
   // The grid's +x (its columns, 2 m) runs along the map's +y, its +y (rows, 1 m) along -x.
-  const pfs::Vec2 a = g.to_aligned(pfs::Vec2(0.5, 3.5));
+  const pfs::Vec2 a = g.aligned_in_map().inverse_transform(pfs::Vec2(0.5, 3.5));
   EXPECT_NEAR(a.x(), 2.5, 1e-12);
   EXPECT_NEAR(a.y(), 2.5, 1e-12);
   EXPECT_TRUE(g.contains(pfs::Vec2(0.5, 3.5)));   // 0.5 m into the rows, 1.5 m along the columns
   EXPECT_FALSE(g.contains(pfs::Vec2(1.5, 3.5)));  // behind the origin across the rows
   EXPECT_FALSE(g.contains(pfs::Vec2(0.5, 4.5)));  // past the 2 m of columns
-  const pfs::Vec2 back = g.from_aligned(a);
+  const pfs::Vec2 back = g.aligned_in_map().transform(a);
   EXPECT_NEAR(back.x(), 0.5, 1e-12);
   EXPECT_NEAR(back.y(), 3.5, 1e-12);
-  const pfs::Pose2 pose = g.to_aligned(pfs::Pose2{0.5, 3.5, 2.0});
+  const pfs::Pose2 pose = g.aligned_in_map().between(pfs::Pose2{0.5, 3.5, 2.0});
   EXPECT_NEAR(pose.yaw_rad, 2.0 - M_PI / 2, 1e-12);
 }
 

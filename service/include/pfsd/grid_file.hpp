@@ -34,18 +34,22 @@ struct GridFile {
 
   /// A view for the extractor; valid while this object lives and is not modified. It is in
   /// the grid's aligned frame: the map frame rotated by -origin_yaw_rad about origin_m (the map
-  /// frame itself when the yaw is 0); to_aligned() / from_aligned() convert.
+  /// frame itself when the yaw is 0); aligned_in_map() converts.
   pfs::GridView view() const;
   /// Extent of the grid in its aligned frame: [origin_m.x, max_x) x [origin_m.y, max_y).
   double max_x_m() const { return origin_m.x() + width * resolution_m; }
   double max_y_m() const { return origin_m.y() + height * resolution_m; }
-  /// Map frame -> aligned frame, and back; poses turn by the yaw too.
-  pfs::Vec2 to_aligned(const pfs::Vec2& p_m) const;
-  pfs::Vec2 from_aligned(const pfs::Vec2& p) const;
-  pfs::Pose2 to_aligned(const pfs::Pose2& pose) const;
+  /// The aligned frame's pose in the map frame (the identity when the yaw is 0):
+  /// transform() takes aligned coordinates to the map frame, inverse_transform() and between()
+  /// the other way.
+  pfs::Pose2 aligned_in_map() const {
+    if (origin_yaw_rad == 0.0) return {};
+    const pfs::Vec2 t = origin_m - pfs::Pose2{0.0, 0.0, origin_yaw_rad}.transform(origin_m);
+    return {t.x(), t.y(), origin_yaw_rad};
+  }
   /// Whether a map-frame point lies on the grid.
   bool contains(const pfs::Vec2& p_m) const {
-    const pfs::Vec2 p = to_aligned(p_m);
+    const pfs::Vec2 p = aligned_in_map().inverse_transform(p_m);
     return p.x() >= origin_m.x() && p.x() < max_x_m() && p.y() >= origin_m.y() &&
            p.y() < max_y_m();
   }
