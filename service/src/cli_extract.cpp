@@ -98,7 +98,6 @@ void write_json(const std::string& path, const pfs::PfsMap& map,
   if (!out) throw Failure{kExitFailure, "cannot write JSON output file '" + path + "'"};
 }
 
-
 int run_extract(const ExtractArgs& args) {
   try {
     const pfs::Pose2 ego = parse_ego(args.ego);
