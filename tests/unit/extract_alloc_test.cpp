@@ -58,6 +58,13 @@ TEST(ExtractAlloc, NoAllocationPerFrameOnceWarmedUp) {
   ex.extract(city.view(), ego);  // back from an empty frame
   const long long after = g_allocations.load();
   EXPECT_EQ(after - before, 0) << "allocations during warmed-up extraction";
+  // A change of the number of control points (pfsd's V2V rate control) re-sizes only the fit's
+  // buffers, once; the frames after it allocate nothing again.
+  ex.set_control_points(54);
+  ex.extract(city.view(), ego);
+  const long long changed = g_allocations.load();
+  for (int k = 0; k < 3; ++k) ASSERT_TRUE(ex.extract(city.view(), ego).segment_found);
+  EXPECT_EQ(g_allocations.load() - changed, 0) << "allocations after a control-point change";
 }
 
 TEST(ExtractAlloc, CounterSeesAllocations) {

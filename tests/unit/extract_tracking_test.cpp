@@ -157,6 +157,36 @@ TEST(ExtractTracking, ResetAndEmptyFramesRestartCleanly) {
   EXPECT_LT(curve_distance(c.map, a.map, 10.0, 15.0), 0.05);
 }
 
+// pfsd's V2V rate control changes the number of control points between frames: the next frame
+// is fitted with the new number from scratch (the track had the old one), exactly like a fresh
+// extractor with that option; an invalid number is refused and changes nothing.
+TEST(ExtractTracking, ControlPointsChangeFromTheNextFrame) {
+  const TestGrid w = world();
+  const TestGrid g = window(w, 10.0, 1, Vec2(), false);
+  const Pose2 ego{10.0, 0.0, 0.0};
+  ExtractorOptions o;
+  Extractor ex(o);
+  ex.extract(g.view(), ego);
+  ex.extract(g.view(), ego);
+  ex.set_control_points(54);
+  EXPECT_EQ(ex.options().control_points, 54);
+  const ExtractionResult fewer = ex.extract(g.view(), ego);
+  ExtractorOptions o54 = o;
+  o54.control_points = 54;
+  Extractor fresh(o54);
+  const ExtractionResult& ref = fresh.extract(g.view(), ego);
+  ASSERT_TRUE(fewer.segment_found);
+  ASSERT_EQ(fewer.map.control_points.size(), 54u);
+  ASSERT_EQ(fewer.map.attributes.size(), 54u);
+  ASSERT_EQ(ref.map.control_points.size(), 54u);
+  for (std::size_t i = 0; i < 54; ++i)
+    EXPECT_NEAR((fewer.map.control_points[i] - ref.map.control_points[i]).norm(), 0.0, 1e-9);
+  EXPECT_THROW(ex.set_control_points(3), std::invalid_argument);
+  EXPECT_EQ(ex.options().control_points, 54);
+  ex.set_control_points(70);
+  EXPECT_EQ(ex.extract(g.view(), ego).map.control_points.size(), 70u);
+}
+
 TEST(ExtractTracking, CtrvMotion) {
   const Pose2 straight = ctrv_motion(10.0, 0.0, 0.5);
   EXPECT_NEAR(straight.x_m, 5.0, 1e-12);

@@ -288,6 +288,7 @@ struct Extractor::Impl {
   explicit Impl(const ExtractorOptions& o) : opt(o) { validate(o); }
 
   void prepare(const GridView& g);
+  void reserve_fit();  // the buffers sized by the number of control points
   void run(const GridView& g, const Pose2& ego, const Pose2* frame_motion);
   bool select_segment(const GridView& g, const Pose2& ego);
   void find_holes(const GridView& g, std::vector<Primitive>& prims);
@@ -340,18 +341,22 @@ void Extractor::Impl::prepare(const GridView& g) {
   const std::size_t all_edges = 2 * static_cast<std::size_t>(width + 1) * static_cast<std::size_t>(height + 1);
   edges.reserve(all_edges);
   checks.reserve(all_edges);
+  reserve_fit();
+  relevant_mask.create(height, width, CV_8U);
+  result.map.primitives.reserve(static_cast<std::size_t>(opt.max_primitives));
+  result.message.reserve(128);
+  have_track = false;
+}
+
+void Extractor::Impl::reserve_fit() {
   const int n = opt.control_points;
   fitter.reserve(n, opt.degree, opt.max_fit_samples + 8);
   cps_cell.setZero(n, 2);
   track_x_m.setZero(n, 2);
   tmp_x.setZero(n, 2);
   pred_poly.reserve(static_cast<std::size_t>(n) * 8);
-  relevant_mask.create(height, width, CV_8U);
   result.map.control_points.reserve(static_cast<std::size_t>(n));
   result.map.attributes.reserve(static_cast<std::size_t>(n));
-  result.map.primitives.reserve(static_cast<std::size_t>(opt.max_primitives));
-  result.message.reserve(128);
-  have_track = false;
 }
 
 // Threshold (exact, on floats) into bits. The median of the filtered free probabilities,
@@ -1497,6 +1502,18 @@ void Extractor::set_options(const ExtractorOptions& options) {
   impl_->width = impl_->height = 0;  // re-size buffers for the new options on the next frame
   impl_->resolution_m = 0.0;
   impl_->have_track = false;
+}
+
+void Extractor::set_control_points(int control_points) {
+  Impl& m = *impl_;
+  if (control_points == m.opt.control_points) return;
+  ExtractorOptions o = m.opt;
+  o.control_points = control_points;
+  validate(o);
+  m.opt.control_points = control_points;
+  m.have_track = false;
+  if (m.width == 0) return;  // not prepared yet: the first frame sizes everything
+  m.reserve_fit();
 }
 
 const cv::Mat& Extractor::relevant_free_mask() const {

@@ -123,6 +123,10 @@ class Extractor {
   const ExtractorOptions& options() const;
   /// Replaces the options (e.g. on reload); resets tracking. Throws like the constructor.
   void set_options(const ExtractorOptions& options);
+  /// Changes only `control_points`, from the next frame on (for a rate controller: pfsd's
+  /// v2v.fit_to_sample). Only the fit's n-sized buffers are re-sized, and the tracked curve is
+  /// forgotten (it has the old number of control points). Throws like validate().
+  void set_control_points(int control_points);
 
  private:
   struct Impl;
