@@ -137,7 +137,8 @@ std::string to_json(const pfs_msgs::msg::Status& msg) {
   j.num("latency_ms_p50", msg.latency_ms_p50()).num("latency_ms_p99", msg.latency_ms_p99());
   j.num("map_rate_hz", msg.map_rate_hz()).num("maps_published", msg.maps_published());
   j.num("v2v_published", msg.v2v_published()).num("v2v_bytes_per_s", msg.v2v_bytes_per_s());
-  j.num("v2v_sample_bytes", msg.v2v_sample_bytes());
+  j.num("v2v_sample_bytes", msg.v2v_sample_bytes()).num("v2v_error_m", msg.v2v_error_m());
+  j.num("v2v_above_target", msg.v2v_above_target()).num("control_points", msg.control_points());
   return j.done();
 }
 

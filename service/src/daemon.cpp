@@ -151,6 +151,10 @@ struct Daemon::Impl {
   RateMeter map_rate, radar_rate, stereo_rate, ego_rate;
   double last_map_rate_hz = 0.0;
   std::size_t last_v2v_bytes = 0;
+  double last_v2v_error_m = 0.0;
+  pfs::V2vEncodeReport v2v_report;
+  int fit_room_samples = 0;  // consecutive V2V samples with room to spare (rate control)
+  int maps_since_points_change = 1 << 20;
   pfs::StampNs last_v2v_stamp_ns = 0;  // stamp of the last V2V sample sent, 0 = none yet
   std::uint64_t v2v_bytes_total = 0;
   std::uint64_t v2v_bytes_at_last_status = 0;
@@ -201,6 +205,7 @@ struct Daemon::Impl {
         mapper(config.mapping),
         extractor(config.extractor) {
     pending_radar.reserve(static_cast<std::size_t>(config.pipeline.input_queue_slots));
+    stats.control_points = config.extractor.control_points;
     pending_disparity.reserve(static_cast<std::size_t>(config.pipeline.input_queue_slots));
     const auto w = static_cast<std::size_t>(config.mapping.grid.width_cells());
     const auto h = static_cast<std::size_t>(config.mapping.grid.height_cells());
@@ -470,23 +475,68 @@ struct Daemon::Impl {
       eo.max_bytes = bounds::kV2vPayloadBytes;  // the whole CDR sample within 200 bytes
       try {
         pfs::encode_v2v(map_out, static_cast<std::uint32_t>(config.service.vehicle_id), eo,
-                        v2v_bytes);
+                        v2v_bytes, &v2v_report);
         to_msg(static_cast<std::uint32_t>(config.service.vehicle_id), v2v_bytes, v2v_msg);
         if (v2v_writer->write(v2v_msg)) {
           last_v2v_stamp_ns = stamp_ns;
           ++stats.v2v_published;
           last_v2v_bytes = v2v_bytes.size();
+          last_v2v_error_m = std::max(v2v_report.max_curve_error_m, v2v_report.max_primitive_error_m);
+          if (!v2v_report.error_within_target) ++stats.v2v_above_target;
           v2v_bytes_total += v2v_bytes.size();
         }
+        control_points_for_v2v(v2v_report);
       } catch (const std::logic_error& e) {  // invalid_argument, or length_error: no fit
         spdlog::error("V2V encoding failed: {}", e.what());
       }
     }
     ++stats.cycles;
+    if (maps_since_points_change < kSettleMaps) ++maps_since_points_change;
     const double cycle_ms = static_cast<double>(mono_ns() - t0_mono) * 1e-6;
     pipeline_ms.add(cycle_ms);
     if (cycle_ms > config.pipeline.cycle_budget_ms) ++stats.overruns;
     if (source_ns > 0) latency_ms.add(static_cast<double>(wall_ns() - source_ns) * 1e-6);
+  }
+
+  // V2V rate control (v2v.fit_to_sample, docs/pfsd.md "V2V rate control"). A sample that misses
+  // the codec's error target within its bytes takes kPointStep control points from the maps that
+  // follow (down to v2v.min_control_points); kRoomSamples samples in a row that fit at the
+  // finest step in kRoomBytes or fewer give kPointStep back (up to extractor.control_points).
+  // The gap between the two thresholds keeps a map that fits only with fewer points from
+  // see-sawing.
+  static constexpr int kPointStep = 4;
+  static constexpr std::size_t kRoomBytes = bounds::kV2vPayloadBytes * 95 / 100;  // 178 B
+  static constexpr int kRoomSamples = 20;  // 2 s at the default 10 Hz
+  // Maps after a change before a sample is judged again: the new number of points starts a new
+  // track, and the tracked curve settles over a few maps (tracking_forgetting).
+  static constexpr int kSettleMaps = 4;
+
+  void control_points_for_v2v(const pfs::V2vEncodeReport& r) {
+    const int top = config.extractor.control_points;
+    const int floor = std::min(top, config.v2v.min_control_points);
+    const int now = extractor.options().control_points;
+    if (!config.v2v.fit_to_sample || floor >= top) return;
+    if (maps_since_points_change < kSettleMaps) return;
+    int next = now;
+    if (!r.error_within_target) {
+      fit_room_samples = 0;
+      next = std::max(floor, now - kPointStep);
+    } else if (now < top && !r.coarsened && r.bytes <= kRoomBytes) {
+      if (++fit_room_samples >= kRoomSamples) {
+        fit_room_samples = 0;
+        next = std::min(top, now + kPointStep);
+      }
+    } else {
+      fit_room_samples = 0;
+    }
+    if (next == now) return;
+    extractor.set_control_points(next);  // within [floor, top], both validated
+    maps_since_points_change = 0;
+    stats.control_points = next;
+    ++stats.control_point_changes;
+    spdlog::info("V2V sample {} B, error {:.1f} mm{}: {} -> {} control points", r.bytes,
+                 1e3 * std::max(r.max_curve_error_m, r.max_primitive_error_m),
+                 r.error_within_target ? " with room to spare" : " above the target", now, next);
   }
 
   void record_latency_parts(std::int64_t source_ns, std::int64_t arrival_ns,
@@ -582,6 +632,9 @@ struct Daemon::Impl {
                            std::max(dt_s, 1e-3)));
     v2v_bytes_at_last_status = v2v_bytes_total;
     status_msg.v2v_sample_bytes(static_cast<float>(last_v2v_bytes));
+    status_msg.v2v_error_m(static_cast<float>(last_v2v_error_m));
+    status_msg.v2v_above_target(stats.v2v_above_target);
+    status_msg.control_points(static_cast<std::uint16_t>(extractor.options().control_points));
     const std::string line = summary(now);
     assign_bounded(status_msg.summary(), line.substr(0, bounds::kSummaryChars));
     status_writer->write(status_msg);
@@ -608,6 +661,10 @@ struct Daemon::Impl {
       DaemonConfig fresh = load_daemon_config(config.path);
       extractor.set_options(fresh.extractor);
       config.extractor = fresh.extractor;
+      config.v2v.fit_to_sample = fresh.v2v.fit_to_sample;  // rate control restarts from the file
+      config.v2v.min_control_points = fresh.v2v.min_control_points;
+      stats.control_points = fresh.extractor.control_points;
+      fit_room_samples = 0;
       config.pipeline.cycle_budget_ms = fresh.pipeline.cycle_budget_ms;
       spdlog::info("reloaded the algorithm options from {}", config.path);
     } catch (const std::exception& e) {

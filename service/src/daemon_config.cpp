@@ -94,7 +94,13 @@ const OptionTable<V2vOptions>& v2v_table() {
               "curve search (docs/v2v-format.md)")
         .real("max_rate_hz", &V2vOptions::max_rate_hz, 0, 100, "Hz",
               "at most this many samples per second, by map stamp; 0 = one per map")
-        .boolean("subscribe", &V2vOptions::subscribe, "receive and count other vehicles' samples");
+        .boolean("subscribe", &V2vOptions::subscribe, "receive and count other vehicles' samples")
+        .boolean("fit_to_sample", &V2vOptions::fit_to_sample,
+                 "while a sample misses its 1.91 cm target within 188 B, give the maps fewer "
+                 "control points (full map and sample stay one map; docs/pfsd.md)")
+        .integer("min_control_points", &V2vOptions::min_control_points, 4, 255, "",
+                 "fit_to_sample goes no lower than this (at or above "
+                 "extractor.control_points: never lowered)");
     return t;
   }();
   return table;
@@ -288,8 +294,9 @@ std::string config_reference_markdown() {
        "when this file differs from the generated text. Every key is optional: an absent key "
        "keeps its default. An unknown key, a wrong type or a value out of range is an error "
        "naming file, line and key (exit status 2). `pfsd --check-config FILE` checks a file "
-       "without starting. SIGHUP reloads the `extractor` section and "
-       "`pipeline.cycle_budget_ms`; other sections need a restart.\n";
+       "without starting. SIGHUP reloads the `extractor` section, "
+       "`pipeline.cycle_budget_ms`, `v2v.fit_to_sample` and `v2v.min_control_points`; other "
+       "sections need a restart.\n";
   append_table(s, "service", service_table().describe());
   append_table(s, "realtime", realtime_table().describe());
   append_table(s, "pipeline", pipeline_table().describe());

@@ -217,20 +217,26 @@ struct SceneScore {
   double v2v_max_error_m = 0.0;  ///< decoded curve (dense) and primitive outlines vs the map
   double v2v_bound_m = 0.0;  ///< the encoder's own report of those errors (exact, not a bound)
   std::size_t v2v_bytes = 0;
+  bool v2v_within_target = false;  ///< the encoder's report: curve and primitives <= 1.91 cm
+  std::size_t control_points = 0;  ///< of the last map
+  int control_points_now = 0;      ///< pfsd's DaemonStats at the end
 };
 
-SceneScore run_scene(const std::string& scene, int domain, double duration_s, double rate) {
+/// `v2v_extra`: more keys of the v2v section (indented by two spaces, one per line).
+SceneScore run_scene(const std::string& scene, int domain, double duration_s, double rate,
+                     const std::string& v2v_extra = "") {
   init_profiles();
   pfs::sim::Scenario scenario = load_scenario(resolve_scenario(scene));
   scenario.start_stamp_ns = wall_ns();
   pfs::sim::Simulator sim(scenario, pfs::sim::SimulatorOptions{});
-  DaemonThread pfsd(write_config(scene, domain));
+  DaemonThread pfsd(write_config(scene + std::to_string(domain), domain, v2v_extra));
   Peer peer(domain);
   EXPECT_TRUE(peer.wait_matched());
   SceneScore score;
   score.scans = play(sim, peer, rate, std::min(duration_s, sim.duration_s()));
   std::this_thread::sleep_for(300ms);  // the last scans are processed and delivered
   score.maps = peer.maps();
+  score.control_points_now = pfsd.stats().control_points;
   if (const auto st = peer.last_status()) {
     std::printf("[ status   ] %s\n", st->summary().c_str());
     for (const auto& in : st->inputs()) {
@@ -245,6 +251,7 @@ SceneScore run_scene(const std::string& scene, int domain, double duration_s, do
   if (!msg) return score;
   pfs::PfsMap map;
   EXPECT_FALSE(from_msg(*msg, map).has_value());
+  score.control_points = map.control_points.size();
   // The map is expressed in the ego frame at its stamp; place it with the simulator's true ego
   // pose at that stamp (pfsd's odometry frame starts at the origin and drifts with the noise
   // of the simulated odometry, the simulator's world does not).
@@ -281,6 +288,7 @@ SceneScore run_scene(const std::string& scene, int domain, double duration_s, do
     pfs::encode_v2v(map, 5, pfs::V2vEncodeOptions{}, again, &report);
     EXPECT_EQ(again, bytes);
     score.v2v_bound_m = std::max(report.max_curve_error_m, report.max_primitive_error_m) + 1e-6;
+    score.v2v_within_target = report.error_within_target;
     double curve_m = 0.0, point_m = 0.0, primitive_m = 0.0;
     if (decoded.control_points.size() == map.control_points.size() && !map.control_points.empty()) {
       std::vector<pfs::Vec2> a, b;
@@ -352,9 +360,30 @@ TEST_P(Scenes, MapsFlowAtTheRadarRateMatchTheGroundTruthAndTheV2vSampleDecodes) 
   EXPECT_GE(s.maps, s.scans * 7 / 10);
   EXPECT_GE(s.iou, c.min_iou);
   EXPECT_LE(s.v2v_bytes, 188u);  // payload bound: the whole CDR sample within 200 bytes
-  // Decoded curve and primitives within 2 cm unless even the codec's curve search could not
-  // keep them there within 188 bytes; then within what the encoder reports for the sample.
-  EXPECT_LE(s.v2v_max_error_m, std::max(0.02, s.v2v_bound_m));
+  // Decoded curve and primitives within 2 cm (measured densely against the published map) and
+  // within the encoder's 1.91 cm target: where the map has too much detail for 188 bytes (the
+  // construction site's posts), v2v.fit_to_sample gives the maps fewer control points.
+  EXPECT_LE(s.v2v_max_error_m, 0.02);
+  EXPECT_TRUE(s.v2v_within_target);
+  EXPECT_GE(s.control_points, 50u);  // v2v.min_control_points
+  EXPECT_LE(s.control_points, 70u);
+}
+
+// The construction site's posts cost its 70-point boundary more than 188 bytes at 2 cm. With the
+// rate control off the maps keep 70 control points and their V2V samples are sent coarser,
+// above the target (and say so); with it on (the default, the scene test above) the maps lose
+// a few control points and their samples are within 2 cm.
+TEST(V2v, WithoutFitToSampleTheMapKeepsItsPointsAndTheSampleIsCoarsened) {
+  const SceneScore s =
+      run_scene("construction_site", 164, 10.0, kScenePlayRate, "  fit_to_sample: false\n");
+  std::printf("[ no fit   ] construction_site: %zu control points, V2V %zu B, max error %.4f m\n",
+              s.control_points, s.v2v_bytes, s.v2v_max_error_m);
+  EXPECT_EQ(s.control_points, 70u);
+  EXPECT_EQ(s.control_points_now, 70);
+  EXPECT_LE(s.v2v_bytes, 188u);
+  EXPECT_FALSE(s.v2v_within_target);
+  EXPECT_GT(s.v2v_max_error_m, 0.02);
+  EXPECT_LE(s.v2v_max_error_m, s.v2v_bound_m);  // what the sample says it achieves
 }
 
 INSTANTIATE_TEST_SUITE_P(Shipped, Scenes,

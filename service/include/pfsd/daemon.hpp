@@ -20,6 +20,13 @@ struct DaemonStats {
   std::atomic<std::uint64_t> overruns{0};
   std::atomic<std::uint64_t> reloads{0};
   std::atomic<std::uint64_t> reloads_rejected{0};
+  /// V2V samples sent above the codec's error target (V2vEncodeReport::error_within_target),
+  /// and how often v2v.fit_to_sample changed the number of control points.
+  std::atomic<std::uint64_t> v2v_above_target{0};
+  std::atomic<std::uint64_t> control_point_changes{0};
+  /// The maps' control points now (fewer than extractor.control_points while v2v.fit_to_sample
+  /// needs them fewer).
+  std::atomic<int> control_points{0};
   /// Where the latency of the maps goes, summed in ns over `latency_samples` maps (mean =
   /// sum / samples): the triggering sample's DDS publication to its arrival in pfsd (DDS in,
   /// wall clocks of writer and pfsd), arrival to the start of its processing (queue wait),
