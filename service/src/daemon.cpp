@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -481,7 +482,8 @@ struct Daemon::Impl {
           last_v2v_stamp_ns = stamp_ns;
           ++stats.v2v_published;
           last_v2v_bytes = v2v_bytes.size();
-          last_v2v_error_m = std::max(v2v_report.max_curve_error_m, v2v_report.max_primitive_error_m);
+          last_v2v_error_m =
+              std::max(v2v_report.max_curve_error_m, v2v_report.max_primitive_error_m);
           if (!v2v_report.error_within_target) ++stats.v2v_above_target;
           v2v_bytes_total += v2v_bytes.size();
         }
@@ -513,7 +515,9 @@ struct Daemon::Impl {
 
   void control_points_for_v2v(const pfs::V2vEncodeReport& r) {
     const int top = config.extractor.control_points;
-    const int floor = std::min(top, config.v2v.min_control_points);
+    // The extractor needs at least max(4, degree + 1) control points.
+    const int floor =
+        std::min(top, std::max({config.v2v.min_control_points, config.extractor.degree + 1, 4}));
     const int now = extractor.options().control_points;
     if (!config.v2v.fit_to_sample || floor >= top) return;
     if (maps_since_points_change < kSettleMaps) return;
@@ -590,13 +594,17 @@ struct Daemon::Impl {
   }
 
   std::string summary(std::int64_t now) {
+    char points_note[48] = "";
+    const int points = extractor.options().control_points;
+    if (points != config.extractor.control_points)
+      std::snprintf(points_note, sizeof points_note, " (%d control points)", points);
     char buf[256];
     std::snprintf(buf, sizeof buf,
                   "%s: map %.1f Hz, pipeline p50 %.2f ms p99 %.2f ms, latency p50 %.2f ms, "
-                  "V2V %zu B, rejected %llu, overruns %llu%s",
+                  "V2V %zu B%s, rejected %llu, overruns %llu%s",
                   inputs_stale(now) ? "degraded" : "ok", last_map_rate_hz,
                   pipeline_ms.percentile(0.5), pipeline_ms.percentile(0.99),
-                  latency_ms.percentile(0.5), last_v2v_bytes,
+                  latency_ms.percentile(0.5), last_v2v_bytes, points_note,
                   static_cast<unsigned long long>(radar_health.rejected_total() +
                                                   stereo_health.rejected_total() +
                                                   ego_health.rejected_total()),

@@ -220,6 +220,7 @@ struct SceneScore {
   bool v2v_within_target = false;  ///< the encoder's report: curve and primitives <= 1.91 cm
   std::size_t control_points = 0;  ///< of the last map
   int control_points_now = 0;      ///< pfsd's DaemonStats at the end
+  std::uint64_t v2v_published = 0, v2v_above_target = 0, control_point_changes = 0;
 };
 
 /// `v2v_extra`: more keys of the v2v section (indented by two spaces, one per line).
@@ -237,6 +238,9 @@ SceneScore run_scene(const std::string& scene, int domain, double duration_s, do
   std::this_thread::sleep_for(300ms);  // the last scans are processed and delivered
   score.maps = peer.maps();
   score.control_points_now = pfsd.stats().control_points;
+  score.v2v_published = pfsd.stats().v2v_published;
+  score.v2v_above_target = pfsd.stats().v2v_above_target;
+  score.control_point_changes = pfsd.stats().control_point_changes;
   if (const auto st = peer.last_status()) {
     std::printf("[ status   ] %s\n", st->summary().c_str());
     for (const auto& in : st->inputs()) {
@@ -352,8 +356,12 @@ constexpr double kScenePlayRate = 2.0;
 TEST_P(Scenes, MapsFlowAtTheRadarRateMatchTheGroundTruthAndTheV2vSampleDecodes) {
   const SceneCase c = GetParam();
   const SceneScore s = run_scene(c.scene, c.domain, 10.0, kScenePlayRate);
-  std::printf("[ scene    ] %s: %d scans, %d maps, IoU %.3f, V2V %zu B, max error %.4f m\n",
-              c.scene, s.scans, s.maps, s.iou, s.v2v_bytes, s.v2v_max_error_m);
+  std::printf("[ scene    ] %s: %d scans, %d maps, IoU %.3f, V2V %zu B, max error %.4f m, "
+              "%zu control points (%llu changes), %llu of %llu V2V samples above the target\n",
+              c.scene, s.scans, s.maps, s.iou, s.v2v_bytes, s.v2v_max_error_m, s.control_points,
+              static_cast<unsigned long long>(s.control_point_changes),
+              static_cast<unsigned long long>(s.v2v_above_target),
+              static_cast<unsigned long long>(s.v2v_published));
   ASSERT_GT(s.scans, 10);
   // Every radar scan gives a map; under a loaded machine (sanitizers, parallel tests) a few
   // scans may be dropped by a full input queue, and that is counted, not hidden.
