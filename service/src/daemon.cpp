@@ -29,6 +29,7 @@
 #include "pfsd/dds.hpp"
 #include "pfsd/health.hpp"
 #include "pfsd/msg_bounds.hpp"
+#include "pfsd/v2v_rate_control.hpp"
 #include "pfsd/slot_queue.hpp"
 #include "pfsd/topics.hpp"
 
@@ -154,8 +155,7 @@ struct Daemon::Impl {
   std::size_t last_v2v_bytes = 0;
   double last_v2v_error_m = 0.0;
   pfs::V2vEncodeReport v2v_report;
-  int fit_room_samples = 0;  // consecutive V2V samples with room to spare (rate control)
-  int maps_since_points_change = 1 << 20;
+  V2vRateControl rate_control;
   pfs::StampNs last_v2v_stamp_ns = 0;  // stamp of the last V2V sample sent, 0 = none yet
   std::uint64_t v2v_bytes_total = 0;
   std::uint64_t v2v_bytes_at_last_status = 0;
@@ -206,7 +206,7 @@ struct Daemon::Impl {
         mapper(config.mapping),
         extractor(config.extractor) {
     pending_radar.reserve(static_cast<std::size_t>(config.pipeline.input_queue_slots));
-    stats.control_points = config.extractor.control_points;
+    configure_rate_control();
     pending_disparity.reserve(static_cast<std::size_t>(config.pipeline.input_queue_slots));
     const auto w = static_cast<std::size_t>(config.mapping.grid.width_cells());
     const auto h = static_cast<std::size_t>(config.mapping.grid.height_cells());
@@ -493,54 +493,31 @@ struct Daemon::Impl {
       }
     }
     ++stats.cycles;
-    if (maps_since_points_change < kSettleMaps) ++maps_since_points_change;
+    rate_control.map_done();
     const double cycle_ms = static_cast<double>(mono_ns() - t0_mono) * 1e-6;
     pipeline_ms.add(cycle_ms);
     if (cycle_ms > config.pipeline.cycle_budget_ms) ++stats.overruns;
     if (source_ns > 0) latency_ms.add(static_cast<double>(wall_ns() - source_ns) * 1e-6);
   }
 
-  // V2V rate control (v2v.fit_to_sample, docs/pfsd.md "V2V rate control"). A sample that misses
-  // the codec's error target within its bytes takes kPointStep control points from the maps that
-  // follow (down to v2v.min_control_points); kRoomSamples samples in a row that fit at the
-  // finest step in kRoomBytes or fewer give kPointStep back (up to extractor.control_points).
-  // The gap between the two thresholds keeps a map that fits only with fewer points from
-  // see-sawing.
-  static constexpr int kPointStep = 4;
-  static constexpr std::size_t kRoomBytes = bounds::kV2vPayloadBytes * 95 / 100;  // 178 B
-  static constexpr int kRoomSamples = 20;  // 2 s at the default 10 Hz
-  // Maps after a change before a sample is judged again: the new number of points starts a new
-  // track, and the tracked curve settles over a few maps (tracking_forgetting).
-  static constexpr int kSettleMaps = 4;
-
+  // V2V rate control (v2v.fit_to_sample): pfsd/v2v_rate_control.hpp.
   void control_points_for_v2v(const pfs::V2vEncodeReport& r) {
-    const int top = config.extractor.control_points;
-    // The extractor needs at least max(4, degree + 1) control points.
-    const int floor =
-        std::min(top, std::max({config.v2v.min_control_points, config.extractor.degree + 1, 4}));
-    const int now = extractor.options().control_points;
-    if (!config.v2v.fit_to_sample || floor >= top) return;
-    if (maps_since_points_change < kSettleMaps) return;
-    int next = now;
-    if (!r.error_within_target) {
-      fit_room_samples = 0;
-      next = std::max(floor, now - kPointStep);
-    } else if (now < top && !r.coarsened && r.bytes <= kRoomBytes) {
-      if (++fit_room_samples >= kRoomSamples) {
-        fit_room_samples = 0;
-        next = std::min(top, now + kPointStep);
-      }
-    } else {
-      fit_room_samples = 0;
-    }
-    if (next == now) return;
-    extractor.set_control_points(next);  // within [floor, top], both validated
-    maps_since_points_change = 0;
+    const int now = rate_control.points();
+    if (!rate_control.sample(r.error_within_target, r.coarsened, r.bytes)) return;
+    const int next = rate_control.points();
+    extractor.set_control_points(next);  // within the extractor's range: configure() clamps
     stats.control_points = next;
     ++stats.control_point_changes;
     spdlog::info("V2V sample {} B, error {:.1f} mm{}: {} -> {} control points", r.bytes,
                  1e3 * std::max(r.max_curve_error_m, r.max_primitive_error_m),
                  r.error_within_target ? " with room to spare" : " above the target", now, next);
+  }
+
+  void configure_rate_control() {
+    rate_control.configure(config.v2v.fit_to_sample, config.extractor.control_points,
+                           config.v2v.min_control_points,
+                           std::max(4, config.extractor.degree + 1));
+    stats.control_points = rate_control.points();
   }
 
   void record_latency_parts(std::int64_t source_ns, std::int64_t arrival_ns,
@@ -671,8 +648,7 @@ struct Daemon::Impl {
       config.extractor = fresh.extractor;
       config.v2v.fit_to_sample = fresh.v2v.fit_to_sample;  // rate control restarts from the file
       config.v2v.min_control_points = fresh.v2v.min_control_points;
-      stats.control_points = fresh.extractor.control_points;
-      fit_room_samples = 0;
+      configure_rate_control();
       config.pipeline.cycle_budget_ms = fresh.pipeline.cycle_budget_ms;
       spdlog::info("reloaded the algorithm options from {}", config.path);
     } catch (const std::exception& e) {

@@ -1,0 +1,94 @@
+// pfsd's V2V rate control: known sequences of sample verdicts and the control points they give.
+#include "pfsd/v2v_rate_control.hpp"
+
+#include <gtest/gtest.h>
+
+namespace pfsd {
+namespace {
+
+constexpr std::size_t kFits = 150;  // bytes of a sample with room to spare
+
+// Settles after a change: the maps that follow are not judged.
+void settle(V2vRateControl& c) {
+  for (int i = 0; i < V2vRateControl::kSettleMaps; ++i) c.map_done();
+}
+
+TEST(V2vRateControl, MissesTakePointsDownToTheFloorOncePerSettledChange) {
+  V2vRateControl c;
+  c.configure(true, 70, 50, 4);
+  EXPECT_EQ(c.points(), 70);
+  EXPECT_FALSE(c.sample(true, false, 188));  // fits at 70: nothing to do
+  EXPECT_TRUE(c.sample(false, true, 188));
+  EXPECT_EQ(c.points(), 66);
+  // Samples of the maps right after the change are not judged.
+  for (int i = 0; i < V2vRateControl::kSettleMaps - 1; ++i) {
+    c.map_done();
+    EXPECT_FALSE(c.sample(false, true, 188));
+  }
+  EXPECT_EQ(c.points(), 66);
+  c.map_done();
+  EXPECT_TRUE(c.sample(false, true, 188));
+  EXPECT_EQ(c.points(), 62);
+  for (int expect : {58, 54, 50}) {
+    settle(c);
+    EXPECT_TRUE(c.sample(false, true, 188));
+    EXPECT_EQ(c.points(), expect);
+  }
+  settle(c);
+  EXPECT_FALSE(c.sample(false, true, 188));  // at the floor
+  EXPECT_EQ(c.points(), 50);
+}
+
+TEST(V2vRateControl, RoomToSpareInARowGivesPointsBack) {
+  V2vRateControl c;
+  c.configure(true, 70, 50, 4);
+  c.sample(false, true, 188);
+  settle(c);
+  c.sample(false, true, 188);
+  settle(c);
+  ASSERT_EQ(c.points(), 62);
+  for (int i = 0; i < V2vRateControl::kRoomSamples - 1; ++i)
+    EXPECT_FALSE(c.sample(true, false, kFits));
+  // Within the target but not with room to spare (coarsened, or more than kRoomBytes) starts
+  // the count again.
+  EXPECT_FALSE(c.sample(true, true, kFits));
+  EXPECT_FALSE(c.sample(true, false, V2vRateControl::kRoomBytes + 1));
+  for (int i = 0; i < V2vRateControl::kRoomSamples - 1; ++i)
+    EXPECT_FALSE(c.sample(true, false, kFits));
+  EXPECT_TRUE(c.sample(true, false, V2vRateControl::kRoomBytes));
+  EXPECT_EQ(c.points(), 66);
+  settle(c);
+  for (int i = 0; i < V2vRateControl::kRoomSamples; ++i) c.sample(true, false, kFits);
+  EXPECT_EQ(c.points(), 70);
+  settle(c);
+  for (int i = 0; i < 3 * V2vRateControl::kRoomSamples; ++i) c.sample(true, false, kFits);
+  EXPECT_EQ(c.points(), 70);  // never above the configured number
+}
+
+TEST(V2vRateControl, OffOrNoRoomBelowTheConfiguredNumberChangesNothing) {
+  V2vRateControl off;
+  off.configure(false, 70, 50, 4);
+  for (int i = 0; i < 10; ++i) {
+    settle(off);
+    EXPECT_FALSE(off.sample(false, true, 188));
+  }
+  EXPECT_EQ(off.points(), 70);
+  V2vRateControl floor_at_top;
+  floor_at_top.configure(true, 40, 50, 4);  // min_control_points above control_points
+  EXPECT_FALSE(floor_at_top.sample(false, true, 188));
+  EXPECT_EQ(floor_at_top.points(), 40);
+  // The floor is never below the extractor's own minimum (degree 7: 8 control points).
+  V2vRateControl tiny;
+  tiny.configure(true, 12, 4, 8);
+  for (int i = 0; i < 5; ++i) {
+    settle(tiny);
+    tiny.sample(false, true, 188);
+  }
+  EXPECT_EQ(tiny.points(), 8);
+  // configure() (a reload) starts again from the configured number.
+  tiny.configure(true, 12, 4, 8);
+  EXPECT_EQ(tiny.points(), 12);
+}
+
+}  // namespace
+}  // namespace pfsd
