@@ -508,8 +508,14 @@ struct Daemon::Impl {
     extractor.set_control_points(next);  // within the extractor's range: configure() clamps
     stats.control_points = next;
     ++stats.control_point_changes;
-    spdlog::info("V2V sample {} B, error {:.1f} mm{}: {} -> {} control points", r.bytes,
-                 1e3 * std::max(r.max_curve_error_m, r.max_primitive_error_m),
+    const double error_mm = 1e3 * std::max(r.max_curve_error_m, r.max_primitive_error_m);
+    if (rate_control.backoff() > 0) {
+      spdlog::info("V2V sample {} B, error {:.1f} mm above the target even with {} control points: "
+                   "back to {}, no change for the next {} samples",
+                   r.bytes, error_mm, now, next, rate_control.backoff());
+      return;
+    }
+    spdlog::info("V2V sample {} B, error {:.1f} mm{}: {} -> {} control points", r.bytes, error_mm,
                  r.error_within_target ? " with room to spare" : " above the target", now, next);
   }
 

@@ -35,8 +35,30 @@ TEST(V2vRateControl, MissesTakePointsDownToTheFloorOncePerSettledChange) {
     EXPECT_EQ(c.points(), expect);
   }
   settle(c);
-  EXPECT_FALSE(c.sample(false, true, 188));  // at the floor
+  c.sample(true, true, 188);  // within the target at the floor: stays
   EXPECT_EQ(c.points(), 50);
+}
+
+// Fewer points did not reach the target (a miss at the floor): the maps get all their points
+// back and misses take none for kBackoffSamples samples; then the control tries again.
+TEST(V2vRateControl, AMissAtTheFloorGivesEveryPointBackForAWhile) {
+  V2vRateControl c;
+  c.configure(true, 70, 62, 4);
+  c.sample(false, true, 188);
+  settle(c);
+  c.sample(false, true, 188);
+  settle(c);
+  ASSERT_EQ(c.points(), 62);
+  EXPECT_TRUE(c.sample(false, true, 188));
+  EXPECT_EQ(c.points(), 70);
+  EXPECT_EQ(c.backoff(), V2vRateControl::kBackoffSamples);
+  settle(c);
+  for (int i = 0; i < V2vRateControl::kBackoffSamples; ++i)
+    EXPECT_FALSE(c.sample(false, true, 188));
+  EXPECT_EQ(c.points(), 70);
+  EXPECT_EQ(c.backoff(), 0);
+  EXPECT_TRUE(c.sample(false, true, 188));
+  EXPECT_EQ(c.points(), 66);
 }
 
 TEST(V2vRateControl, RoomToSpareInARowGivesPointsBack) {
@@ -77,17 +99,22 @@ TEST(V2vRateControl, OffOrNoRoomBelowTheConfiguredNumberChangesNothing) {
   floor_at_top.configure(true, 40, 50, 4);  // min_control_points above control_points
   EXPECT_FALSE(floor_at_top.sample(false, true, 188));
   EXPECT_EQ(floor_at_top.points(), 40);
-  // The floor is never below the extractor's own minimum (degree 7: 8 control points).
+  // The floor is never below the extractor's own minimum (given as 10 here).
   V2vRateControl tiny;
-  tiny.configure(true, 12, 4, 8);
-  for (int i = 0; i < 5; ++i) {
+  tiny.configure(true, 16, 4, 10);
+  for (int expect : {12, 10}) {
     settle(tiny);
-    tiny.sample(false, true, 188);
+    EXPECT_TRUE(tiny.sample(false, true, 188));
+    EXPECT_EQ(tiny.points(), expect);
   }
-  EXPECT_EQ(tiny.points(), 8);
-  // configure() (a reload) starts again from the configured number.
-  tiny.configure(true, 12, 4, 8);
-  EXPECT_EQ(tiny.points(), 12);
+  settle(tiny);
+  EXPECT_TRUE(tiny.sample(false, true, 188));  // a miss at that floor: all points back
+  EXPECT_EQ(tiny.points(), 16);
+  EXPECT_GT(tiny.backoff(), 0);
+  // configure() (a reload) starts again from the configured number, without a back-off.
+  tiny.configure(true, 16, 4, 10);
+  EXPECT_EQ(tiny.points(), 16);
+  EXPECT_EQ(tiny.backoff(), 0);
 }
 
 }  // namespace

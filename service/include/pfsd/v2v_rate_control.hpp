@@ -24,6 +24,11 @@ class V2vRateControl {
   /// Maps after a change before a sample is judged again: the extractor starts a new track with
   /// the new number of points, and the tracked curve settles over a few maps.
   static constexpr int kSettleMaps = 4;
+  /// A sample that misses with the fewest points shows that fewer points cannot reach the target
+  /// on these maps (a dense city, a jagged room): the maps get all their points back, and no
+  /// sample takes any for this many samples (10 s at the default 10 Hz), so the full map does
+  /// not stay degraded for nothing.
+  static constexpr int kBackoffSamples = 100;
 
   /// `top`: the configured control points (never exceeded); `floor`: the fewest (raised to
   /// `extractor_min`, the extractor's own minimum). Starts at `top`.
@@ -34,7 +39,11 @@ class V2vRateControl {
     points_ = top;
     room_ = 0;
     since_change_ = kSettleMaps;
+    backoff_ = 0;
   }
+
+  /// Samples left before misses take points again (after a miss at the floor).
+  int backoff() const { return backoff_; }
 
   int points() const { return points_; }
 
@@ -46,8 +55,16 @@ class V2vRateControl {
   /// After every V2V sample: its encoder report's verdict. Returns true when points() changed.
   bool sample(bool within_target, bool coarsened, std::size_t bytes) {
     if (!enabled_ || floor_ >= top_ || since_change_ < kSettleMaps) return false;
+    if (backoff_ > 0) {
+      --backoff_;
+      return false;
+    }
     int next = points_;
-    if (!within_target) {
+    if (!within_target && points_ == floor_) {
+      room_ = 0;
+      next = top_;
+      backoff_ = kBackoffSamples;
+    } else if (!within_target) {
       room_ = 0;
       next = std::max(floor_, points_ - kPointStep);
     } else if (points_ < top_ && !coarsened && bytes <= kRoomBytes) {
@@ -69,6 +86,7 @@ class V2vRateControl {
   int top_ = 0, floor_ = 0, points_ = 0;
   int room_ = 0;  // samples with room to spare in a row
   int since_change_ = kSettleMaps;
+  int backoff_ = 0;
 };
 
 }  // namespace pfsd
