@@ -252,6 +252,9 @@ TEST_F(DdsRoundTrip, Status) {
   msg.inputs().push_back(in);
   msg.overruns(1);
   msg.latency_ms_p99(4.5f);
+  msg.v2v_error_m(0.0152f);
+  msg.v2v_above_target(5);
+  msg.control_points(54);
   const auto got = round_trip<pfs_msgs::msg::Status, pfs_msgs::msg::StatusPubSubType>(
       kDomainBase + 5, topics::kStatus, profiles::kStatusWriter, profiles::kStatusReader, msg);
   EXPECT_EQ(got.vehicle_id(), 3u);
@@ -263,6 +266,9 @@ TEST_F(DdsRoundTrip, Status) {
   EXPECT_EQ(got.inputs()[0].rejected()[0].count(), 2u);
   EXPECT_EQ(got.overruns(), 1u);
   EXPECT_FLOAT_EQ(got.latency_ms_p99(), 4.5f);
+  EXPECT_FLOAT_EQ(got.v2v_error_m(), 0.0152f);
+  EXPECT_EQ(got.v2v_above_target(), 5u);
+  EXPECT_EQ(got.control_points(), 54);
 }
 
 TEST_F(DdsRoundTrip, OccupancyGrid) {
