@@ -13,25 +13,36 @@ void settle(V2vRateControl& c) {
   for (int i = 0; i < V2vRateControl::kSettleMaps; ++i) c.map_done();
 }
 
+// A sample above the target (coarsened, the whole 188 bytes).
+bool miss(V2vRateControl& c) { return c.sample(false, true, 188); }
+
+// From 70: two misses, each settled, leave 62 control points.
+void down_to_62(V2vRateControl& c) {
+  miss(c);
+  settle(c);
+  miss(c);
+  settle(c);
+}
+
 TEST(V2vRateControl, MissesTakePointsDownToTheFloorOncePerSettledChange) {
   V2vRateControl c;
   c.configure(true, 70, 50, 4);
   EXPECT_EQ(c.points(), 70);
   EXPECT_FALSE(c.sample(true, false, 188));  // fits at 70: nothing to do
-  EXPECT_TRUE(c.sample(false, true, 188));
+  EXPECT_TRUE(miss(c));
   EXPECT_EQ(c.points(), 66);
   // Samples of the maps right after the change are not judged.
   for (int i = 0; i < V2vRateControl::kSettleMaps - 1; ++i) {
     c.map_done();
-    EXPECT_FALSE(c.sample(false, true, 188));
+    EXPECT_FALSE(miss(c));
   }
   EXPECT_EQ(c.points(), 66);
   c.map_done();
-  EXPECT_TRUE(c.sample(false, true, 188));
+  EXPECT_TRUE(miss(c));
   EXPECT_EQ(c.points(), 62);
   for (int expect : {58, 54, 50}) {
     settle(c);
-    EXPECT_TRUE(c.sample(false, true, 188));
+    EXPECT_TRUE(miss(c));
     EXPECT_EQ(c.points(), expect);
   }
   settle(c);
@@ -44,30 +55,23 @@ TEST(V2vRateControl, MissesTakePointsDownToTheFloorOncePerSettledChange) {
 TEST(V2vRateControl, AMissAtTheFloorGivesEveryPointBackForAWhile) {
   V2vRateControl c;
   c.configure(true, 70, 62, 4);
-  c.sample(false, true, 188);
-  settle(c);
-  c.sample(false, true, 188);
-  settle(c);
+  down_to_62(c);
   ASSERT_EQ(c.points(), 62);
-  EXPECT_TRUE(c.sample(false, true, 188));
+  EXPECT_TRUE(miss(c));
   EXPECT_EQ(c.points(), 70);
   EXPECT_EQ(c.backoff(), V2vRateControl::kBackoffSamples);
   settle(c);
-  for (int i = 0; i < V2vRateControl::kBackoffSamples; ++i)
-    EXPECT_FALSE(c.sample(false, true, 188));
+  for (int i = 0; i < V2vRateControl::kBackoffSamples; ++i) EXPECT_FALSE(miss(c));
   EXPECT_EQ(c.points(), 70);
   EXPECT_EQ(c.backoff(), 0);
-  EXPECT_TRUE(c.sample(false, true, 188));
+  EXPECT_TRUE(miss(c));
   EXPECT_EQ(c.points(), 66);
 }
 
 TEST(V2vRateControl, RoomToSpareInARowGivesPointsBack) {
   V2vRateControl c;
   c.configure(true, 70, 50, 4);
-  c.sample(false, true, 188);
-  settle(c);
-  c.sample(false, true, 188);
-  settle(c);
+  down_to_62(c);
   ASSERT_EQ(c.points(), 62);
   for (int i = 0; i < V2vRateControl::kRoomSamples - 1; ++i)
     EXPECT_FALSE(c.sample(true, false, kFits));
@@ -92,23 +96,23 @@ TEST(V2vRateControl, OffOrNoRoomBelowTheConfiguredNumberChangesNothing) {
   off.configure(false, 70, 50, 4);
   for (int i = 0; i < 10; ++i) {
     settle(off);
-    EXPECT_FALSE(off.sample(false, true, 188));
+    EXPECT_FALSE(miss(off));
   }
   EXPECT_EQ(off.points(), 70);
   V2vRateControl floor_at_top;
   floor_at_top.configure(true, 40, 50, 4);  // min_control_points above control_points
-  EXPECT_FALSE(floor_at_top.sample(false, true, 188));
+  EXPECT_FALSE(miss(floor_at_top));
   EXPECT_EQ(floor_at_top.points(), 40);
   // The floor is never below the extractor's own minimum (given as 10 here).
   V2vRateControl tiny;
   tiny.configure(true, 16, 4, 10);
   for (int expect : {12, 10}) {
     settle(tiny);
-    EXPECT_TRUE(tiny.sample(false, true, 188));
+    EXPECT_TRUE(miss(tiny));
     EXPECT_EQ(tiny.points(), expect);
   }
   settle(tiny);
-  EXPECT_TRUE(tiny.sample(false, true, 188));  // a miss at that floor: all points back
+  EXPECT_TRUE(miss(tiny));  // a miss at that floor: all points back
   EXPECT_EQ(tiny.points(), 16);
   EXPECT_GT(tiny.backoff(), 0);
   // configure() (a reload) starts again from the configured number, without a back-off.
