@@ -2,8 +2,8 @@
 <!--
   QoS profiles of pfsd (Fast DDS 2.9). docs/topics.md gives each choice and its reason.
   The V2V participant's profile is chosen by name in config/pfsd.yaml (v2v.participant_profile);
-  the others by the names in service/include/pfsd/topics.hpp. Settings that 2.9's XML cannot express
-  are applied in code (service/src/dds.cpp): the V2V flow controller (bandwidth limit), data
+  the others by the names in service/include/pfsd/dds/topics.hpp. Settings that 2.9's XML cannot express
+  are applied in code (service/src/dds/dds.cpp): the V2V flow controller (bandwidth limit), data
   sharing off on the V2V writer, and intra-process delivery off for the whole process.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">

@@ -2,8 +2,8 @@
 #include <exception>
 #include <iostream>
 
-#include "pfsd/cli.hpp"
-#include "pfsd/yaml_reader.hpp"
+#include "pfsd/cli/cli.hpp"
+#include "pfsd/config/yaml_reader.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"pfs: tools for Parametric Free Space maps (extract, simulate, inspect)"};

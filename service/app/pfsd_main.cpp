@@ -5,10 +5,10 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
-#include "pfsd/daemon.hpp"
-#include "pfsd/daemon_config.hpp"
-#include "pfsd/data_files.hpp"
-#include "pfsd/yaml_reader.hpp"
+#include "pfsd/daemon/daemon.hpp"
+#include "pfsd/config/daemon_config.hpp"
+#include "pfsd/formats/data_files.hpp"
+#include "pfsd/config/yaml_reader.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"pfsd: Parametric Free Space maps from radar, stereo and ego-motion, over DDS"};

@@ -36,11 +36,11 @@
 #include "pfs_msgs/msg/EgoMotionPubSubTypes.h"
 #include "pfs_msgs/msg/PfsMapPubSubTypes.h"
 #include "pfs_msgs/msg/RadarScanPubSubTypes.h"
-#include "pfsd/conversions.hpp"
-#include "pfsd/daemon.hpp"
-#include "pfsd/dds.hpp"
-#include "pfsd/scenario_loader.hpp"
-#include "pfsd/topics.hpp"
+#include "pfsd/dds/conversions.hpp"
+#include "pfsd/daemon/daemon.hpp"
+#include "pfsd/dds/dds.hpp"
+#include "pfsd/formats/scenario_loader.hpp"
+#include "pfsd/dds/topics.hpp"
 
 namespace {
 

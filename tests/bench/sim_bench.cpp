@@ -7,8 +7,8 @@
 
 #include "pfs/sim/simulator.hpp"
 
-#if __has_include("pfsd/scenario_loader.hpp")
-#include "pfsd/scenario_loader.hpp"
+#if __has_include("pfsd/formats/scenario_loader.hpp")
+#include "pfsd/formats/scenario_loader.hpp"
 #define PFS_SIM_BENCH_HAVE_LOADER 1
 #endif
 

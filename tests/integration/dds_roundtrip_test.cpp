@@ -21,10 +21,10 @@
 #include "pfs_msgs/msg/PfsMapV2VPubSubTypes.h"
 #include "pfs_msgs/msg/RadarScanPubSubTypes.h"
 #include "pfs_msgs/msg/StatusPubSubTypes.h"
-#include "pfsd/conversions.hpp"
-#include "pfsd/dds.hpp"
-#include "pfsd/msg_bounds.hpp"
-#include "pfsd/topics.hpp"
+#include "pfsd/dds/conversions.hpp"
+#include "pfsd/dds/dds.hpp"
+#include "pfsd/dds/msg_bounds.hpp"
+#include "pfsd/dds/topics.hpp"
 
 namespace pfsd {
 namespace {

@@ -31,7 +31,7 @@
 #include <thread>
 #include <vector>
 
-#include "pfsd/scenario_loader.hpp"
+#include "pfsd/formats/scenario_loader.hpp"
 
 namespace {
 

@@ -27,11 +27,11 @@
 #include "pfs_msgs/msg/PfsMapV2VPubSubTypes.h"
 #include "pfs_msgs/msg/RadarScanPubSubTypes.h"
 #include "pfs_msgs/msg/StatusPubSubTypes.h"
-#include "pfsd/conversions.hpp"
-#include "pfsd/daemon.hpp"
-#include "pfsd/dds.hpp"
-#include "pfsd/scenario_loader.hpp"
-#include "pfsd/topics.hpp"
+#include "pfsd/dds/conversions.hpp"
+#include "pfsd/daemon/daemon.hpp"
+#include "pfsd/dds/dds.hpp"
+#include "pfsd/formats/scenario_loader.hpp"
+#include "pfsd/dds/topics.hpp"
 
 namespace pfsd {
 namespace {

@@ -15,9 +15,9 @@
 #include <thread>
 #include <vector>
 
-#include "pfsd/dds.hpp"
-#include "pfsd/msg_bounds.hpp"
-#include "pfsd/topics.hpp"
+#include "pfsd/dds/dds.hpp"
+#include "pfsd/dds/msg_bounds.hpp"
+#include "pfsd/dds/topics.hpp"
 #include "pfs_msgs/msg/PfsMapV2VPubSubTypes.h"
 
 namespace pfsd {

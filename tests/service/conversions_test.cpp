@@ -1,5 +1,5 @@
 // Conversions between core and IDL types: round trips, and every rejection reason.
-#include "pfsd/conversions.hpp"
+#include "pfsd/dds/conversions.hpp"
 
 #include <gtest/gtest.h>
 
@@ -13,7 +13,7 @@
 #include "../unit/v2v_test_maps.hpp"
 #include "pfs/v2v_codec.hpp"
 #include "pfs_msgs/msg/PfsMapV2VPubSubTypes.h"
-#include "pfsd/msg_bounds.hpp"
+#include "pfsd/dds/msg_bounds.hpp"
 
 namespace pfsd {
 namespace {

@@ -1,6 +1,6 @@
 // The daemon's configuration: shipped files load, docs are generated from the code, and every
 // kind of bad file is an error naming file, line and key.
-#include "pfsd/daemon_config.hpp"
+#include "pfsd/config/daemon_config.hpp"
 
 #include <gtest/gtest.h>
 

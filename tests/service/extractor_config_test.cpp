@@ -1,4 +1,4 @@
-#include "pfsd/extractor_config.hpp"
+#include "pfsd/config/extractor_config.hpp"
 
 #include <gtest/gtest.h>
 

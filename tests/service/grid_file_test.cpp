@@ -1,4 +1,4 @@
-#include "pfsd/grid_file.hpp"
+#include "pfsd/formats/grid_file.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "pfsd/yaml_reader.hpp"
+#include "pfsd/config/yaml_reader.hpp"
 #include "test_files.hpp"
 
 namespace pfsd {

@@ -1,4 +1,4 @@
-#include "pfsd/map_json.hpp"
+#include "pfsd/formats/map_json.hpp"
 
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>

@@ -1,4 +1,4 @@
-#include "pfsd/map_render.hpp"
+#include "pfsd/formats/map_render.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// The bounds the project checks (pfsd/msg_bounds.hpp) must be the bounds in the IDL files.
+// The bounds the project checks (pfsd/dds/msg_bounds.hpp) must be the bounds in the IDL files.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -6,7 +6,7 @@
 #include <sstream>
 #include <string>
 
-#include "pfsd/msg_bounds.hpp"
+#include "pfsd/dds/msg_bounds.hpp"
 
 namespace pfsd {
 namespace {

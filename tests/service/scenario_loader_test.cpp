@@ -12,8 +12,8 @@
 
 #include "pfs/sim/ground_truth.hpp"
 #include "pfs/sim/simulator.hpp"
-#include "pfsd/scenario_loader.hpp"
-#include "pfsd/yaml_reader.hpp"
+#include "pfsd/formats/scenario_loader.hpp"
+#include "pfsd/config/yaml_reader.hpp"
 
 namespace pfsd {
 namespace {

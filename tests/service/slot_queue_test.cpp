@@ -1,4 +1,4 @@
-#include "pfsd/slot_queue.hpp"
+#include "pfsd/daemon/slot_queue.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // pfsd's V2V rate control: known sequences of sample verdicts and the control points they give.
-#include "pfsd/v2v_rate_control.hpp"
+#include "pfsd/daemon/v2v_rate_control.hpp"
 
 #include <gtest/gtest.h>
 

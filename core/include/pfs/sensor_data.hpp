@@ -50,6 +50,19 @@ struct DisparityImage {
   MountingPose mounting;
 };
 
+/// One planar laser scan (the geometry of ROS 2's sensor_msgs/LaserScan), beams in the sensor's
+/// own frame. Beam i has bearing angle_min_rad + i * angle_increment_rad, counter-clockwise from
+/// the sensor's x axis. A LaserScan message carries no mounting: it comes from configuration.
+struct LaserScan {
+  StampNs stamp_ns = 0;
+  MountingPose mounting;             ///< sensor pose in the vehicle frame (configured)
+  double angle_min_rad = 0.0;
+  double angle_increment_rad = 0.0;
+  double range_min_m = 0.0;          ///< a range below this is no measurement
+  double range_max_m = 0.0;          ///< a range at or beyond this is no return
+  std::vector<float> ranges_m;       ///< NaN or inf = no return (ROS REP 117)
+};
+
 /// One ego-motion sample from the vehicle's odometry.
 struct EgoMotion {
   StampNs stamp_ns = 0;

@@ -1,0 +1,22 @@
+// Sub-commands of the `pfs` tool. Each add_*_command adds its sub-command to `app`; when the
+// sub-command is chosen, its callback runs it and stores the process exit status in `exit_code`.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace pfsd::cli {
+
+/// Exit statuses shared by pfs and pfsd.
+enum ExitStatus : int {
+  kExitOk = 0,
+  kExitFailure = 1,      ///< the work failed (bad input data, runtime error)
+  kExitConfigError = 2,  ///< bad configuration or command line
+};
+
+void add_version_command(CLI::App& app, int& exit_code);
+void add_extract_command(CLI::App& app, int& exit_code);
+void add_echo_command(CLI::App& app, int& exit_code);
+void add_view_command(CLI::App& app, int& exit_code);
+void add_sim_command(CLI::App& app, int& exit_code);  ///< `pfs sim` (service/src/cli/cli_sim.cpp)
+
+}  // namespace pfsd::cli

@@ -1,0 +1,79 @@
+// The daemon's configuration: one YAML file (config/pfsd.yaml ships the defaults), one typed
+// section per component. Every key is described by the same tables that read it, so the
+// reference in docs/configuration.md is generated (`pfsd --print-config-reference`) and a test
+// fails when it drifts.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "pfs/extract/extractor.hpp"
+#include "pfs/mapping/grid_mapper.hpp"
+#include "pfsd/config/extractor_config.hpp"
+#include "pfsd/daemon/lifecycle.hpp"
+
+namespace pfsd {
+
+struct ServiceOptions {
+  std::uint32_t vehicle_id = 1;       ///< this vehicle's id in V2V samples and Status
+  int domain_id = 0;                  ///< DDS domain of the in-vehicle topics
+  std::string world_frame_id = "odom";
+  std::string qos_file = "";          ///< "" = the shipped config/qos/pfsd_qos.xml
+  std::string transport = "default";  ///< default (UDP + shared memory) | udp | loopback
+  double status_period_s = 1.0;
+  bool debug_grid = false;            ///< publish rt/pfs/grid
+  double debug_grid_period_s = 1.0;
+  std::string log_level = "info";
+};
+
+struct PipelineOptions {
+  double cycle_budget_ms = 20.0;      ///< a cycle longer than this is counted as an overrun
+  double max_ego_wait_s = 0.05;       ///< wait this long for ego-motion covering a measurement
+  double radar_timeout_s = 0.5;       ///< silent longer: the radar is reported stale
+  double stereo_timeout_s = 0.5;
+  double ego_timeout_s = 0.2;
+  bool stereo_required = false;       ///< when false, a missing stereo camera is not "stale"
+  int input_queue_slots = 8;          ///< preallocated slots per sensor topic
+  bool check_future_stamps = true;    ///< reject ego-motion stamped ahead of the wall clock
+};
+
+struct V2vOptions {
+  bool enabled = true;
+  int domain_id = 0;                        ///< DDS domain of the V2V network
+  std::string participant_profile = "pfsd.v2v_participant";
+  int bandwidth_bytes_per_s = 10000;        ///< flow controller limit of the V2V writer
+  int max_message_size = 1400;              ///< must be equal on every vehicle
+  double position_step_m = 0.033;           ///< hexagonal lattice step of the codec (error step/sqrt 3)
+  double max_rate_hz = 10.0;                ///< at most this many samples per second; 0 = every map
+  bool subscribe = true;                    ///< count other vehicles' samples in Status
+  /// Rate control: while a V2V sample misses the codec's error target within its 188 bytes, the
+  /// maps get fewer control points (4 per step, down to min_control_points), and get them back
+  /// once the samples fit with room to spare (docs/pfsd.md, "V2V rate control"). The full map
+  /// and the V2V sample stay one map.
+  bool fit_to_sample = true;
+  int min_control_points = 50;
+};
+
+struct DaemonConfig {
+  std::string path;  ///< the file it was read from
+  ServiceOptions service;
+  RealtimeOptions realtime;
+  PipelineOptions pipeline;
+  V2vOptions v2v;
+  pfs::GridMapperOptions mapping;  ///< sections grid, ego_motion, radar_model, stereo_model, limits
+  pfs::ExtractorOptions extractor;
+};
+
+/// Reads and checks the whole file: unknown keys, wrong types, out-of-range values and
+/// inconsistent options are ConfigErrors naming file, line and key. Absent keys and sections
+/// keep their defaults.
+DaemonConfig load_daemon_config(const std::string& path);
+
+/// The configuration reference (Markdown), generated from the tables the reader uses.
+std::string config_reference_markdown();
+
+/// The default configuration as YAML (what config/pfsd.yaml ships), generated likewise.
+std::string default_config_yaml();
+
+}  // namespace pfsd

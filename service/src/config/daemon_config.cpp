@@ -1,0 +1,330 @@
+#include "pfsd/config/daemon_config.hpp"
+
+#include <sstream>
+#include <stdexcept>
+
+#include "pfsd/config/option_table.hpp"
+
+namespace pfsd {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+const OptionTable<ServiceOptions>& service_table() {
+  static const auto table = [] {
+    OptionTable<ServiceOptions> t;
+    t.integer("vehicle_id", &ServiceOptions::vehicle_id, 0, 4294967295LL, "",
+              "this vehicle's id in V2V samples and Status")
+        .integer("domain_id", &ServiceOptions::domain_id, 0, 232, "",
+                 "DDS domain of the in-vehicle topics")
+        .text("world_frame_id", &ServiceOptions::world_frame_id,
+              "frame_id of the world (odometry) frame in headers")
+        .text("qos_file", &ServiceOptions::qos_file,
+              "Fast DDS XML profiles; \"\" = the shipped pfsd_qos.xml (installed data dir, or "
+              "config/qos/ of the source tree)")
+        .choice("transport", &ServiceOptions::transport, {"default", "udp", "loopback"},
+                "in-vehicle transport: default = UDP + shared memory, udp = UDP only (containers), "
+                "loopback = UDP on 127.0.0.1 only (tests)")
+        .real("status_period_s", &ServiceOptions::status_period_s, 0.05, 60, "s",
+              "period of rt/pfs/status")
+        .boolean("debug_grid", &ServiceOptions::debug_grid, "publish the grid on rt/pfs/grid")
+        .real("debug_grid_period_s", &ServiceOptions::debug_grid_period_s, 0.05, 60, "s",
+              "period of rt/pfs/grid")
+        .choice("log_level", &ServiceOptions::log_level,
+                {"trace", "debug", "info", "warn", "error"}, "log level");
+    return t;
+  }();
+  return table;
+}
+
+const OptionTable<RealtimeOptions>& realtime_table() {
+  static const auto table = [] {
+    OptionTable<RealtimeOptions> t;
+    t.integer("fifo_priority", &RealtimeOptions::fifo_priority, 0, 99, "",
+              "SCHED_FIFO priority of the pipeline thread; 0 = normal scheduling")
+        .integer("cpu", &RealtimeOptions::cpu, -1, 1023, "",
+                 "CPU the pipeline thread is pinned to; -1 = any")
+        .boolean("lock_memory", &RealtimeOptions::lock_memory,
+                 "mlockall() so the pipeline never page-faults");
+    return t;
+  }();
+  return table;
+}
+
+const OptionTable<PipelineOptions>& pipeline_table() {
+  static const auto table = [] {
+    OptionTable<PipelineOptions> t;
+    t.real("cycle_budget_ms", &PipelineOptions::cycle_budget_ms, 0, 10000, "ms",
+           "a cycle (insert + extract + publish) longer than this is counted as an overrun", true)
+        .real("max_ego_wait_s", &PipelineOptions::max_ego_wait_s, 0, 5, "s",
+              "how long a measurement waits for ego-motion covering its stamp (or its "
+              "extrapolation horizon, ego_motion.max_extrapolation_s) before it is rejected")
+        .real("radar_timeout_s", &PipelineOptions::radar_timeout_s, 0, 60, "s",
+              "radar silent longer than this is reported stale", true)
+        .real("stereo_timeout_s", &PipelineOptions::stereo_timeout_s, 0, 60, "s",
+              "stereo camera silent longer than this is reported stale", true)
+        .real("ego_timeout_s", &PipelineOptions::ego_timeout_s, 0, 60, "s",
+              "ego-motion silent longer than this is reported stale", true)
+        .boolean("stereo_required", &PipelineOptions::stereo_required,
+                 "when false, a vehicle without a stereo camera is not degraded")
+        .integer("input_queue_slots", &PipelineOptions::input_queue_slots, 2, 64, "",
+                 "preallocated slots per sensor topic (ego-motion gets 16 times as many)")
+        .boolean("check_future_stamps", &PipelineOptions::check_future_stamps,
+                 "reject ego-motion stamped ahead of the wall clock (turn off for replays "
+                 "faster than real time)");
+    return t;
+  }();
+  return table;
+}
+
+const OptionTable<V2vOptions>& v2v_table() {
+  static const auto table = [] {
+    OptionTable<V2vOptions> t;
+    t.boolean("enabled", &V2vOptions::enabled, "publish rt/pfs/v2v")
+        .integer("domain_id", &V2vOptions::domain_id, 0, 232, "", "DDS domain of the V2V network")
+        .text("participant_profile", &V2vOptions::participant_profile,
+              "participant profile of the V2V participant (UDP only)")
+        .integer("bandwidth_bytes_per_s", &V2vOptions::bandwidth_bytes_per_s, 100, 10000000,
+                 "B/s", "flow-controller limit of the V2V writer (CAN: 50 kB/s)")
+        .integer("max_message_size", &V2vOptions::max_message_size, 400, 65500, "B",
+                 "UDP datagram size of the V2V participant; equal on every vehicle")
+        .real("position_step_m", &V2vOptions::position_step_m, 0.001, 0.1, "m",
+              "finest control-point lattice step (nearest points: error <= step / sqrt(3), "
+              "0.033 gives 1.9 cm); a map that does not fit 188 B is sent coarser with a "
+              "curve search (docs/v2v-format.md)")
+        .real("max_rate_hz", &V2vOptions::max_rate_hz, 0, 100, "Hz",
+              "at most this many samples per second, by map stamp; 0 = one per map")
+        .boolean("subscribe", &V2vOptions::subscribe, "receive and count other vehicles' samples")
+        .boolean("fit_to_sample", &V2vOptions::fit_to_sample,
+                 "while a sample misses its 1.91 cm target within 188 B, give the maps fewer "
+                 "control points (full map and sample stay one map; docs/pfsd.md)")
+        .integer("min_control_points", &V2vOptions::min_control_points, 4, 255, "",
+                 "fit_to_sample goes no lower than this (at or above "
+                 "extractor.control_points: never lowered)");
+    return t;
+  }();
+  return table;
+}
+
+const OptionTable<pfs::OccupancyGridOptions>& grid_table() {
+  static const auto table = [] {
+    OptionTable<pfs::OccupancyGridOptions> t;
+    t.real("size_x_m", &pfs::OccupancyGridOptions::size_x_m, 0, 1000, "m",
+           "grid extent along world x", true)
+        .real("size_y_m", &pfs::OccupancyGridOptions::size_y_m, 0, 1000, "m",
+              "grid extent along world y", true)
+        .real("resolution_m", &pfs::OccupancyGridOptions::resolution_m, 0, 10, "m",
+              "cell size", true)
+        .real("min_occupancy_probability", &pfs::OccupancyGridOptions::min_occupancy_probability,
+              0, 0.5, "", "clamp: the most free a cell can get", true)
+        .real("max_occupancy_probability", &pfs::OccupancyGridOptions::max_occupancy_probability,
+              0.5, 1, "", "clamp: the most occupied a cell can get")
+        .real("decay_time_constant_s", &pfs::OccupancyGridOptions::decay_time_constant_s, 0,
+              kInf, "s", "decay of evidence toward unknown; 0 = none");
+    return t;
+  }();
+  return table;
+}
+
+const OptionTable<pfs::EgoMotionOptions>& ego_table() {
+  static const auto table = [] {
+    OptionTable<pfs::EgoMotionOptions> t;
+    t.integer("history_size_samples", &pfs::EgoMotionOptions::history_size_samples, 16, 1000000,
+              "", "ego-motion samples kept (1024 = about 10 s at 100 Hz)")
+        .real("max_gap_s", &pfs::EgoMotionOptions::max_gap_s, 0, 60, "s",
+              "a larger gap between samples is reported, not integrated", true)
+        .real("max_future_s", &pfs::EgoMotionOptions::max_future_s, 0, 60, "s",
+              "tolerance for stamps ahead of the wall clock")
+        .real("max_extrapolation_s", &pfs::EgoMotionOptions::max_extrapolation_s, 0, 0.5, "s",
+              "a measurement up to this much newer than the newest ego-motion sample is placed "
+              "with the CTRV-extrapolated pose at once instead of waiting; 0 = always wait")
+        .real("max_speed_mps", &pfs::EgoMotionOptions::max_speed_mps, 0, 200, "m/s",
+              "|speed| above this: sample rejected", true)
+        .real("max_yaw_rate_radps", &pfs::EgoMotionOptions::max_yaw_rate_radps, 0, 100, "rad/s",
+              "|yaw rate| above this: sample rejected", true);
+    return t;
+  }();
+  return table;
+}
+
+const OptionTable<pfs::RadarModelOptions>& radar_table() {
+  static const auto table = [] {
+    using R = pfs::RadarModelOptions;
+    OptionTable<R> t;
+    t.real("hit_probability", &R::hit_probability, 0.5, 1, "",
+           "occupancy probability at a detection's centre", true)
+        .real("miss_probability", &R::miss_probability, 0, 0.5, "",
+              "occupancy probability of a cell a beam crossed", true)
+        .real("occupied_extent_sigma", &R::occupied_extent_sigma, 0, 10, "sigma",
+              "occupied evidence spreads as a Gaussian, cut at this many sigma", true)
+        .real("free_margin_sigma", &R::free_margin_sigma, 0, 10, "sigma",
+              "free evidence stops this many range sigma before a detection")
+        .real("min_range_sigma_m", &R::min_range_sigma_m, 0, 10, "m",
+              "lower bound of the range accuracy", true)
+        .real("min_azimuth_sigma_rad", &R::min_azimuth_sigma_rad, 0, 1, "rad",
+              "lower bound of the azimuth accuracy", true)
+        .real("beam_half_width_rad", &R::beam_half_width_rad, 0, 0.5, "rad",
+              "a detection hides what lies behind it within this angle of its azimuth")
+        .boolean("free_when_no_detection", &R::free_when_no_detection,
+                 "beams in the field of view that no detection shadows are weakly free up to the range below")
+        .real("no_detection_free_range_m", &R::no_detection_free_range_m, 0, 1000, "m",
+              "range of that free space; 0 = the scan's range_max_m")
+        .real("no_detection_miss_probability", &R::no_detection_miss_probability, 0, 0.5, "",
+              "occupancy probability of a cell on a beam that saw nothing (at least miss_probability)", true)
+        .integer("detection_list_capacity", &R::detection_list_capacity, 0, 100000, "",
+                 "a scan with this many detections is a full, truncated list: its empty beams are free only up to its farthest detection; 0 = never")
+        .real("moving_range_rate_threshold_mps", &R::moving_range_rate_threshold_mps, 0, 100,
+              "m/s", "drop detections whose ego-compensated range rate exceeds this; 0 = keep all");
+    return t;
+  }();
+  return table;
+}
+
+const OptionTable<pfs::StereoModelOptions>& stereo_table() {
+  static const auto table = [] {
+    using S = pfs::StereoModelOptions;
+    OptionTable<S> t;
+    t.real("hit_probability", &S::hit_probability, 0.5, 1, "",
+           "occupancy probability of an obstacle cell", true)
+        .real("miss_probability", &S::miss_probability, 0, 0.5, "",
+              "occupancy probability of a free cell", true)
+        .real("ground_tolerance_m", &S::ground_tolerance_m, 0, 5, "m",
+              "|height| up to this is ground")
+        .real("obstacle_min_height_m", &S::obstacle_min_height_m, 0, 10, "m",
+              "lowest height of an obstacle point")
+        .real("obstacle_max_height_m", &S::obstacle_max_height_m, 0, 20, "m",
+              "higher points (bridges, branches) are ignored")
+        .real("min_depth_m", &S::min_depth_m, 0, 100, "m", "nearer points are skipped")
+        .real("max_depth_m", &S::max_depth_m, 0, 500, "m", "farther points are skipped", true)
+        .real("disparity_sigma_px", &S::disparity_sigma_px, 0, 10, "px",
+              "disparity noise: sigma_z = z^2 / (f b) sigma_d", true)
+        .real("free_margin_sigma", &S::free_margin_sigma, 0, 10, "sigma",
+              "a column's free ray stops this many sigma_z before its first obstacle")
+        .integer("pixel_step", &S::pixel_step, 1, 64, "px", "use every n-th pixel in u and v");
+    return t;
+  }();
+  return table;
+}
+
+const OptionTable<pfs::SampleLimits>& limits_table() {
+  static const auto table = [] {
+    using L = pfs::SampleLimits;
+    OptionTable<L> t;
+    t.integer("max_detections", &L::max_detections, 1, 4096, "", "detections per radar scan")
+        .integer("max_image_pixels", &L::max_image_pixels, 1, 4194304, "px",
+                 "width x height of a disparity image (also the preallocated slot size)")
+        .real("max_range_m", &L::max_range_m, 0, 10000, "m",
+              "upper bound for a scan's range_max_m", true)
+        .real("fov_tolerance_rad", &L::fov_tolerance_rad, 0, 0.1, "rad",
+              "slack at the field-of-view edge");
+    return t;
+  }();
+  return table;
+}
+
+template <class T>
+void read_section(YamlMap& root, const char* name, const OptionTable<T>& table, T& out) {
+  YamlMap section = root.get_map(name);
+  table.read(section, out);
+  section.finish();
+}
+
+template <class F>
+void check(YamlMap& root, const char* section, F&& validate) {
+  try {
+    validate();
+  } catch (const std::invalid_argument& e) {
+    throw root.error(section, e.what());
+  }
+}
+
+void append_table(std::ostringstream& s, const std::string& section,
+                  const std::vector<OptionDescriptor>& rows) {
+  s << "\n## `" << section << "`\n\n| key | type | unit | range | default | description |\n"
+    << "|---|---|---|---|---|---|\n";
+  for (const auto& r : rows) {
+    s << "| `" << r.key << "` | " << r.type << " | " << r.unit << " | " << r.range << " | `"
+      << r.default_value << "` | " << r.description << " |\n";
+  }
+}
+
+void append_yaml(std::ostringstream& s, const std::string& section,
+                 const std::vector<OptionDescriptor>& rows) {
+  s << "\n" << section << ":\n";
+  for (const auto& r : rows) {
+    s << "  " << r.key << ": " << (r.default_value.empty() ? "\"\"" : r.default_value);
+    s << "  # " << (r.unit.empty() ? "" : "[" + r.unit + "] ") << r.description << "\n";
+  }
+}
+
+}  // namespace
+
+DaemonConfig load_daemon_config(const std::string& path) {
+  DaemonConfig c;
+  c.path = path;
+  YamlMap root(load_yaml_file(path), path);
+  read_section(root, "service", service_table(), c.service);
+  read_section(root, "realtime", realtime_table(), c.realtime);
+  read_section(root, "pipeline", pipeline_table(), c.pipeline);
+  read_section(root, "v2v", v2v_table(), c.v2v);
+  read_section(root, "grid", grid_table(), c.mapping.grid);
+  read_section(root, "ego_motion", ego_table(), c.mapping.ego_motion);
+  read_section(root, "radar_model", radar_table(), c.mapping.radar);
+  read_section(root, "stereo_model", stereo_table(), c.mapping.stereo);
+  read_section(root, "limits", limits_table(), c.mapping.limits);
+  {
+    YamlMap section = root.get_map("extractor");
+    c.extractor = read_extractor_options(section);
+    section.finish();
+  }
+  root.finish();
+  check(root, "grid", [&] { c.mapping.validate(); });
+  check(root, "extractor", [&] { pfs::validate(c.extractor); });
+  if (c.extractor.vehicle_radius_m < c.mapping.grid.resolution_m) {
+    throw root.error("extractor", "vehicle_radius_m is smaller than one grid cell");
+  }
+  return c;
+}
+
+std::string config_reference_markdown() {
+  std::ostringstream s;
+  s << "# Configuration reference\n\n"
+       "Generated from the option tables in `service/src/config/daemon_config.cpp` and "
+       "`service/src/config/extractor_config.cpp` by `pfsd --print-config-reference`; a test fails "
+       "when this file differs from the generated text. Every key is optional: an absent key "
+       "keeps its default. An unknown key, a wrong type or a value out of range is an error "
+       "naming file, line and key (exit status 2). `pfsd --check-config FILE` checks a file "
+       "without starting. SIGHUP reloads the `extractor` section, "
+       "`pipeline.cycle_budget_ms`, `v2v.fit_to_sample` and `v2v.min_control_points`; other "
+       "sections need a restart.\n";
+  append_table(s, "service", service_table().describe());
+  append_table(s, "realtime", realtime_table().describe());
+  append_table(s, "pipeline", pipeline_table().describe());
+  append_table(s, "v2v", v2v_table().describe());
+  append_table(s, "grid", grid_table().describe());
+  append_table(s, "ego_motion", ego_table().describe());
+  append_table(s, "radar_model", radar_table().describe());
+  append_table(s, "stereo_model", stereo_table().describe());
+  append_table(s, "limits", limits_table().describe());
+  append_table(s, "extractor", extractor_option_descriptors());
+  return s.str();
+}
+
+std::string default_config_yaml() {
+  std::ostringstream s;
+  s << "# pfsd configuration: the defaults (the paper's Table II for the extractor).\n"
+       "# Generated by `pfsd --print-default-config`; docs/configuration.md describes each key.\n";
+  append_yaml(s, "service", service_table().describe());
+  append_yaml(s, "realtime", realtime_table().describe());
+  append_yaml(s, "pipeline", pipeline_table().describe());
+  append_yaml(s, "v2v", v2v_table().describe());
+  append_yaml(s, "grid", grid_table().describe());
+  append_yaml(s, "ego_motion", ego_table().describe());
+  append_yaml(s, "radar_model", radar_table().describe());
+  append_yaml(s, "stereo_model", stereo_table().describe());
+  append_yaml(s, "limits", limits_table().describe());
+  append_yaml(s, "extractor", extractor_option_descriptors());
+  return s.str();
+}
+
+}  // namespace pfsd

@@ -1,0 +1,110 @@
+#include "pfsd/dds/dds.hpp"
+
+#include <fastdds/rtps/flowcontrol/FlowControllerDescriptor.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastrtps/attributes/LibrarySettingsAttributes.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
+
+#include <fstream>
+#include <thread>
+
+namespace pfsd::dds {
+
+void disable_intraprocess_delivery() {
+  eprosima::fastrtps::LibrarySettingsAttributes settings;
+  settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+  eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);
+}
+
+void load_profiles(const std::string& xml_path) {
+  if (!std::ifstream(xml_path)) throw DdsError("cannot open QoS profiles file " + xml_path);
+  if (fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(xml_path) !=
+      ReturnCode_t::RETCODE_OK) {
+    throw DdsError("cannot load QoS profiles file " + xml_path + " (invalid Fast DDS XML)");
+  }
+  // The profiles file may carry <library_settings>; pfsd's rule wins regardless.
+  disable_intraprocess_delivery();
+}
+
+Participant::Participant(const ParticipantOptions& options) {
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  fdds::DomainParticipantQos qos = fdds::PARTICIPANT_QOS_DEFAULT;
+  if (!options.profile.empty() &&
+      factory->get_participant_qos_from_profile(options.profile, qos) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError("unknown participant profile '" + options.profile + "'");
+  }
+  qos.name(options.name);
+  if (options.transport != Transport::kProfile) {
+    auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+    if (options.max_message_size > 0) {
+      udp->maxMessageSize = options.max_message_size;
+    }
+    if (options.transport == Transport::kLoopbackOnly) {
+      udp->interfaceWhiteList.emplace_back("127.0.0.1");
+    }
+    qos.transport().use_builtin_transports = false;
+    qos.transport().user_transports.clear();
+    qos.transport().user_transports.push_back(udp);
+  }
+  if (options.flow_max_bytes_per_period > 0) {
+    auto fc = std::make_shared<eprosima::fastdds::rtps::FlowControllerDescriptor>();
+    fc->name = kFlowControllerName;  // a string literal: outlives the participant
+    fc->scheduler = eprosima::fastdds::rtps::FlowControllerSchedulerPolicy::FIFO;
+    fc->max_bytes_per_period = options.flow_max_bytes_per_period;
+    fc->period_ms = options.flow_period_ms;
+    qos.flow_controllers().push_back(fc);
+    has_flow_controller_ = true;
+  }
+  participant_ = factory->create_participant(options.domain_id, qos);
+  if (participant_ == nullptr) {
+    throw DdsError("cannot create a DDS participant on domain " +
+                   std::to_string(options.domain_id));
+  }
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (publisher_ == nullptr || subscriber_ == nullptr) {
+    participant_->delete_contained_entities();
+    factory->delete_participant(participant_);
+    throw DdsError("cannot create publisher/subscriber");
+  }
+}
+
+Participant::~Participant() {
+  if (participant_ == nullptr) return;
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+fdds::Topic* Participant::topic(const std::string& name, fdds::TypeSupport type) {
+  auto it = topics_.find(name);
+  if (it != topics_.end()) return it->second;
+  if (participant_->find_type(type.get_type_name()).empty()) {
+    if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+      throw DdsError("cannot register type " + type.get_type_name());
+    }
+  }
+  fdds::Topic* t = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  if (t == nullptr) throw DdsError("cannot create topic " + name);
+  topics_.emplace(name, t);
+  return t;
+}
+
+fdds::DataWriterQos Participant::writer_qos(const std::string& profile) const {
+  fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
+  if (!profile.empty() &&
+      publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError("unknown data writer profile '" + profile + "' (are the QoS profiles loaded?)");
+  }
+  return qos;
+}
+
+fdds::DataReaderQos Participant::reader_qos(const std::string& profile) const {
+  fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
+  if (!profile.empty() &&
+      subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError("unknown data reader profile '" + profile + "' (are the QoS profiles loaded?)");
+  }
+  return qos;
+}
+
+}  // namespace pfsd::dds
