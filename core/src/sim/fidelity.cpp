@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "pfs/metrics.hpp"
+#include "pfs/pipeline/map_pipeline.hpp"
 #include "pfs/pfs_map.hpp"
 #include "pfs/sim/simulator.hpp"
 
@@ -84,78 +85,100 @@ FidelityResult evaluate_scene(const Scenario& scenario, const FidelityOptions& o
   std::sort(times.begin(), times.end());
   times.erase(std::unique(times.begin(), times.end()), times.end());
 
-  GridMapper mapper(options.mapping);
-  Extractor extractor(options.extractor);
+  MapPipelineOptions po;
+  po.mapping = options.mapping;
+  po.extractor = options.extractor;
+  po.max_ego_wait_s = options.max_ego_wait_s;
+  po.scan_timeout_s = options.scan_timeout_s;
+  MapPipeline pipeline(po);
   FidelityResult result;
 
-  // Measurements wait until ego-motion covers their stamp, as in pfsd's time-ordered queue.
-  std::deque<RadarScan> radar_pending;
-  std::deque<DisparityImage> disparity_pending;
-  cv::Mat free_probability, truth, pfs_free;
-  PfsMap map_in_ego, map_in_world;
+  cv::Mat truth, pfs_free;
+  PfsMap map_in_world;
   GridGeometry window;
   window.width = window.height = options.window_cells;
   window.resolution_m = options.window_resolution_m;
   const double half_m = 0.5 * options.window_cells * options.window_resolution_m;
 
-  const auto process_radar = [&](const RadarScan& scan) {
-    const MapperUpdate u = mapper.insert_radar(scan);
-    if (!u.ok()) {
-      ++result.rejected;
-      return;
-    }
-    ++result.radar_scans;
-    const EgoPoseResult pose = mapper.ego_motion().pose_at(scan.stamp_ns);
-    if (!pose.ok()) return;
-    const GridView view = mapper.grid().to_free_probability(free_probability);
-    const ExtractionResult& ex = extractor.extract(view, pose.pose_in_world);
-    ++result.maps;
-    const double t_s = static_cast<double>(scan.stamp_ns - scenario.start_stamp_ns) * 1e-9;
-    const double t_next = next_scan_time_s(scenario, t_s);
-    // Scored when this is the last map at or before a scoring time.
-    const bool scored = std::any_of(times.begin(), times.end(), [&](double t) {
-      return t_s <= t + 1e-9 && (t_next > t + 1e-9 || t_next > duration_s + 1e-9);
-    });
-    if (!scored) return;
-    // Into the ego frame at the stamp, as pfsd publishes it.
-    const Pose2& frame = pose.pose_in_world;
-    map_in_ego = ex.map;
-    for (auto& p : map_in_ego.control_points) p = frame.inverse_transform(p);
-    for (auto& p : map_in_ego.primitives) {
-      p.center_m = frame.inverse_transform(p.center_m);
-      p.yaw_rad = Pose2::wrap_angle(p.yaw_rad - frame.yaw_rad);
-    }
-    const Pose2 truth_pose = sim.trajectory().state_at(t_s).pose_in_world;
-    window.origin_m = truth_pose.position() - Vec2(half_m, half_m);
-    sim.ground_truth(window, truth);
-    FidelityScore s = score_map(map_in_ego, truth_pose, truth, window.origin_m,
-                                window.resolution_m, pfs_free, map_in_world);
-    s.time_s = t_s;
-    result.scores.push_back(s);
-    if (on_frame) {
-      const FidelityFrame f{result.scores.back(), truth, pfs_free, free_probability, view,
-                            map_in_world, window.origin_m};
-      on_frame(f);
-    }
-  };
+  // The measurements the pipeline holds, in arrival order per kind (each kind comes in stamp
+  // order and the pipeline takes the oldest first, so the one it is done with is at the front).
+  std::deque<RadarScan> radars;
+  std::deque<DisparityImage> images;
 
-  const auto drain = [&](StampNs covered_ns) {
-    while (true) {
-      const bool have_r = !radar_pending.empty() && radar_pending.front().stamp_ns <= covered_ns;
-      const bool have_d =
-          !disparity_pending.empty() && disparity_pending.front().stamp_ns <= covered_ns;
-      if (!have_r && !have_d) return;
-      if (have_r && (!have_d || radar_pending.front().stamp_ns <= disparity_pending.front().stamp_ns)) {
-        process_radar(radar_pending.front());
-        radar_pending.pop_front();
+  // Scores the maps of radar scans; counts what the pipeline did with every measurement.
+  struct Scorer : PipelineSink {
+    const Scenario& scenario;
+    const FidelityOptions& options;
+    const std::vector<double>& times;
+    const double duration_s;
+    Simulator& sim;
+    FidelityResult& result;
+    GridGeometry& window;
+    const double half_m;
+    cv::Mat& truth;
+    cv::Mat& pfs_free;
+    PfsMap& map_in_world;
+    const std::function<void(const FidelityFrame&)>& on_frame;
+
+    Scorer(const Scenario& sc, const FidelityOptions& o, const std::vector<double>& t, double d,
+           Simulator& s, FidelityResult& r, GridGeometry& w, double h, cv::Mat& tr, cv::Mat& pf,
+           PfsMap& mw, const std::function<void(const FidelityFrame&)>& f)
+        : scenario(sc), options(o), times(t), duration_s(d), sim(s), result(r), window(w),
+          half_m(h), truth(tr), pfs_free(pf), map_in_world(mw), on_frame(f) {}
+
+    std::deque<RadarScan>* radars = nullptr;
+    std::deque<DisparityImage>* images = nullptr;
+
+    void done(const Measurement& m) override {
+      if (m.radar != nullptr && !radars->empty() && m.radar == &radars->front()) {
+        radars->pop_front();
+      } else if (m.disparity != nullptr && !images->empty() && m.disparity == &images->front()) {
+        images->pop_front();
       } else {
-        const MapperUpdate u = mapper.insert_disparity(disparity_pending.front());
-        u.ok() ? ++result.disparity_images : ++result.rejected;
-        disparity_pending.pop_front();
+        throw std::logic_error("evaluate_scene: the simulator delivered a sensor out of order");
       }
     }
-  };
+    void rejected(const Measurement&, SampleError) override { ++result.rejected; }
+    void inserted(const Measurement& m, const MapperUpdate&) override {
+      m.sensor() == Sensor::kStereo ? ++result.disparity_images : ++result.radar_scans;
+    }
+    void map(const Measurement& m, const PipelineMap& out) override {
+      ++result.maps;
+      if (m.sensor() != Sensor::kRadar) return;  // scored: the maps of radar scans
+      const double t_s = static_cast<double>(m.stamp_ns() - scenario.start_stamp_ns) * 1e-9;
+      const double t_next = next_scan_time_s(scenario, t_s);
+      // Scored when this is the last map at or before a scoring time.
+      const bool scored = std::any_of(times.begin(), times.end(), [&](double t) {
+        return t_s <= t + 1e-9 && (t_next > t + 1e-9 || t_next > duration_s + 1e-9);
+      });
+      if (!scored) return;
+      const Pose2 truth_pose = sim.trajectory().state_at(t_s).pose_in_world;
+      window.origin_m = truth_pose.position() - Vec2(half_m, half_m);
+      sim.ground_truth(window, truth);
+      FidelityScore s = score_map(out.map, truth_pose, truth, window.origin_m,
+                                  window.resolution_m, pfs_free, map_in_world);
+      s.time_s = t_s;
+      result.scores.push_back(s);
+      if (on_frame) {
+        const FidelityFrame f{result.scores.back(), truth, pfs_free,
+                              pipeline_free_probability(out), out.grid, map_in_world,
+                              window.origin_m};
+        on_frame(f);
+      }
+    }
+    // The view the extractor saw is over the pipeline's free-probability matrix.
+    static cv::Mat pipeline_free_probability(const PipelineMap& out) {
+      return cv::Mat(out.grid.height, out.grid.width, CV_32F,
+                     const_cast<float*>(out.grid.free_probability),
+                     static_cast<std::size_t>(out.grid.stride) * sizeof(float));
+    }
+  } scorer(scenario, options, times, duration_s, sim, result, window, half_m, truth, pfs_free,
+           map_in_world, on_frame);
+  scorer.radars = &radars;
+  scorer.images = &images;
 
+  // The simulator's events in stamp order, as pfsd receives them: the measurements wait in the
+  // pipeline until ego-motion covers them (the daemon's rule, on the scene's clock).
   SimEvent e;
   bool past_end = false;  // e holds the first event after duration_s, not yet used
   while (sim.next(e)) {
@@ -165,25 +188,33 @@ FidelityResult evaluate_scene(const Scenario& scenario, const FidelityOptions& o
     }
     switch (e.kind) {
       case SimEventKind::kEgoMotion:
-        mapper.add_ego_motion(*e.ego_motion);
-        drain(e.stamp_ns);
+        pipeline.add_ego_motion(*e.ego_motion);
         break;
       case SimEventKind::kRadarScan:
-        radar_pending.push_back(*e.radar_scan);
+        radars.push_back(*e.radar_scan);
+        if (!pipeline.push(Measurement::of(radars.back(), e.stamp_ns))) {
+          radars.pop_back();  // pfsd's full input queue: counted, as pfsd counts it
+          ++result.rejected;
+        }
         break;
       case SimEventKind::kDisparityImage:
-        disparity_pending.push_back(*e.disparity);
+        images.push_back(*e.disparity);
+        if (!pipeline.push(Measurement::of(images.back(), e.stamp_ns))) {
+          images.pop_back();
+          ++result.rejected;
+        }
         break;
     }
+    pipeline.process(e.stamp_ns, scorer);
   }
   // The measurements of the last ego period: pfsd would wait for the next ego sample; so does
   // this run (one more from the simulator, if the scene has one).
-  if (past_end && (!radar_pending.empty() || !disparity_pending.empty())) {
+  if (past_end && pipeline.pending() > 0) {
     bool ego = e.kind == SimEventKind::kEgoMotion;
     while (!ego && sim.next(e)) ego = e.kind == SimEventKind::kEgoMotion;
     if (ego) {
-      mapper.add_ego_motion(*e.ego_motion);
-      drain(e.stamp_ns);
+      pipeline.add_ego_motion(*e.ego_motion);
+      pipeline.process(e.stamp_ns, scorer);
     }
   }
   if (result.scores.empty()) throw std::invalid_argument("evaluate_scene: no radar scan was scored");

@@ -1,23 +1,24 @@
 #include "pfsd/cli/cli_common.hpp"
 
 #include <atomic>
-#include <csignal>
+#include <iterator>
+#include <vector>
 
+#include "pfsd/daemon/lifecycle.hpp"
 #include "pfsd/formats/data_files.hpp"
 #include "pfsd/dds/topics.hpp"
 
 namespace pfsd::cli {
 namespace {
-std::atomic<bool> g_stop{false};
-extern "C" void on_stop_signal(int) { g_stop.store(true); }
+SignalFlags g_flags;  // the one signal helper (lifecycle.hpp), as pfsd uses it
 }  // namespace
 
 void DdsCliOptions::add_to(CLI::App& sub) {
   sub.add_option("--domain", domain_id, "DDS domain id")->capture_default_str()->check(CLI::Range(0, 232));
-  sub.add_option("--transport", transport,
-                 "default (UDP + shared memory), udp (UDP only) or loopback (127.0.0.1 only)")
+  sub.add_option("--transport", transport, dds::kTransportHelp)
       ->capture_default_str()
-      ->check(CLI::IsMember({"default", "udp", "loopback"}));
+      ->check(CLI::IsMember(std::vector<std::string>(std::begin(dds::kTransportNames),
+                                                     std::end(dds::kTransportNames))));
   sub.add_option("--qos", qos_file, "Fast DDS XML profiles (default: the shipped pfsd_qos.xml)");
 }
 
@@ -36,17 +37,15 @@ dds::ParticipantOptions DdsCliOptions::participant(const std::string& name) cons
   o.domain_id = domain_id;
   o.name = name;
   o.profile = profiles::kParticipant;
-  o.transport = transport == "udp"        ? dds::Transport::kUdpOnly
-                : transport == "loopback" ? dds::Transport::kLoopbackOnly
-                                          : dds::Transport::kProfile;
+  o.transport = dds::transport_from_name(transport);
   return o;
 }
 
 void install_stop_handler() {
-  std::signal(SIGINT, on_stop_signal);
-  std::signal(SIGTERM, on_stop_signal);
+  g_flags.stop.store(false);
+  install_signal_handlers(g_flags);
 }
 
-bool stop_requested() { return g_stop.load(); }
+bool stop_requested() { return g_flags.stop.load(); }
 
 }  // namespace pfsd::cli

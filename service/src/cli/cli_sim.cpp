@@ -4,7 +4,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -16,6 +15,7 @@
 #include "pfs_msgs/msg/EgoMotionPubSubTypes.h"
 #include "pfs_msgs/msg/RadarScanPubSubTypes.h"
 #include "pfsd/cli/cli.hpp"
+#include "pfsd/cli/cli_common.hpp"
 #include "pfsd/dds/conversions.hpp"
 #include "pfsd/dds/dds.hpp"
 #include "pfsd/dds/msg_bounds.hpp"
@@ -30,9 +30,6 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop.store(true); }
-
 struct SimArgs {
   std::string scenario;
   double rate = 1.0;
@@ -40,22 +37,11 @@ struct SimArgs {
   std::uint64_t seed = 1;
   bool list = false;
   bool dry_run = false;
-  int domain_id = 0;
-  std::string qos_file;
-  std::string transport = "default";  // default | udp | loopback
+  DdsCliOptions dds;  // --domain, --transport, --qos: shared by every DDS sub-command
   double wait_s = 0.0;
 };
 
 constexpr const char* kEgoFrame = "base_link";
-
-std::string default_qos_file() {
-  for (const std::string& dir : {std::string(PFS_INSTALL_DATADIR), std::string(PFS_SOURCE_CONFIG_DIR)}) {
-    const fs::path p = fs::path(dir) / "qos" / "pfsd_qos.xml";
-    std::error_code ec;
-    if (fs::is_regular_file(p, ec)) return p.string();
-  }
-  return "";
-}
 
 void print_list() {
   const auto list = list_scenarios();
@@ -125,7 +111,7 @@ struct Writers {
 };
 
 int run(const SimArgs& a) {
-  g_stop.store(false);
+  install_stop_handler();
   if (a.list) {
     print_list();
     return kExitOk;
@@ -152,18 +138,9 @@ int run(const SimArgs& a) {
   std::unique_ptr<dds::Participant> participant;
   std::unique_ptr<Writers> writers;
   if (!a.dry_run) {
-    const std::string qos = a.qos_file.empty() ? default_qos_file() : a.qos_file;
-    if (qos.empty()) throw ConfigError("pfsd_qos.xml", 0, "--qos", "no QoS profile file found; give --qos FILE");
     try {
-      dds::load_profiles(qos);
-      dds::ParticipantOptions po;
-      po.domain_id = a.domain_id;
-      po.name = "pfs_sim";
-      po.profile = profiles::kParticipant;
-      po.transport = a.transport == "udp"        ? dds::Transport::kUdpOnly
-                     : a.transport == "loopback" ? dds::Transport::kLoopbackOnly
-                                                 : dds::Transport::kProfile;
-      participant = std::make_unique<dds::Participant>(po);
+      a.dds.load();
+      participant = std::make_unique<dds::Participant>(a.dds.participant("pfs_sim"));
       writers = std::make_unique<Writers>(*participant);
     } catch (const dds::DdsError& e) {
       std::cerr << "pfs sim: DDS: " << e.what() << '\n';
@@ -172,13 +149,11 @@ int run(const SimArgs& a) {
     if (a.wait_s > 0.0) {
       std::cerr << "pfs sim: waiting up to " << a.wait_s << " s for a subscriber...\n";
       const auto until = Clock::now() + std::chrono::duration<double>(a.wait_s);
-      while (!g_stop.load() && Clock::now() < until && writers->radar.matched() + writers->ego.matched() == 0)
+      while (!stop_requested() && Clock::now() < until && writers->radar.matched() + writers->ego.matched() == 0)
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   }
 
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   std::uint64_t n_ego = 0, n_radar = 0, n_stereo = 0, n_refused = 0;
   const auto wall0 = Clock::now();
@@ -198,14 +173,14 @@ int run(const SimArgs& a) {
     std::fflush(stderr);
   };
 
-  while (!g_stop.load() && sim.next(e)) {
+  while (!stop_requested() && sim.next(e)) {
     // Pace by the stamp: at --rate X the event is due X times faster than simulated time.
     if (a.rate > 0.0 && !a.dry_run) {
       const auto due = wall0 + std::chrono::duration_cast<Clock::duration>(
                                    std::chrono::duration<double>(static_cast<double>(e.stamp_ns - start_ns) * 1e-9 / a.rate));
-      while (!g_stop.load() && Clock::now() < due)
+      while (!stop_requested() && Clock::now() < due)
         std::this_thread::sleep_until(std::min(due, Clock::now() + std::chrono::milliseconds(50)));
-      if (g_stop.load()) break;
+      if (stop_requested()) break;
     }
     bool ok = true;
     switch (e.kind) {
@@ -244,8 +219,6 @@ int run(const SimArgs& a) {
     std::printf("# %s: %llu ego-motion, %llu radar scans, %llu disparity images over %.2f s (seed %llu)\n",
                 sc.name.c_str(), static_cast<unsigned long long>(n_ego), static_cast<unsigned long long>(n_radar),
                 static_cast<unsigned long long>(n_stereo), sim.time_s(), static_cast<unsigned long long>(a.seed));
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
   return kExitOk;  // an interrupted run is a normal end
 }
 
@@ -263,11 +236,7 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   sub->add_option("--seed", args->seed, "Seed of every random draw (same seed, same streams)");
   sub->add_flag("--list", args->list, "List the shipped scenes");
   sub->add_flag("--dry-run", args->dry_run, "Print what would be published, one line per sample, without DDS");
-  sub->add_option("--domain", args->domain_id, "DDS domain id")->check(CLI::Range(0, 232));
-  sub->add_option("--transport", args->transport,
-                  "default (UDP + shared memory), udp (UDP only) or loopback (127.0.0.1 only)")
-      ->check(CLI::IsMember({"default", "udp", "loopback"}));
-  sub->add_option("--qos", args->qos_file, "Fast DDS XML profiles (default: the installed pfsd_qos.xml)");
+  args->dds.add_to(*sub);
   sub->add_option("--wait", args->wait_s, "Seconds to wait for a subscriber before starting")
       ->check(CLI::Range(0.0, 3600.0));
   sub->callback([args, &exit_code] { exit_code = run(*args); });

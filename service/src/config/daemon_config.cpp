@@ -1,5 +1,7 @@
 #include "pfsd/config/daemon_config.hpp"
 
+#include "pfsd/dds/dds.hpp"
+
 #include <sstream>
 #include <stdexcept>
 
@@ -22,7 +24,8 @@ const OptionTable<ServiceOptions>& service_table() {
         .text("qos_file", &ServiceOptions::qos_file,
               "Fast DDS XML profiles; \"\" = the shipped pfsd_qos.xml (installed data dir, or "
               "config/qos/ of the source tree)")
-        .choice("transport", &ServiceOptions::transport, {"default", "udp", "loopback"},
+        .choice("transport", &ServiceOptions::transport,
+                {dds::kTransportNames[0], dds::kTransportNames[1], dds::kTransportNames[2]},
                 "in-vehicle transport: default = UDP + shared memory, udp = UDP only (containers), "
                 "loopback = UDP on 127.0.0.1 only (tests)")
         .real("status_period_s", &ServiceOptions::status_period_s, 0.05, 60, "s",

@@ -9,7 +9,8 @@ std::string_view RejectCatalogue::name(std::size_t index) {
   if (index < kQueueOverflow) {
     return pfs::to_string(static_cast<pfs::SampleError>(index - kServiceReasons));
   }
-  return "queue_overflow";
+  if (index == kQueueOverflow) return "queue_overflow";
+  return "queue_evicted";
 }
 
 double InputHealth::age_s(std::int64_t now_ns) const {

@@ -10,6 +10,14 @@
 
 namespace pfsd::dds {
 
+Transport transport_from_name(const std::string& name) {
+  if (name == "default") return Transport::kProfile;
+  if (name == "udp") return Transport::kUdpOnly;
+  if (name == "loopback") return Transport::kLoopbackOnly;
+  throw DdsError("unknown transport '" + name + "' (default, udp or loopback)");
+}
+
+
 void disable_intraprocess_delivery() {
   eprosima::fastrtps::LibrarySettingsAttributes settings;
   settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;

@@ -1,7 +1,7 @@
-// Offline fidelity of the whole pipeline on a scene: Simulator -> GridMapper -> Extractor, run
-// the way pfsd runs them (measurements in stamp order once ego-motion covers them, a map per
-// radar scan, the map placed with the odometry pose at its stamp) but with no DDS and as fast as
-// the machine allows, scored against the simulator's ground truth exactly like the end-to-end
+// Offline fidelity of the whole pipeline on a scene: Simulator -> MapPipeline, the class pfsd
+// itself runs (measurements in stamp order once ego-motion covers them, a map per radar scan, the
+// map placed with the odometry pose at its stamp) but with no DDS and as fast as the machine
+// allows, scored against the simulator's ground truth exactly like the end-to-end
 // test scores the maps it receives. For tuning sensor models and scenes in seconds.
 #pragma once
 
@@ -23,6 +23,8 @@ struct FidelityOptions {
   GridMapperOptions mapping;      ///< pfsd's defaults unless changed
   ExtractorOptions extractor;     ///< pfsd's defaults unless changed
   std::uint64_t seed = 1;         ///< the simulator's seed
+  double max_ego_wait_s = 0.05;   ///< pfsd's pipeline.max_ego_wait_s (MapPipelineOptions)
+  double scan_timeout_s = 0.5;    ///< pfsd's pipeline.radar_timeout_s (MapPipelineOptions)
   double duration_s = 10.0;       ///< simulated time (capped at the scene's duration)
   /// Score the map of the last radar scan at or before each of these times [s]; the map of the
   /// last scan within duration_s is always scored (that is what the end-to-end test scores).

@@ -17,13 +17,15 @@
 namespace pfsd {
 
 /// Every reason a sample can be dropped for: the structural checks of service/ (RejectReason),
-/// core's value checks (pfs::SampleError), and a full input queue.
+/// core's value checks (pfs::SampleError), a full input queue (no slot at all), and a queued
+/// sample dropped for a newer one (the pipeline fell behind).
 class RejectCatalogue {
  public:
   static constexpr std::size_t kServiceReasons = static_cast<std::size_t>(RejectReason::kCount);
   static constexpr std::size_t kCoreReasons = pfs::kSampleErrorCount;
   static constexpr std::size_t kQueueOverflow = kServiceReasons + kCoreReasons;
-  static constexpr std::size_t kSize = kQueueOverflow + 1;
+  static constexpr std::size_t kQueueEvicted = kQueueOverflow + 1;
+  static constexpr std::size_t kSize = kQueueEvicted + 1;
 
   static std::size_t index(RejectReason r) { return static_cast<std::size_t>(r); }
   static std::size_t index(pfs::SampleError e) {

@@ -2,7 +2,8 @@
 // thread (the single consumer). A producer fills a free slot and queues it; the consumer takes
 // queued slots, uses them and gives them back. Nothing is allocated after construction as long
 // as samples fit the capacity the slots were prepared with. When the pipeline falls behind and
-// no slot is free, the oldest queued sample is dropped (newest data wins) and counted.
+// no slot is free, the oldest queued sample is dropped (newest data wins); admit() says so, so
+// the caller can count it per topic and reason.
 // Thread-safe: any number of producers, one consumer.
 #pragma once
 
@@ -10,9 +11,18 @@
 #include <cstdint>
 #include <functional>
 #include <mutex>
+#include <utility>
 #include <vector>
 
 namespace pfsd {
+
+/// What admit() did with a sample.
+enum class Admission : std::uint8_t {
+  kQueued = 0,          ///< in a free slot
+  kQueuedOldestDropped, ///< in the slot of the oldest queued sample, which is lost
+  kRefused,             ///< fill returned false (the slot went back unused)
+  kNoSlot,              ///< every slot is held by producers or the consumer: the sample is lost
+};
 
 template <class T>
 class SlotQueue {
@@ -32,17 +42,27 @@ class SlotQueue {
   /// fill returned. Called on producer threads; `fill` runs outside the queue's lock.
   template <class Fill>
   bool produce(Fill&& fill) {
+    const Admission a = admit(std::forward<Fill>(fill));
+    return a == Admission::kQueued || a == Admission::kQueuedOldestDropped;
+  }
+
+  /// As produce(), saying what happened. Check a sample before: a slot taken for a sample that
+  /// fill then refuses may have cost the oldest queued one.
+  template <class Fill>
+  Admission admit(Fill&& fill) {
     std::size_t index;
+    bool evicted = false;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (free_.empty()) {
         if (queued_.empty()) {  // every slot is held by producers or the consumer
           ++dropped_;
-          return false;
+          return Admission::kNoSlot;
         }
         index = queued_.front();  // drop the oldest queued sample
         queued_.erase(queued_.begin());
         ++dropped_;
+        evicted = true;
       } else {
         index = free_.back();
         free_.pop_back();
@@ -58,7 +78,8 @@ class SlotQueue {
       }
     }
     if (keep && notify_) notify_();
-    return keep;
+    if (!keep) return Admission::kRefused;
+    return evicted ? Admission::kQueuedOldestDropped : Admission::kQueued;
   }
 
   /// The oldest queued slot, or nullptr. The consumer must release() it when done.

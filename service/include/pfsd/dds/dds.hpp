@@ -51,6 +51,15 @@ enum class Transport {
   kLoopbackOnly,  ///< UDPv4 on 127.0.0.1 only (tests)
 };
 
+/// The transport names of the configuration (service.transport) and of every tool's --transport,
+/// in one place: "default", "udp", "loopback".
+inline constexpr const char* kTransportNames[] = {"default", "udp", "loopback"};
+/// The transport of a name in kTransportNames (throws DdsError for any other name).
+Transport transport_from_name(const std::string& name);
+/// The help text of a --transport option.
+inline constexpr const char* kTransportHelp =
+    "default (UDP + shared memory), udp (UDP only) or loopback (127.0.0.1 only)";
+
 struct ParticipantOptions {
   int domain_id = 0;
   std::string name = "pfsd";

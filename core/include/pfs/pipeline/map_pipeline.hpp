@@ -1,0 +1,138 @@
+// The one pipeline: the rules that turn time-stamped measurements into PFS maps. pfsd's daemon,
+// offline replay and the scene evaluator all call it; none re-implements it, so an offline
+// number is pfsd's number.
+//
+//   ego-motion ─▶ EgoMotionBuffer ─┐
+//   radar / laser / stereo ─▶ pending (caller-owned) ─▶ stamp order, ready rule ─▶ GridMapper
+//                                                     ─▶ Extractor ─▶ map in the map frame
+//
+// Rules (as pfsd applied them before this class existed, docs/pfsd.md):
+// - Measurements are processed in stamp order across sensors (ties: radar, then laser, then
+//   stereo). The oldest pending measurement is processed when ego-motion covers its stamp
+//   (inside the history or the extrapolation horizon), when it is older than the history
+//   (waiting cannot help: the mapper rejects it), or when it has waited max_ego_wait_s on the
+//   caller's clock (then the mapper rejects it if the pose is still missing). Otherwise nothing
+//   newer is processed either.
+// - A map follows every inserted radar or laser scan, and every inserted image while no scan
+//   was inserted within scan_timeout_s (a camera-only vehicle, or its radar down).
+// - The map is extracted in the odometry (world) frame with the ego pose at the measurement's
+//   stamp and moved into the map frame (that pose), which is returned with it.
+//
+// The caller's clock (`now_ns`) is what waiting and staleness are measured on: wall time in the
+// daemon, log time in a replay, scene time in the evaluator. Thread-compatible: one thread owns it.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "pfs/extract/extractor.hpp"
+#include "pfs/grid_view.hpp"
+#include "pfs/mapping/grid_mapper.hpp"
+#include "pfs/pfs_map.hpp"
+#include "pfs/sensor_data.hpp"
+
+namespace pfs {
+
+enum class Sensor : std::uint8_t { kRadar = 0, kLaser, kStereo };
+const char* to_string(Sensor sensor);
+
+/// A measurement handed to the pipeline. Exactly one of the pointers is set; the caller keeps
+/// what it points to alive and unchanged until PipelineSink::done() for it.
+struct Measurement {
+  const RadarScan* radar = nullptr;
+  const LaserScan* laser = nullptr;
+  const DisparityImage* disparity = nullptr;
+  std::int64_t arrival_ns = 0;  ///< on the caller's clock
+  void* tag = nullptr;          ///< the caller's (e.g. its input slot)
+
+  static Measurement of(const RadarScan& s, std::int64_t arrival_ns, void* tag = nullptr);
+  static Measurement of(const LaserScan& s, std::int64_t arrival_ns, void* tag = nullptr);
+  static Measurement of(const DisparityImage& s, std::int64_t arrival_ns, void* tag = nullptr);
+  Sensor sensor() const;
+  StampNs stamp_ns() const;
+};
+
+struct MapPipelineOptions {
+  GridMapperOptions mapping;
+  ExtractorOptions extractor;
+  /// A measurement whose pose ego-motion does not cover yet waits at most this long.
+  double max_ego_wait_s = 0.05;
+  /// Images make maps only while no radar or laser scan was inserted within this long.
+  double scan_timeout_s = 0.5;
+  /// Pending measurements at most (push() refuses more).
+  std::size_t max_pending = 64;
+
+  /// Throws std::invalid_argument naming the field.
+  void validate() const;
+};
+
+/// A map as the pipeline made it. References are valid during the callback only.
+struct PipelineMap {
+  const PfsMap& map;                     ///< in the map frame; stamp and map_pose_in_world set
+  const EgoPoseResult& pose;             ///< the ego pose at the stamp it was made with
+  const ExtractionResult& extraction;    ///< in the odometry frame, with timings
+  const GridView& grid;                  ///< the free probability the extractor saw
+};
+
+/// What happens to each measurement, in order: started, then rejected or inserted, then (after
+/// an insertion) map or extraction_failed when a map was due, then done.
+class PipelineSink {
+ public:
+  virtual ~PipelineSink() = default;
+  virtual void started(const Measurement&) {}
+  virtual void rejected(const Measurement&, SampleError) {}
+  virtual void inserted(const Measurement&, const MapperUpdate&) {}
+  virtual void map(const Measurement&, const PipelineMap&) {}
+  /// The extractor refused the grid (std::invalid_argument, e.g. the ego pose outside it).
+  virtual void extraction_failed(const Measurement&, const char* /*what*/) {}
+  /// The pipeline no longer refers to the measurement.
+  virtual void done(const Measurement&) {}
+};
+
+class MapPipeline {
+ public:
+  /// Throws std::invalid_argument for invalid options (as the mapper and extractor do).
+  explicit MapPipeline(const MapPipelineOptions& options);
+
+  /// Integrates one ego-motion sample (`now_ns`: the clock for the future-stamp check; none =
+  /// no check). Returns why it was not integrated, or kNone.
+  SampleError add_ego_motion(const EgoMotion& sample, std::optional<StampNs> now_ns = std::nullopt);
+
+  /// Queues a measurement. False (and nothing is referenced) when max_pending are waiting.
+  bool push(const Measurement& m);
+
+  /// Processes every pending measurement that is ready at `now_ns`, in stamp order. Returns how
+  /// many were processed.
+  int process(std::int64_t now_ns, PipelineSink& sink);
+
+  /// Processes every pending measurement in stamp order, ready or not (the end of a recording:
+  /// no more ego-motion will come). Returns how many.
+  int flush(std::int64_t now_ns, PipelineSink& sink);
+
+  std::size_t pending() const { return pending_.size(); }
+  const GridMapper& mapper() const { return mapper_; }
+  GridMapper& mapper() { return mapper_; }
+  const Extractor& extractor() const { return extractor_; }
+  Extractor& extractor() { return extractor_; }
+  const MapPipelineOptions& options() const { return options_; }
+  void set_max_ego_wait_s(double s) { options_.max_ego_wait_s = s; }
+
+ private:
+  bool ready(const Measurement& m, std::int64_t now_ns) const;
+  int run(std::int64_t now_ns, bool all, PipelineSink& sink);
+  void handle(const Measurement& m, std::int64_t now_ns, PipelineSink& sink);
+  bool map_due(Sensor sensor, std::int64_t now_ns) const;
+
+  MapPipelineOptions options_;
+  GridMapper mapper_;
+  Extractor extractor_;
+  std::vector<Measurement> pending_;
+  std::optional<std::int64_t> last_scan_inserted_ns_;  ///< caller's clock
+  cv::Mat free_probability_;
+  PfsMap map_out_;
+};
+
+}  // namespace pfs

@@ -1,0 +1,166 @@
+#include "pfs/pipeline/map_pipeline.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace pfs {
+
+const char* to_string(Sensor sensor) {
+  switch (sensor) {
+    case Sensor::kRadar: return "radar";
+    case Sensor::kLaser: return "laser";
+    case Sensor::kStereo: return "stereo";
+  }
+  return "unknown";
+}
+
+Measurement Measurement::of(const RadarScan& s, std::int64_t arrival_ns, void* tag) {
+  Measurement m;
+  m.radar = &s;
+  m.arrival_ns = arrival_ns;
+  m.tag = tag;
+  return m;
+}
+Measurement Measurement::of(const LaserScan& s, std::int64_t arrival_ns, void* tag) {
+  Measurement m;
+  m.laser = &s;
+  m.arrival_ns = arrival_ns;
+  m.tag = tag;
+  return m;
+}
+Measurement Measurement::of(const DisparityImage& s, std::int64_t arrival_ns, void* tag) {
+  Measurement m;
+  m.disparity = &s;
+  m.arrival_ns = arrival_ns;
+  m.tag = tag;
+  return m;
+}
+
+Sensor Measurement::sensor() const {
+  if (radar != nullptr) return Sensor::kRadar;
+  if (laser != nullptr) return Sensor::kLaser;
+  return Sensor::kStereo;
+}
+
+StampNs Measurement::stamp_ns() const {
+  if (radar != nullptr) return radar->stamp_ns;
+  if (laser != nullptr) return laser->stamp_ns;
+  return disparity->stamp_ns;
+}
+
+void MapPipelineOptions::validate() const {
+  mapping.validate();
+  if (!(max_ego_wait_s >= 0.0) || !std::isfinite(max_ego_wait_s))
+    throw std::invalid_argument("max_ego_wait_s must be finite and >= 0");
+  if (!(scan_timeout_s >= 0.0) || !std::isfinite(scan_timeout_s))
+    throw std::invalid_argument("scan_timeout_s must be finite and >= 0");
+  if (max_pending == 0 || max_pending > 100000)
+    throw std::invalid_argument("max_pending must be within 1..100000");
+}
+
+namespace {
+const MapPipelineOptions& validated(const MapPipelineOptions& o) {
+  o.validate();
+  return o;
+}
+}  // namespace
+
+MapPipeline::MapPipeline(const MapPipelineOptions& options)
+    : options_(validated(options)), mapper_(options_.mapping), extractor_(options_.extractor) {
+  pending_.reserve(options_.max_pending);
+  map_out_.control_points.reserve(static_cast<std::size_t>(options_.extractor.control_points));
+  map_out_.attributes.reserve(static_cast<std::size_t>(options_.extractor.control_points));
+  map_out_.primitives.reserve(16);
+}
+
+SampleError MapPipeline::add_ego_motion(const EgoMotion& sample, std::optional<StampNs> now_ns) {
+  return mapper_.add_ego_motion(sample, now_ns);
+}
+
+bool MapPipeline::push(const Measurement& m) {
+  if (pending_.size() >= options_.max_pending) return false;
+  pending_.push_back(m);
+  return true;
+}
+
+bool MapPipeline::ready(const Measurement& m, std::int64_t now_ns) const {
+  const EgoMotionBuffer& ego = mapper_.ego_motion();
+  const StampNs stamp = m.stamp_ns();
+  if (ego.covers(stamp) || (!ego.empty() && stamp < ego.oldest_stamp_ns())) return true;
+  return seconds_between(m.arrival_ns, now_ns) > options_.max_ego_wait_s;
+}
+
+bool MapPipeline::map_due(Sensor sensor, std::int64_t now_ns) const {
+  if (sensor != Sensor::kStereo) return true;
+  // An image makes a map only while the scans that normally do are silent.
+  return !last_scan_inserted_ns_ ||
+         seconds_between(*last_scan_inserted_ns_, now_ns) > options_.scan_timeout_s;
+}
+
+int MapPipeline::process(std::int64_t now_ns, PipelineSink& sink) {
+  return run(now_ns, false, sink);
+}
+
+int MapPipeline::flush(std::int64_t now_ns, PipelineSink& sink) { return run(now_ns, true, sink); }
+
+int MapPipeline::run(std::int64_t now_ns, bool all, PipelineSink& sink) {
+  int processed = 0;
+  while (!pending_.empty()) {
+    // Oldest stamp first; on equal stamps the sensor order (radar, laser, stereo).
+    const auto oldest = std::min_element(
+        pending_.begin(), pending_.end(), [](const Measurement& a, const Measurement& b) {
+          const StampNs sa = a.stamp_ns(), sb = b.stamp_ns();
+          return sa < sb || (sa == sb && a.sensor() < b.sensor());
+        });
+    if (!all && !ready(*oldest, now_ns)) break;
+    const Measurement m = *oldest;
+    pending_.erase(oldest);  // a handful of entries: cheaper than a heap
+    handle(m, now_ns, sink);
+    ++processed;
+  }
+  return processed;
+}
+
+void MapPipeline::handle(const Measurement& m, std::int64_t now_ns, PipelineSink& sink) {
+  sink.started(m);
+  const Sensor sensor = m.sensor();
+  MapperUpdate u;
+  switch (sensor) {
+    case Sensor::kRadar: u = mapper_.insert_radar(*m.radar); break;
+    case Sensor::kLaser: u.error = SampleError::kNoEgoMotion; break;  // until insert_laser lands
+    case Sensor::kStereo: u = mapper_.insert_disparity(*m.disparity); break;
+  }
+  if (!u.ok()) {
+    sink.rejected(m, u.error);
+    sink.done(m);
+    return;
+  }
+  sink.inserted(m, u);
+  const bool due = map_due(sensor, now_ns);
+  if (sensor != Sensor::kStereo) last_scan_inserted_ns_ = now_ns;
+  if (due) {
+    const StampNs stamp = m.stamp_ns();
+    const EgoPoseResult pose = mapper_.ego_motion().pose_at(stamp);
+    if (pose.ok()) {  // always after a successful insertion; stay safe
+      const GridView view = mapper_.grid().to_free_probability(free_probability_);
+      const ExtractionResult* result = nullptr;
+      try {
+        result = &extractor_.extract(view, pose.pose_in_world);
+      } catch (const std::invalid_argument& e) {
+        sink.extraction_failed(m, e.what());
+      }
+      if (result != nullptr) {
+        // Into the map frame: the ego pose at the measurement's stamp.
+        transform_map(result->map, pose.pose_in_world.inverse(), map_out_);
+        map_out_.stamp_ns = stamp;
+        map_out_.map_pose_in_world = pose.pose_in_world;
+        sink.map(m, PipelineMap{map_out_, pose, *result, view});
+      }
+    }
+  }
+  sink.done(m);
+}
+
+}  // namespace pfs

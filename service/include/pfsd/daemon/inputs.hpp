@@ -1,0 +1,128 @@
+// Input admission: what the DDS threads do with a sample before the pipeline sees it. Each input
+// checks a sample completely (structure and values the service can check) in a scratch sample of
+// its own, and only then takes a slot, so a flood of samples that will be rejected cannot evict
+// valid queued ones. Every sample that does not reach the pipeline is counted by reason: rejected
+// by a check, no slot at all (queue_overflow), or a queued one dropped for a newer one
+// (queue_evicted).
+#pragma once
+
+#include <cstdint>
+#include <mutex>
+#include <string>
+#include <string_view>
+
+#include "pfs/sensor_data.hpp"
+#include "pfsd/config/daemon_config.hpp"
+#include "pfsd/daemon/health.hpp"
+#include "pfsd/daemon/slot_queue.hpp"
+#include "pfsd/dds/conversions.hpp"
+
+namespace pfsd {
+
+std::int64_t wall_ns();
+std::int64_t mono_ns();
+
+/// One input sample in its slot.
+template <class T>
+struct Slot {
+  T sample;
+  std::int64_t source_ns = 0;   ///< publication time at the writer (DDS source timestamp)
+  std::int64_t arrival_ns = 0;  ///< wall time of arrival
+};
+
+/// Rate-limited warnings: the first one, then at most one per period with the count of those
+/// suppressed meanwhile. Thread-safe.
+class RateLimitedLog {
+ public:
+  explicit RateLimitedLog(std::int64_t period_ns);
+  void warn(const std::string& what);
+  std::uint64_t suppressed_total() const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::int64_t period_ns_;
+  std::int64_t last_ns_ = 0;
+  std::uint64_t suppressed_ = 0;
+  std::uint64_t suppressed_total_ = 0;
+};
+
+/// One input topic: its health counters, its log, its slots, and the scratch sample a DDS
+/// sample is checked in. A topic's reader calls admit() from one listener thread at a time
+/// (Fast DDS serialises a reader's callbacks), which is what the single scratch sample needs.
+template <class T>
+class Input {
+ public:
+  using SlotT = Slot<T>;
+
+  Input(std::string topic, double timeout_s, bool required, std::size_t slots,
+        const std::function<void(T&)>& prepare = {})
+      : health_(std::move(topic), timeout_s, required),
+        log_(tuning_reject_period()),
+        queue_(slots, [&prepare](SlotT& s) {
+          if (prepare) prepare(s.sample);
+        }) {
+    if (prepare) prepare(scratch_);
+  }
+
+  /// DDS thread: check, then copy into a slot (by swapping buffers: no allocation), return.
+  template <class Msg>
+  void admit(const Msg& msg, std::int64_t source_ns) {
+    health_.received();
+    if (const CheckResult rejection = from_msg(msg, scratch_)) {
+      reject(RejectCatalogue::index(rejection->reason), reason_name(rejection->reason),
+             rejection->detail);
+      return;
+    }
+    const Admission a = queue_.admit([&](SlotT& slot) {
+      std::swap(slot.sample, scratch_);
+      slot.source_ns = source_ns;
+      slot.arrival_ns = wall_ns();
+      return true;
+    });
+    if (a == Admission::kNoSlot) {
+      reject(RejectCatalogue::kQueueOverflow, "queue_overflow", "no free input slot");
+    } else if (a == Admission::kQueuedOldestDropped) {
+      reject(RejectCatalogue::kQueueEvicted, "queue_evicted",
+             "the oldest queued sample was dropped: the pipeline falls behind");
+    }
+  }
+
+  /// Pipeline thread: a sample core refused.
+  void rejected(pfs::SampleError e, std::string_view what) {
+    reject(RejectCatalogue::index(e), pfs::to_string(e), std::string(what));
+  }
+
+  InputHealth& health() { return health_; }
+  const InputHealth& health() const { return health_; }
+  SlotQueue<SlotT>& queue() { return queue_; }
+
+ private:
+  static std::int64_t tuning_reject_period();
+  void reject(std::size_t index, std::string_view reason, const std::string& detail) {
+    health_.rejected(index);
+    log_.warn(health_.topic() + ": rejected a sample (" + std::string(reason) + "): " + detail);
+  }
+
+  InputHealth health_;
+  RateLimitedLog log_;
+  SlotQueue<SlotT> queue_;
+  T scratch_;
+};
+
+/// The daemon's inputs. Construction prepares every slot (capacities from the configuration);
+/// readers are created by the daemon and call admit().
+struct Inputs {
+  explicit Inputs(const DaemonConfig& config);
+
+  Input<pfs::RadarScan> radar;
+  Input<pfs::DisparityImage> stereo;
+  Input<pfs::EgoMotion> ego;
+
+  /// Wakes the pipeline thread after a sample was queued.
+  void set_notify(const std::function<void()>& notify);
+  /// Some input the vehicle needs is silent.
+  bool stale(std::int64_t now_ns) const;
+  std::uint64_t rejected_total() const;
+};
+
+}  // namespace pfsd

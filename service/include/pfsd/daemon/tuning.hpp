@@ -1,0 +1,30 @@
+// The daemon's fixed numbers, each with its reason, in one place (configurable ones are in
+// DaemonConfig).
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+
+namespace pfsd::tuning {
+
+/// A rejected sample is logged at most this often per input (the first one at once, then a
+/// count of those suppressed): a flood must not flood the journal.
+inline constexpr std::int64_t kRejectLogPeriodNs = 5'000'000'000;
+/// Any other warning that outside input can cause (e.g. an extraction refused) likewise.
+inline constexpr std::int64_t kWarningLogPeriodNs = 5'000'000'000;
+/// Maps the Status percentiles are taken over: about 17 s at 30 maps a second.
+inline constexpr std::size_t kPercentileWindow = 512;
+/// Ego-motion slots per sensor slot: ego-motion comes at 100-200 Hz, scans at 10-30 Hz.
+inline constexpr std::size_t kEgoSlotsPerSensorSlot = 16;
+/// The pipeline loop runs at least this often without input: waiting measurements, Status, the
+/// debug grid and the watchdog are served from it.
+inline constexpr std::chrono::milliseconds kLoopPeriod{5};
+/// The watchdog is fed this many times per systemd watchdog interval.
+inline constexpr int kWatchdogFeedsPerInterval = 4;
+/// A 10 Hz V2V limit must not skip a map stamped 99.99 ms after the last sample.
+inline constexpr std::int64_t kV2vRateSlackNs = 1'000'000;
+/// Bytes reserved for one encoded V2V payload (the sample's bound is 200).
+inline constexpr std::size_t kV2vPayloadReserve = 256;
+
+}  // namespace pfsd::tuning

@@ -1,0 +1,61 @@
+// The sending half of V2V in the daemon: which maps become V2V samples (the rate rule, on map
+// stamps), their encoding, and the rate control that trades control points for sample size
+// (v2v.fit_to_sample, v2v_rate_control.hpp). Pipeline thread only.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "pfs/pfs_map.hpp"
+#include "pfs/v2v_codec.hpp"
+#include "pfs_msgs/msg/PfsMapV2V.h"
+#include "pfsd/config/daemon_config.hpp"
+#include "pfsd/daemon/v2v_rate_control.hpp"
+
+namespace pfsd {
+
+class V2vSender {
+ public:
+  explicit V2vSender(const DaemonConfig& config);
+
+  /// The rate rule: a V2V link is thinner than the vehicle's network, so maps (at the radar
+  /// rate) go out at most at v2v.max_rate_hz, judged by map stamp so the choice does not depend
+  /// on processing time. A stamp before the last one (a restarted source) sends at once.
+  bool due(pfs::StampNs stamp_ns) const;
+
+  /// Encodes the map into `msg` (throws std::logic_error when it cannot be encoded).
+  const pfs_msgs::msg::PfsMapV2V& encode(const pfs::PfsMap& map_in_map_frame);
+  /// After encode(): bookkeeping when the sample was written, then the rate control (it judges
+  /// the encoding either way). Returns the new number of control points when it changed it.
+  std::optional<int> sent(pfs::StampNs stamp_ns, bool written);
+  /// A map was made (sent or not): the rate control's settling count.
+  void map_done() { rate_control_.map_done(); }
+
+  /// (Re)reads v2v.fit_to_sample and the control-point range (start and SIGHUP).
+  void configure(const DaemonConfig& config);
+  int control_points() const { return rate_control_.points(); }
+
+  std::uint64_t published() const { return published_; }
+  std::uint64_t above_target() const { return above_target_; }
+  std::uint64_t bytes_total() const { return bytes_total_; }
+  std::size_t last_bytes() const { return last_bytes_; }
+  double last_error_m() const { return last_error_m_; }
+
+ private:
+  std::uint32_t vehicle_id_;
+  double max_rate_hz_;
+  double position_step_m_;
+  V2vRateControl rate_control_;
+  std::vector<std::uint8_t> bytes_;
+  pfs_msgs::msg::PfsMapV2V msg_;
+  pfs::V2vEncodeReport report_;
+  pfs::StampNs last_stamp_ns_ = 0;  // stamp of the last sample sent, 0 = none yet
+  std::uint64_t published_ = 0;
+  std::uint64_t above_target_ = 0;
+  std::uint64_t bytes_total_ = 0;
+  std::size_t last_bytes_ = 0;
+  double last_error_m_ = 0.0;
+};
+
+}  // namespace pfsd

@@ -1,0 +1,87 @@
+#include "pfsd/daemon/inputs.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+
+#include "pfsd/daemon/tuning.hpp"
+#include "pfsd/dds/msg_bounds.hpp"
+#include "pfsd/dds/topics.hpp"
+
+namespace pfsd {
+
+std::int64_t wall_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+std::int64_t mono_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+RateLimitedLog::RateLimitedLog(std::int64_t period_ns) : period_ns_(period_ns) {}
+
+void RateLimitedLog::warn(const std::string& what) {
+  const std::int64_t now = mono_ns();
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (last_ns_ != 0 && now - last_ns_ < period_ns_) {
+    ++suppressed_;
+    ++suppressed_total_;
+    return;
+  }
+  if (suppressed_ > 0) {
+    spdlog::warn("{} ({} more since the last report)", what, suppressed_);
+  } else {
+    spdlog::warn("{}", what);
+  }
+  suppressed_ = 0;
+  last_ns_ = now;
+}
+
+std::uint64_t RateLimitedLog::suppressed_total() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return suppressed_total_;
+}
+
+template <class T>
+std::int64_t Input<T>::tuning_reject_period() {
+  return tuning::kRejectLogPeriodNs;
+}
+template class Input<pfs::RadarScan>;
+template class Input<pfs::DisparityImage>;
+template class Input<pfs::EgoMotion>;
+
+Inputs::Inputs(const DaemonConfig& config)
+    : radar(topics::kRadarScan, config.pipeline.radar_timeout_s, true,
+            static_cast<std::size_t>(config.pipeline.input_queue_slots),
+            [](pfs::RadarScan& s) { s.detections.reserve(bounds::kRadarDetections); }),
+      stereo(topics::kDisparity, config.pipeline.stereo_timeout_s,
+             config.pipeline.stereo_required,
+             static_cast<std::size_t>(config.pipeline.input_queue_slots),
+             [&config](pfs::DisparityImage& s) {
+               s.data.reserve(config.mapping.limits.max_image_pixels);
+             }),
+      ego(topics::kEgoMotion, config.pipeline.ego_timeout_s, true,
+          static_cast<std::size_t>(config.pipeline.input_queue_slots) *
+              tuning::kEgoSlotsPerSensorSlot) {}
+
+void Inputs::set_notify(const std::function<void()>& notify) {
+  radar.queue().set_notify(notify);
+  stereo.queue().set_notify(notify);
+  ego.queue().set_notify(notify);
+}
+
+bool Inputs::stale(std::int64_t now_ns) const {
+  return radar.health().stale(now_ns) || stereo.health().stale(now_ns) ||
+         ego.health().stale(now_ns);
+}
+
+std::uint64_t Inputs::rejected_total() const {
+  return radar.health().rejected_total() + stereo.health().rejected_total() +
+         ego.health().rejected_total();
+}
+
+}  // namespace pfsd

@@ -1,0 +1,137 @@
+#include "pfsd/daemon/status_report.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "pfsd/daemon/tuning.hpp"
+#include "pfsd/dds/msg_bounds.hpp"
+
+namespace pfsd {
+
+StatusReport::StatusReport(const DaemonConfig& config)
+    : vehicle_id_(static_cast<std::uint32_t>(config.service.vehicle_id)),
+      world_frame_id_(config.service.world_frame_id),
+      configured_points_(config.extractor.control_points),
+      status_period_s_(config.service.status_period_s),
+      pipeline_ms_(tuning::kPercentileWindow),
+      latency_ms_(tuning::kPercentileWindow),
+      dds_in_ms_(tuning::kPercentileWindow),
+      queue_wait_ms_(tuning::kPercentileWindow),
+      processing_ms_(tuning::kPercentileWindow),
+      write_ms_(tuning::kPercentileWindow) {}
+
+void StatusReport::map_done(double cycle_ms, std::int64_t source_ns, std::int64_t now_ns) {
+  pipeline_ms_.add(cycle_ms);
+  if (source_ns > 0) latency_ms_.add(static_cast<double>(now_ns - source_ns) * 1e-6);
+}
+
+void StatusReport::latency_parts(std::int64_t source_ns, std::int64_t arrival_ns,
+                                 std::int64_t start_ns, std::int64_t write_start_ns,
+                                 std::int64_t write_end_ns, DaemonStats& stats) {
+  // A writer without a source timestamp (0) has no DDS-in part; the others are on pfsd's
+  // clock alone.
+  const std::int64_t in_ns = source_ns > 0 ? arrival_ns - source_ns : 0;
+  dds_in_ms_.add(static_cast<double>(in_ns) * 1e-6);
+  queue_wait_ms_.add(static_cast<double>(start_ns - arrival_ns) * 1e-6);
+  processing_ms_.add(static_cast<double>(write_start_ns - start_ns) * 1e-6);
+  write_ms_.add(static_cast<double>(write_end_ns - write_start_ns) * 1e-6);
+  stats.dds_in_ns_sum += in_ns;
+  stats.queue_wait_ns_sum += start_ns - arrival_ns;
+  stats.processing_ns_sum += write_start_ns - start_ns;
+  stats.map_write_ns_sum += write_end_ns - write_start_ns;
+  ++stats.latency_samples;
+}
+
+void StatusReport::log_latency_parts() {
+  if (dds_in_ms_.count() == 0) return;
+  spdlog::info(
+      "latency parts over the last {} maps, p50/p99 ms: DDS in {:.3f}/{:.3f}, queue wait "
+      "{:.3f}/{:.3f}, processing {:.3f}/{:.3f}, map write {:.3f}/{:.3f}",
+      dds_in_ms_.count(), dds_in_ms_.percentile(0.5), dds_in_ms_.percentile(0.99),
+      queue_wait_ms_.percentile(0.5), queue_wait_ms_.percentile(0.99),
+      processing_ms_.percentile(0.5), processing_ms_.percentile(0.99), write_ms_.percentile(0.5),
+      write_ms_.percentile(0.99));
+}
+
+void StatusReport::fill_input(pfs_msgs::msg::InputStatus& in, const InputHealth& h,
+                              double rate_hz, std::int64_t now) {
+  assign_bounded(in.topic(), h.topic());
+  in.rate_hz(static_cast<float>(rate_hz));
+  in.received(h.received_count());
+  in.accepted(h.accepted_count());
+  in.stale(h.stale(now));
+  const double age = h.age_s(now);
+  in.age_s(std::isfinite(age) ? static_cast<float>(age) : -1.0f);
+  in.rejected().clear();
+  for (std::size_t i = 0; i < RejectCatalogue::kSize; ++i) {
+    const std::uint64_t n = h.rejected_count(i);
+    if (n == 0 || in.rejected().size() >= bounds::kRejectReasons) continue;
+    pfs_msgs::msg::RejectCount rc;
+    assign_bounded(rc.reason(), RejectCatalogue::name(i));
+    rc.count(n);
+    in.rejected().push_back(rc);
+  }
+}
+
+std::string StatusReport::summary(std::int64_t now, const Snapshot& s) {
+  char points_note[48] = "";
+  if (s.control_points != configured_points_)
+    std::snprintf(points_note, sizeof points_note, " (%d control points)", s.control_points);
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "%s: map %.1f Hz, pipeline p50 %.2f ms p99 %.2f ms, latency p50 %.2f ms, "
+                "V2V %zu B%s, rejected %llu, overruns %llu%s",
+                s.inputs.stale(now) ? "degraded" : "ok", last_map_rate_hz_,
+                pipeline_ms_.percentile(0.5), pipeline_ms_.percentile(0.99),
+                latency_ms_.percentile(0.5), s.v2v ? s.v2v->last_bytes() : std::size_t{0},
+                points_note, static_cast<unsigned long long>(s.inputs.rejected_total()),
+                static_cast<unsigned long long>(s.stats.overruns.load()),
+                s.inputs.radar.health().stale(now) ? " [radar stale]" : "");
+  return buf;
+}
+
+const pfs_msgs::msg::Status& StatusReport::build(std::int64_t now, const Snapshot& s) {
+  const std::int64_t mono = mono_ns();
+  const double dt_s = last_build_mono_ns_ == 0
+                          ? status_period_s_
+                          : static_cast<double>(mono - last_build_mono_ns_) * 1e-9;
+  last_build_mono_ns_ = mono;
+  last_map_rate_hz_ = map_rate_.update(s.stats.maps_published.load(), now);
+  msg_.header().stamp(to_msg_time(now));
+  msg_.header().frame_id(world_frame_id_);
+  msg_.vehicle_id(vehicle_id_);
+  msg_.state(s.stats.cycles == 0 ? 0 : (s.inputs.stale(now) ? 2 : 1));
+  msg_.inputs().resize(3);
+  const Inputs& in = s.inputs;
+  fill_input(msg_.inputs()[0], in.radar.health(),
+             radar_rate_.update(in.radar.health().accepted_count(), now), now);
+  fill_input(msg_.inputs()[1], in.stereo.health(),
+             stereo_rate_.update(in.stereo.health().accepted_count(), now), now);
+  fill_input(msg_.inputs()[2], in.ego.health(),
+             ego_rate_.update(in.ego.health().accepted_count(), now), now);
+  msg_.cycles(s.stats.cycles);
+  msg_.overruns(s.stats.overruns);
+  msg_.pipeline_ms_p50(static_cast<float>(pipeline_ms_.percentile(0.5)));
+  msg_.pipeline_ms_p99(static_cast<float>(pipeline_ms_.percentile(0.99)));
+  msg_.latency_ms_p50(static_cast<float>(latency_ms_.percentile(0.5)));
+  msg_.latency_ms_p99(static_cast<float>(latency_ms_.percentile(0.99)));
+  msg_.map_rate_hz(static_cast<float>(last_map_rate_hz_));
+  msg_.maps_published(s.stats.maps_published);
+  msg_.v2v_published(s.stats.v2v_published);
+  const std::uint64_t v2v_bytes = s.v2v ? s.v2v->bytes_total() : 0;
+  msg_.v2v_bytes_per_s(static_cast<float>(static_cast<double>(v2v_bytes - v2v_bytes_at_last_) /
+                                          std::max(dt_s, 1e-3)));
+  v2v_bytes_at_last_ = v2v_bytes;
+  msg_.v2v_sample_bytes(static_cast<float>(s.v2v ? s.v2v->last_bytes() : 0));
+  msg_.v2v_error_m(static_cast<float>(s.v2v ? s.v2v->last_error_m() : 0.0));
+  msg_.v2v_above_target(s.stats.v2v_above_target);
+  msg_.control_points(static_cast<std::uint16_t>(s.control_points));
+  const std::string line = summary(now, s);
+  assign_bounded(msg_.summary(), line.substr(0, bounds::kSummaryChars));
+  return msg_;
+}
+
+}  // namespace pfsd

@@ -1,0 +1,70 @@
+#include "pfsd/daemon/v2v_sender.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+
+#include "pfsd/daemon/tuning.hpp"
+#include "pfsd/dds/conversions.hpp"
+#include "pfsd/dds/msg_bounds.hpp"
+
+namespace pfsd {
+
+V2vSender::V2vSender(const DaemonConfig& config)
+    : vehicle_id_(static_cast<std::uint32_t>(config.service.vehicle_id)),
+      max_rate_hz_(config.v2v.max_rate_hz),
+      position_step_m_(config.v2v.position_step_m) {
+  bytes_.reserve(tuning::kV2vPayloadReserve);
+  configure(config);
+}
+
+void V2vSender::configure(const DaemonConfig& config) {
+  rate_control_.configure(config.v2v.fit_to_sample, config.extractor.control_points,
+                          config.v2v.min_control_points,
+                          std::max(4, config.extractor.degree + 1));
+}
+
+bool V2vSender::due(pfs::StampNs stamp_ns) const {
+  if (max_rate_hz_ <= 0.0 || last_stamp_ns_ == 0) return true;
+  const auto min_interval_ns = static_cast<pfs::StampNs>(1e9 / max_rate_hz_);
+  return stamp_ns < last_stamp_ns_ ||
+         stamp_ns - last_stamp_ns_ >= min_interval_ns - tuning::kV2vRateSlackNs;
+}
+
+const pfs_msgs::msg::PfsMapV2V& V2vSender::encode(const pfs::PfsMap& map) {
+  pfs::V2vEncodeOptions eo;
+  eo.position_step_m = position_step_m_;
+  eo.max_bytes = bounds::kV2vPayloadBytes;  // the whole CDR sample within 200 bytes
+  pfs::encode_v2v(map, vehicle_id_, eo, bytes_, &report_);
+  to_msg(vehicle_id_, bytes_, msg_);
+  return msg_;
+}
+
+std::optional<int> V2vSender::sent(pfs::StampNs stamp_ns, bool written) {
+  if (written) {
+    last_stamp_ns_ = stamp_ns;
+    ++published_;
+    last_bytes_ = bytes_.size();
+    last_error_m_ = std::max(report_.max_curve_error_m, report_.max_primitive_error_m);
+    if (!report_.error_within_target) ++above_target_;
+    bytes_total_ += bytes_.size();
+  }
+
+  const pfs::V2vEncodeReport& r = report_;
+  const int now = rate_control_.points();
+  if (!rate_control_.sample(r.error_within_target, r.coarsened, r.bytes)) return std::nullopt;
+  const int next = rate_control_.points();
+  const double error_mm = 1e3 * std::max(r.max_curve_error_m, r.max_primitive_error_m);
+  if (rate_control_.backoff() > 0) {
+    spdlog::info("V2V sample {} B, error {:.1f} mm above the target even with {} control points: "
+                 "back to {}, no change for the next {} samples",
+                 r.bytes, error_mm, now, next, rate_control_.backoff());
+  } else {
+    spdlog::info("V2V sample {} B, error {:.1f} mm{}: {} -> {} control points", r.bytes,
+                 error_mm, r.error_within_target ? " with room to spare" : " above the target",
+                 now, next);
+  }
+  return next;
+}
+
+}  // namespace pfsd

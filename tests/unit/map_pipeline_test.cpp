@@ -1,0 +1,214 @@
+// MapPipeline: the rules pfsd, offline replay and the scene evaluator share, each with a known
+// answer: stamp order across sensors, the ego-motion coverage and waiting rule, which
+// measurements make maps, and the pose the map is placed with.
+#include "pfs/pipeline/map_pipeline.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <deque>
+#include <string>
+#include <vector>
+
+namespace pfs {
+namespace {
+
+constexpr StampNs kMs = 1'000'000;
+
+RadarScan scan_at(StampNs stamp_ns) {
+  RadarScan s;
+  s.stamp_ns = stamp_ns;
+  s.mounting = {3.5, 0.0, 0.5, 0.0, 0.0, 0.0};
+  s.fov_azimuth_rad = 60.0 * M_PI / 180.0;
+  s.fov_elevation_rad = 0.1;
+  s.range_min_m = 0.5;
+  s.range_max_m = 80.0;
+  s.range_accuracy_m = 0.25;
+  s.azimuth_accuracy_rad = 0.01;
+  for (int i = -5; i <= 5; ++i) s.detections.push_back({30.0, 0.05 * i, 0.0, -10.0, 5.0});
+  return s;
+}
+
+DisparityImage image_at(StampNs stamp_ns) {
+  DisparityImage d;
+  d.stamp_ns = stamp_ns;
+  d.width = 64;
+  d.height = 48;
+  d.data.assign(64 * 48, 0);  // every pixel invalid: inserted, changes nothing
+  d.fx_px = d.fy_px = 50.0;
+  d.cx_px = 32.0;
+  d.cy_px = 24.0;
+  d.baseline_m = 0.3;
+  d.mounting = {1.5, 0.0, 1.3, 0.0, 0.0, 0.0};
+  return d;
+}
+
+/// Ego-motion at 100 Hz, 10 m/s straight ahead and 0.1 rad/s, from 0 to `until_ns`.
+void drive(MapPipeline& p, StampNs from_ns, StampNs until_ns) {
+  for (StampNs t = from_ns; t <= until_ns; t += 10 * kMs) {
+    EgoMotion e;
+    e.stamp_ns = t;
+    e.speed_mps = 10.0;
+    e.yaw_rate_radps = 0.1;
+    ASSERT_EQ(p.add_ego_motion(e), SampleError::kNone);
+  }
+}
+
+struct Log : PipelineSink {
+  std::vector<std::string> events;
+  std::vector<Pose2> map_poses;
+  std::vector<Pose2> ego_poses;
+  std::vector<StampNs> map_stamps;
+  static std::string name(const Measurement& m) {
+    return std::string(to_string(m.sensor())) + "@" + std::to_string(m.stamp_ns() / kMs);
+  }
+  void started(const Measurement& m) override { events.push_back("start " + name(m)); }
+  void rejected(const Measurement& m, SampleError e) override {
+    events.push_back("reject " + name(m) + " " + to_string(e));
+  }
+  void map(const Measurement& m, const PipelineMap& out) override {
+    events.push_back("map " + name(m));
+    map_poses.push_back(out.map.map_pose_in_world);
+    ego_poses.push_back(out.pose.pose_in_world);
+    map_stamps.push_back(out.map.stamp_ns);
+  }
+  void done(const Measurement& m) override { events.push_back("done " + name(m)); }
+  std::vector<std::string> only(const std::string& prefix) const {
+    std::vector<std::string> r;
+    for (const auto& e : events)
+      if (e.rfind(prefix, 0) == 0) r.push_back(e);
+    return r;
+  }
+};
+
+TEST(MapPipeline, ProcessesInStampOrderAcrossSensors) {
+  MapPipeline p(MapPipelineOptions{});
+  drive(p, 0, 500 * kMs);
+  const RadarScan r1 = scan_at(300 * kMs), r2 = scan_at(100 * kMs);
+  const DisparityImage d = image_at(200 * kMs);
+  ASSERT_TRUE(p.push(Measurement::of(r1, 0)));
+  ASSERT_TRUE(p.push(Measurement::of(d, 0)));
+  ASSERT_TRUE(p.push(Measurement::of(r2, 0)));
+  Log log;
+  EXPECT_EQ(p.process(0, log), 3);
+  EXPECT_EQ(log.only("start"),
+            (std::vector<std::string>{"start radar@100", "start stereo@200", "start radar@300"}));
+  EXPECT_EQ(p.pending(), 0u);
+}
+
+TEST(MapPipeline, AMeasurementAheadOfEgoMotionWaitsAndHoldsBackNewerOnes) {
+  MapPipelineOptions o;
+  o.max_ego_wait_s = 0.1;
+  MapPipeline p(o);
+  drive(p, 0, 200 * kMs);
+  // 200 ms + 50 ms extrapolation is covered; 260 ms is not yet.
+  const RadarScan covered = scan_at(240 * kMs), ahead = scan_at(260 * kMs);
+  const RadarScan behind = scan_at(270 * kMs);
+  p.push(Measurement::of(ahead, 1000 * kMs));
+  p.push(Measurement::of(behind, 1000 * kMs));
+  p.push(Measurement::of(covered, 1000 * kMs));
+  Log log;
+  EXPECT_EQ(p.process(1000 * kMs, log), 1);  // 240 only
+  EXPECT_EQ(p.pending(), 2u);
+  // The next ego sample covers 260 and 270.
+  drive(p, 210 * kMs, 220 * kMs);
+  EXPECT_EQ(p.process(1010 * kMs, log), 2);
+  EXPECT_EQ(log.only("map"), (std::vector<std::string>{"map radar@240", "map radar@260",
+                                                       "map radar@270"}));
+}
+
+TEST(MapPipeline, AfterWaitingLongEnoughTheMapperDecidesAndSaysWhy) {
+  MapPipelineOptions o;
+  o.max_ego_wait_s = 0.1;
+  MapPipeline p(o);
+  drive(p, 0, 200 * kMs);
+  const RadarScan ahead = scan_at(400 * kMs);
+  p.push(Measurement::of(ahead, 1000 * kMs));
+  Log log;
+  EXPECT_EQ(p.process(1050 * kMs, log), 0);  // still within max_ego_wait_s
+  EXPECT_EQ(p.process(1101 * kMs, log), 1);
+  EXPECT_EQ(log.only("reject"),
+            (std::vector<std::string>{"reject radar@400 stamp_after_ego_motion"}));
+  EXPECT_EQ(log.only("done"), (std::vector<std::string>{"done radar@400"}));
+}
+
+TEST(MapPipeline, ImagesMakeMapsOnlyWhileNoScanWasInsertedRecently) {
+  MapPipelineOptions o;
+  o.scan_timeout_s = 0.5;
+  MapPipeline p(o);
+  drive(p, 0, 3000 * kMs);
+  std::deque<DisparityImage> images;
+  std::deque<RadarScan> scans;
+  Log log;
+  const auto image = [&](StampNs t, std::int64_t now) {
+    images.push_back(image_at(t));
+    p.push(Measurement::of(images.back(), now));
+    p.process(now, log);
+  };
+  const auto radar = [&](StampNs t, std::int64_t now) {
+    scans.push_back(scan_at(t));
+    p.push(Measurement::of(scans.back(), now));
+    p.process(now, log);
+  };
+  image(100 * kMs, 100 * kMs);   // no scan ever: a map
+  radar(200 * kMs, 200 * kMs);   // a map
+  image(300 * kMs, 300 * kMs);   // radar live: no map
+  image(800 * kMs, 800 * kMs);   // 0.6 s after the scan: a map
+  EXPECT_EQ(log.only("map"), (std::vector<std::string>{"map stereo@100", "map radar@200",
+                                                       "map stereo@800"}));
+}
+
+TEST(MapPipeline, TheMapIsPlacedWithTheEgoPoseAtItsStamp) {
+  MapPipeline p(MapPipelineOptions{});
+  drive(p, 0, 1000 * kMs);
+  const RadarScan r = scan_at(555 * kMs);  // between two ego samples: interpolated
+  p.push(Measurement::of(r, 0));
+  Log log;
+  p.process(0, log);
+  ASSERT_EQ(log.map_poses.size(), 1u);
+  const EgoPoseResult expected = p.mapper().ego_motion().pose_at(555 * kMs);
+  ASSERT_TRUE(expected.ok());
+  EXPECT_EQ(log.map_stamps[0], 555 * kMs);
+  EXPECT_DOUBLE_EQ(log.map_poses[0].x_m, expected.pose_in_world.x_m);
+  EXPECT_DOUBLE_EQ(log.map_poses[0].y_m, expected.pose_in_world.y_m);
+  EXPECT_DOUBLE_EQ(log.map_poses[0].yaw_rad, expected.pose_in_world.yaw_rad);
+  EXPECT_DOUBLE_EQ(log.ego_poses[0].x_m, expected.pose_in_world.x_m);
+  // 10 m/s for 0.555 s on a gentle arc.
+  EXPECT_NEAR(log.map_poses[0].x_m, 5.55, 0.05);
+  EXPECT_NEAR(log.map_poses[0].yaw_rad, 0.0555, 1e-6);
+}
+
+TEST(MapPipeline, RefusesMoreThanMaxPending) {
+  MapPipelineOptions o;
+  o.max_pending = 2;
+  MapPipeline p(o);
+  const RadarScan r = scan_at(0);
+  EXPECT_TRUE(p.push(Measurement::of(r, 0)));
+  EXPECT_TRUE(p.push(Measurement::of(r, 0)));
+  EXPECT_FALSE(p.push(Measurement::of(r, 0)));
+  EXPECT_EQ(p.pending(), 2u);
+}
+
+TEST(MapPipeline, FlushProcessesWhatCanNeverBeCovered) {
+  MapPipeline p(MapPipelineOptions{});
+  drive(p, 0, 100 * kMs);
+  const RadarScan late = scan_at(900 * kMs);
+  p.push(Measurement::of(late, 0));
+  Log log;
+  EXPECT_EQ(p.process(0, log), 0);
+  EXPECT_EQ(p.flush(0, log), 1);
+  EXPECT_EQ(log.only("reject"),
+            (std::vector<std::string>{"reject radar@900 stamp_after_ego_motion"}));
+}
+
+TEST(MapPipeline, RejectsBadOptions) {
+  MapPipelineOptions o;
+  o.max_ego_wait_s = -1.0;
+  EXPECT_THROW(MapPipeline{o}, std::invalid_argument);
+  o = {};
+  o.max_pending = 0;
+  EXPECT_THROW(MapPipeline{o}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace pfs
