@@ -5,13 +5,14 @@ find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)  # MCAP chunk compression
 pfs_find_opencv_module(imgcodecs)
 
 file(GLOB_RECURSE PFS_SERVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(pfs_service STATIC ${PFS_SERVICE_SOURCES})
 target_include_directories(pfs_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pfs_service PUBLIC pfs_core pfs_msgs yaml-cpp CLI11::CLI11 spdlog::spdlog
-                                         opencv_imgcodecs PkgConfig::SYSTEMD pthread)
+                                         opencv_imgcodecs PkgConfig::SYSTEMD PkgConfig::ZSTD pthread)
 target_compile_definitions(pfs_service PUBLIC
   PFS_VERSION="${PROJECT_VERSION}"
   PFS_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/pfsd"
