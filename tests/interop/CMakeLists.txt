@@ -1,3 +1,5 @@
+add_subdirectory(mcap)  # MCAP files read by the reference TypeScript reader
+
 # Interoperability with a second DDS implementation: a Cyclone DDS subscriber of pfsd's topics,
 # built from pfsd's IDL (renamed to the wire type names by cmake/wire_idl.cmake at configure
 # time; the generated C is build output, never committed). Needs Debian's cyclonedds-dev and
