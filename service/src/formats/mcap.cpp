@@ -530,6 +530,8 @@ Writer::Writer(const std::string& path, WriterOptions options) : impl_(std::make
   w.path = path;
   w.opt = std::move(options);
   if (w.opt.chunk_size == 0) w.opt.chunk_size = 1;
+  // Grown once here rather than by doubling inside the first chunk.
+  w.chunk.reserve(std::min<std::size_t>(w.opt.chunk_size, 64 * 1024 * 1024) + 4096);
   w.file = std::fopen(path.c_str(), "wb");
   if (!w.file) throw McapError(path, 0, std::string("cannot create: ") + std::strerror(errno));
   w.scratch.clear();
