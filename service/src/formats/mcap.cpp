@@ -706,12 +706,34 @@ struct Reader::Impl {
     throw McapError(path, at, what);
   }
 
-  void read_at(std::uint64_t at, std::uint8_t* out, std::uint64_t n) {
+  // Small reads (record prefixes, small records) are served from a read-ahead window, so a scan
+  // costs one system call per window rather than a seek and a read per record.
+  static constexpr std::uint64_t kWindow = 64 * 1024;
+  std::vector<std::uint8_t> window;
+  std::uint64_t window_at = 0;
+
+  void read_raw(std::uint64_t at, std::uint8_t* out, std::uint64_t n) {
     in.clear();
     in.seekg(static_cast<std::streamoff>(at));
     in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n));
     if (!in || static_cast<std::uint64_t>(in.gcount()) != n)
       fail(at, "read of " + std::to_string(n) + " bytes failed");
+  }
+  void read_at(std::uint64_t at, std::uint8_t* out, std::uint64_t n) {
+    if (n == 0) return;
+    if (at >= window_at && n <= window.size() && at - window_at <= window.size() - n) {
+      std::memcpy(out, window.data() + (at - window_at), static_cast<std::size_t>(n));
+      return;
+    }
+    if (n >= kWindow / 2 || at >= size) {
+      read_raw(at, out, n);
+      return;
+    }
+    window.resize(static_cast<std::size_t>(std::min(kWindow, size - at)));
+    window_at = at;
+    read_raw(at, window.data(), window.size());
+    if (n > window.size()) fail(at, "read of " + std::to_string(n) + " bytes beyond the file");
+    std::memcpy(out, window.data(), static_cast<std::size_t>(n));
   }
 
   // Opcode and length of the record at `at`; std::nullopt when fewer than 9 bytes are left.
