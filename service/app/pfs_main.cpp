@@ -6,7 +6,7 @@
 #include "pfsd/config/yaml_reader.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"pfs: tools for Parametric Free Space maps (extract, simulate, inspect)"};
+  CLI::App app{"pfs: tools for Parametric Free Space maps (extract, simulate, inspect, record, replay)"};
   app.require_subcommand(1);
   int exit_code = pfsd::cli::kExitOk;
   pfsd::cli::add_version_command(app, exit_code);
@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   pfsd::cli::add_echo_command(app, exit_code);
   pfsd::cli::add_view_command(app, exit_code);
   pfsd::cli::add_sim_command(app, exit_code);
+  pfsd::cli::add_record_command(app, exit_code);
+  pfsd::cli::add_replay_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

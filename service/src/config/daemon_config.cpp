@@ -330,4 +330,20 @@ std::string default_config_yaml() {
   return s.str();
 }
 
+pfs::MapPipelineOptions pipeline_options(const DaemonConfig& c) {
+  pfs::MapPipelineOptions o;
+  o.mapping = c.mapping;
+  o.extractor = c.extractor;
+  o.max_ego_wait_s = c.pipeline.max_ego_wait_s;
+  o.scan_timeout_s = c.pipeline.radar_timeout_s;
+  // Every slot of every sensor may be waiting at once.
+  o.max_pending = static_cast<std::size_t>(c.pipeline.input_queue_slots) * 3;
+  return o;
+}
+
+pfs::PfsMapParameters map_parameters(const DaemonConfig& c) {
+  return {c.extractor.attribution_ray_length_m, c.mapping.grid.resolution_m,
+          c.extractor.vehicle_radius_m, c.extractor.free_threshold};
+}
+
 }  // namespace pfsd

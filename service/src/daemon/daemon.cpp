@@ -35,17 +35,6 @@ std::int64_t to_ns(const eprosima::fastrtps::rtps::Time_t& t) {
   return static_cast<std::int64_t>(t.seconds()) * 1'000'000'000 + t.nanosec();
 }
 
-pfs::MapPipelineOptions pipeline_options(const DaemonConfig& c) {
-  pfs::MapPipelineOptions o;
-  o.mapping = c.mapping;
-  o.extractor = c.extractor;
-  o.max_ego_wait_s = c.pipeline.max_ego_wait_s;
-  o.scan_timeout_s = c.pipeline.radar_timeout_s;
-  // Every slot of every sensor may be waiting at once.
-  o.max_pending = static_cast<std::size_t>(c.pipeline.input_queue_slots) * 3;
-  return o;
-}
-
 /// While alive, the calling thread runs SCHED_FIFO at `priority` (when allowed; else nothing
 /// changes): Fast DDS 2.9 has no thread settings, but its threads inherit the scheduling of the
 /// thread that creates them, so entities created meanwhile get receive and event threads that a
@@ -290,11 +279,7 @@ struct Daemon::Impl : pfs::PipelineSink {
 
   void publish_map(const pfs::PfsMap& map, std::int64_t source_ns, std::int64_t arrival_ns) {
     const bool stale = inputs.stale(wall_ns());
-    const pfs::PfsMapParameters params{config.extractor.attribution_ray_length_m,
-                                       config.mapping.grid.resolution_m,
-                                       config.extractor.vehicle_radius_m,
-                                       config.extractor.free_threshold};
-    to_msg(map, params, stale, config.service.world_frame_id, map_msg);
+    to_msg(map, map_parameters(config), stale, config.service.world_frame_id, map_msg);
     const std::int64_t write_start = wall_ns();
     const bool written = map_writer->write(map_msg);
     const std::int64_t write_end = wall_ns();

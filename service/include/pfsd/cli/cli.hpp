@@ -18,5 +18,7 @@ void add_extract_command(CLI::App& app, int& exit_code);
 void add_echo_command(CLI::App& app, int& exit_code);
 void add_view_command(CLI::App& app, int& exit_code);
 void add_sim_command(CLI::App& app, int& exit_code);  ///< `pfs sim` (service/src/cli/cli_sim.cpp)
+void add_record_command(CLI::App& app, int& exit_code);  ///< `pfs record` (cli_record.cpp)
+void add_replay_command(CLI::App& app, int& exit_code);  ///< `pfs replay` (cli_replay.cpp)
 
 }  // namespace pfsd::cli

@@ -4,6 +4,9 @@
 // fails when it drifts.
 #pragma once
 
+#include "pfs/pipeline/map_pipeline.hpp"
+#include "pfs/pfs_map.hpp"
+
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -64,6 +67,11 @@ struct DaemonConfig {
   pfs::GridMapperOptions mapping;  ///< sections grid, ego_motion, radar_model, stereo_model, limits
   pfs::ExtractorOptions extractor;
 };
+
+/// The pipeline the configuration describes (pfsd and pfs replay --offline run the same one).
+pfs::MapPipelineOptions pipeline_options(const DaemonConfig& config);
+/// What a PfsMap sample says about how it was made.
+pfs::PfsMapParameters map_parameters(const DaemonConfig& config);
 
 /// Reads and checks the whole file: unknown keys, wrong types, out-of-range values and
 /// inconsistent options are ConfigErrors naming file, line and key. Absent keys and sections

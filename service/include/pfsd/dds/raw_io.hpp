@@ -1,0 +1,58 @@
+// Readers and writers of any topic in the topic table as bytes (RawType): what pfs record and
+// pfs replay use, so recorded payloads are exactly what travelled.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <memory>
+
+#include "pfsd/dds/dds.hpp"
+#include "pfsd/dds/raw_type.hpp"
+#include "pfsd/dds/topic_table.hpp"
+
+namespace pfsd::dds {
+
+class RawReader : private fdds::DataReaderListener {
+ public:
+  using Callback = std::function<void(const RawSample&, const fdds::SampleInfo&)>;
+  /// Uses the topic's reader profile; `callback` runs on a Fast DDS thread.
+  RawReader(Participant& participant, const topics::TopicInfo& topic, Callback callback);
+  ~RawReader() override;
+  RawReader(const RawReader&) = delete;
+  RawReader& operator=(const RawReader&) = delete;
+  int matched() const { return matched_.load(); }
+  std::uint64_t lost() const { return lost_.load(); }
+
+ private:
+  void on_data_available(fdds::DataReader* reader) override;
+  void on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus& s) override {
+    matched_.store(s.current_count);
+  }
+  void on_sample_lost(fdds::DataReader*, const fdds::SampleLostStatus& s) override {
+    lost_.store(static_cast<std::uint64_t>(s.total_count));
+  }
+  Participant& participant_;
+  Callback callback_;
+  fdds::DataReader* reader_ = nullptr;
+  RawSample sample_;
+  std::atomic<int> matched_{0};
+  std::atomic<std::uint64_t> lost_{0};
+};
+
+class RawWriter {
+ public:
+  /// Uses the topic's writer profile (the QoS pfsd's own inputs and outputs are written with).
+  RawWriter(Participant& participant, const topics::TopicInfo& topic);
+  ~RawWriter();
+  RawWriter(const RawWriter&) = delete;
+  RawWriter& operator=(const RawWriter&) = delete;
+  bool write(const RawSample& sample);
+  int matched() const { return listener_.matched.load(); }
+
+ private:
+  Participant& participant_;
+  WriterListener listener_;
+  fdds::DataWriter* writer_ = nullptr;
+};
+
+}  // namespace pfsd::dds
