@@ -1,4 +1,5 @@
-// Mapping hot paths on one core: radar scan, disparity images, scroll, exports, ego queries.
+// Mapping hot paths on one core: radar scan, laser scan, disparity images, scroll, exports, ego
+// queries.
 // Budgets (issue 4): radar 200 detections <= 0.3 ms; 640x480 <= 2 ms; 1242x375 <= 3 ms;
 // scroll <= 0.1 ms; the GridView export well under 0.3 ms.
 #include <benchmark/benchmark.h>
@@ -28,6 +29,22 @@ RadarScan radar_scan(int n, double fov_rad, double range_max_m) {
     d.range_m = 5.0 + (std::min(range_max_m, 38.0) - 5.0) * std::fmod(i * 0.6180339887, 1.0);
     d.range_rate_mps = -10.0 * std::cos(d.azimuth_rad);
     s.detections.push_back(d);
+  }
+  return s;
+}
+
+// A planar laser scan over `fov_rad` with seeded returns spread over [2 m, 0.95 range_max]
+// (every 7th beam a no-return at range_max).
+LaserScan laser_scan(int n, double fov_rad, double range_max_m) {
+  LaserScan s;
+  s.mounting = {1.0, 0.0, 0.5, 0.0, 0.0, 0.0};
+  s.angle_min_rad = -0.5 * fov_rad;
+  s.angle_increment_rad = fov_rad / (n - 1);
+  s.range_min_m = 0.1;
+  s.range_max_m = range_max_m;
+  for (int i = 0; i < n; ++i) {
+    const double r = 2.0 + (0.95 * range_max_m - 2.0) * std::fmod(i * 0.6180339887, 1.0);
+    s.ranges_m.push_back(i % 7 == 0 ? static_cast<float>(range_max_m) : static_cast<float>(r));
   }
   return s;
 }
@@ -80,6 +97,30 @@ void BM_RadarScan(benchmark::State& state) {
   state.counters["beams"] = model.insert(s, pose, rates, grid).beams;
 }
 BENCHMARK(BM_RadarScan)->Args({200, 17})->Args({200, 150})->Unit(benchmark::kMicrosecond);
+
+// Default grid (80 m at 0.16 m) and laser options (max_range_m 60: rays end at the grid's edge).
+// Args: beams, FOV [deg], range_max [m].
+void BM_LaserScan(benchmark::State& state) {
+  OccupancyGrid grid({});
+  const LaserInverseModel model({});
+  const LaserScan s = laser_scan(static_cast<int>(state.range(0)),
+                                 static_cast<double>(state.range(1)) * kDeg,
+                                 static_cast<double>(state.range(2)));
+  const Pose2 pose{0.3, -0.2, 0.4};
+  LaserUpdateStats st;
+  for (auto _ : state) {
+    st = model.insert(s, pose, grid);
+    benchmark::DoNotOptimize(st);
+  }
+  state.counters["hits"] = st.beams_hit;
+  state.counters["far"] = st.beams_far;
+}
+BENCHMARK(BM_LaserScan)
+    ->Args({360, 180, 80})     // fr079's scanner (SICK LMS at 0.5 deg), 80 m
+    ->Args({360, 360, 80})     // 1 deg over a full turn
+    ->Args({1080, 270, 30})    // Hokuyo UTM-30LX class: 0.25 deg over 270 deg
+    ->Args({1080, 270, 80})
+    ->Unit(benchmark::kMicrosecond);
 
 void BM_Stereo(benchmark::State& state) {
   OccupancyGrid grid({});

@@ -1,6 +1,6 @@
 // No heap allocation per update once warmed up: global operator new is replaced in this test
-// executable and counted around steady-state mapping cycles (ego-motion, radar, stereo, scroll,
-// both exports, decay).
+// executable and counted around steady-state mapping cycles (ego-motion, radar, stereo, laser,
+// scroll, both exports, decay).
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -79,12 +79,26 @@ RadarScan scan(int n) {
   return s;
 }
 
+// A 270-degree, 1081-beam scanner in a round room of 12 m with every fifth beam a no-return.
+LaserScan laser() {
+  LaserScan s;
+  s.mounting = {1.0, 0.0, 0.4, 0.0, 0.0, 0.0};
+  s.angle_min_rad = -0.75 * M_PI;
+  s.angle_increment_rad = 0.25 * M_PI / 180.0;
+  s.range_min_m = 0.05;
+  s.range_max_m = 30.0;
+  s.ranges_m.assign(1081, 12.0f);
+  for (std::size_t i = 0; i < s.ranges_m.size(); i += 5) s.ranges_m[i] = 30.0f;
+  return s;
+}
+
 TEST(MappingAllocationTest, SteadyStateCyclesAllocateNothing) {
   GridMapperOptions o;
   o.grid.decay_time_constant_s = 5.0;  // exercise the decay path too
   GridMapper m(o);
   RadarScan radar = scan(200);
   DisparityImage stereo = image(640, 480);
+  LaserScan lidar = laser();
   cv::Mat free_probability;
   std::vector<std::int8_t> occupancy(static_cast<std::size_t>(m.grid().width() * m.grid().height()));
   StampNs t = 0;
@@ -99,8 +113,12 @@ TEST(MappingAllocationTest, SteadyStateCyclesAllocateNothing) {
     }
     radar.stamp_ns = t - 15 * kMs;
     stereo.stamp_ns = t - 5 * kMs;
+    lidar.stamp_ns = t;
     ASSERT_TRUE(m.insert_radar(radar).ok());
     ASSERT_TRUE(m.insert_disparity(stereo).ok());
+    const MapperUpdate u = m.insert_laser(lidar);
+    ASSERT_TRUE(u.ok());
+    ASSERT_GT(u.cells_changed, 0);
     const GridView v = m.grid().to_free_probability(free_probability);
     ASSERT_EQ(v.width, 500);
     m.grid().to_occupancy_int8(occupancy);

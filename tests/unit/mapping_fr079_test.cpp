@@ -1,7 +1,8 @@
 // Real data: 500 laser scans and the odometry of the Freiburg building 079 log (CC BY 3.0, see
-// tests/fixtures/fr079/ATTRIBUTION.md), replayed through the mapper as 180-degree detection
-// lists and ego-motion. The grid it builds must be consistent with the scans: walls stay where
-// they were seen, corridors stay free, the robot's own path is free.
+// tests/fixtures/fr079/ATTRIBUTION.md), replayed through the mapper with ego-motion, once as
+// 180-degree detection lists through the radar model and once as LaserScans through the laser
+// model. The grid it builds must be consistent with the scans: walls stay where they were seen,
+// corridors stay free, the robot's own path is free.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -112,6 +113,7 @@ GridMapperOptions indoor_options() {
   o.ego_motion.interval_rule = EgoIntervalRule::kHoldNewer;  // samples describe the last period
   o.radar.min_range_sigma_m = 0.03;
   o.radar.moving_range_rate_threshold_mps = 0.0;  // a laser has no Doppler
+  o.laser.max_range_m = kRangeMaxM;
   return o;
 }
 
@@ -138,6 +140,24 @@ RadarScan to_scan(const LaserLine& l, int& omitted) {
   }
   return s;
 }
+
+// The scan as the laser model takes it: the log's readings unchanged. 80.99 m (the log's "no
+// return") is range_max; readings beyond 30 m are free up to 30 m (LaserModelOptions::
+// max_range_m) instead of being omitted.
+LaserScan to_laser_scan(const LaserLine& l) {
+  LaserScan s;
+  s.stamp_ns = l.stamp_ns;
+  s.mounting.x_m = kLaserOffsetM;
+  const std::size_t n = l.ranges_m.size();
+  s.angle_min_rad = -0.5 * M_PI;
+  s.angle_increment_rad = M_PI / static_cast<double>(n - 1);
+  s.range_min_m = 0.0;
+  s.range_max_m = kNoReturnM;
+  s.ranges_m.assign(l.ranges_m.begin(), l.ranges_m.end());
+  return s;
+}
+
+enum class Model { kRadar, kLaser };
 
 // Consistency of each new scan with the grid built from the scans before it ("predictive"
 // consistency): a wall seen again must land on cells already occupied, a beam must cross cells
@@ -202,7 +222,7 @@ struct Replay {
   Consistency consistency;
 };
 
-Replay replay(const Log& log, double yaw_sign) {
+Replay replay(const Log& log, double yaw_sign, Model model = Model::kRadar) {
   Replay out;
   out.mapper = std::make_unique<GridMapper>(indoor_options(), log.odom.front().pose);
   GridMapper& m = *out.mapper;
@@ -220,8 +240,9 @@ Replay replay(const Log& log, double yaw_sign) {
     out.odom_error_m.push_back((pose.pose_in_world.position() - l.odom_pose.position()).norm());
     const Pose2 sensor = pose.pose_in_world.compose({kLaserOffsetM, 0.0, 0.0});
     if (out.scans_inserted >= kWarmupScans) measure_scan(m.grid(), sensor, l, out.consistency);
-    const RadarScan scan = to_scan(l, out.ranges_omitted);
-    const MapperUpdate u = m.insert_radar(scan);
+    const MapperUpdate u = model == Model::kRadar
+                               ? m.insert_radar(to_scan(l, out.ranges_omitted))
+                               : m.insert_laser(to_laser_scan(l));
     EXPECT_TRUE(u.ok()) << to_string(u.error);
     if (u.ok()) ++out.scans_inserted;
   }
@@ -302,6 +323,45 @@ TEST(Fr079Test, GridBuiltFromLaserAndOdometryIsConsistent) {
   EXPECT_GT(path.points, 100);
   EXPECT_GT(path.free, 0.98);  // the robot's own path is free
   EXPECT_LT(path.occupied, 0.01);
+}
+
+TEST(Fr079Test, LaserModelBuildsAConsistentGrid) {
+  // The same replay through insert_laser: one occupied cell per return instead of a Gaussian
+  // footprint, so a wall seen again lands on an occupied cell (+-1 cell) a little less often,
+  // and the corridors are freer (no footprint tails veto their free evidence).
+  const Log& log = fixture();
+  ASSERT_FALSE(log.odom.empty());
+  const Replay radar = replay(log, 1.0, Model::kRadar);
+  const Replay laser = replay(log, 1.0, Model::kLaser);
+  EXPECT_GE(laser.scans_inserted, 495);
+  const Consistency& c = laser.consistency;
+  const PathCheck path = check_path(laser);
+  const PathCheck radar_path = check_path(radar);
+  std::printf("fr079 laser model: walls seen again on occupied cells %.3f (%d), corridor free "
+              "%.3f occupied %.3f (%d), path free %.3f (%d), core occupied %.4f\n"
+              "fr079 radar model: walls %.3f (%d), corridor free %.3f occupied %.3f (%d), path "
+              "free %.3f, core occupied %.4f\n",
+              c.walls_occupied(), c.endpoints, c.corridor_free_fraction(),
+              c.corridor_occupied_fraction(), c.corridor_points, path.free, path.points,
+              path.occupied, radar.consistency.walls_occupied(), radar.consistency.endpoints,
+              radar.consistency.corridor_free_fraction(),
+              radar.consistency.corridor_occupied_fraction(), radar.consistency.corridor_points,
+              radar_path.free, radar_path.occupied);
+  EXPECT_GT(c.endpoints, 20000);
+  EXPECT_GT(c.walls_occupied(), 0.90);
+  EXPECT_GT(c.corridor_free_fraction(), 0.95);
+  EXPECT_LT(c.corridor_occupied_fraction(), 0.03);
+  EXPECT_GT(path.points, 100);
+  EXPECT_GT(path.free, 0.98);
+  EXPECT_LT(path.occupied, 0.01);
+}
+
+TEST(Fr079Test, WrongYawSignBreaksTheLaserModelConsistencyToo) {
+  const Log& log = fixture();
+  ASSERT_FALSE(log.odom.empty());
+  const Replay bad = replay(log, -1.0, Model::kLaser);
+  std::printf("fr079 laser model, mirrored yaw: walls %.3f\n", bad.consistency.walls_occupied());
+  EXPECT_LT(bad.consistency.walls_occupied(), 0.85);
 }
 
 TEST(Fr079Test, WrongYawSignBreaksTheConsistency) {

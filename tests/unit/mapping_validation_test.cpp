@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -43,6 +44,24 @@ DisparityImage good_image() {
   img.baseline_m = 0.3;
   img.mounting = {1.5, 0.0, 1.4, 0.0, 0.0, 0.0};
   return img;
+}
+
+// A 270-degree scanner at 0.25 degrees (1081 beams), a wall 10 m around it, a few no-returns.
+LaserScan good_laser() {
+  LaserScan s;
+  s.stamp_ns = 500 * kMs;
+  s.mounting = {1.0, 0.0, 0.4, 0.0, 0.0, 0.0};
+  s.angle_min_rad = -0.75 * M_PI;
+  s.angle_increment_rad = 0.25 * M_PI / 180.0;
+  s.time_increment_s = 1.0 / 40.0 / 1440.0;
+  s.scan_time_s = 1.0 / 40.0;
+  s.range_min_m = 0.05;
+  s.range_max_m = 30.0;
+  s.ranges_m.assign(1081, 10.0f);
+  s.ranges_m[3] = std::numeric_limits<float>::quiet_NaN();
+  s.ranges_m[4] = std::numeric_limits<float>::infinity();
+  s.ranges_m[5] = -1.0f;  // a broken reading: discarded, not a rejection
+  return s;
 }
 
 GridMapper mapper() {
@@ -126,6 +145,84 @@ TEST(ValidationTest, BadRadarScansAreRejectedWithTheirReasonAndNeverReachTheGrid
   EXPECT_EQ(m.rejected(), expected);
 }
 
+struct LaserCase {
+  const char* name;
+  std::function<void(LaserScan&)> spoil;
+  SampleError expected;
+};
+
+TEST(ValidationTest, BadLaserScansAreRejectedWithTheirReasonAndNeverReachTheGrid) {
+  const LaserCase cases[] = {
+      {"nan mounting", [](LaserScan& s) { s.mounting.roll_rad = std::nan(""); },
+       SampleError::kNonFiniteMounting},
+      {"nan angle_min", [](LaserScan& s) { s.angle_min_rad = std::nan(""); },
+       SampleError::kNonFiniteValue},
+      {"inf increment", [](LaserScan& s) { s.angle_increment_rad = INFINITY; },
+       SampleError::kNonFiniteValue},
+      {"nan time_increment", [](LaserScan& s) { s.time_increment_s = std::nan(""); },
+       SampleError::kNonFiniteValue},
+      {"inf range_max", [](LaserScan& s) { s.range_max_m = INFINITY; },
+       SampleError::kNonFiniteValue},
+      {"no beams", [](LaserScan& s) { s.ranges_m.clear(); }, SampleError::kNoBeams},
+      {"too many beams", [](LaserScan& s) { s.ranges_m.assign(4097, 5.0f); },
+       SampleError::kTooManyBeams},
+      {"zero increment", [](LaserScan& s) { s.angle_increment_rad = 0.0; },
+       SampleError::kInvalidAngleIncrement},
+      {"more than a turn", [](LaserScan& s) { s.angle_increment_rad = 0.5 * M_PI / 180.0; },
+       SampleError::kInvalidFieldOfView},
+      {"angle_min beyond a turn", [](LaserScan& s) { s.angle_min_rad = 7.0; },
+       SampleError::kInvalidFieldOfView},
+      {"negative range_min", [](LaserScan& s) { s.range_min_m = -0.1; },
+       SampleError::kInvalidRangeLimits},
+      {"range_max <= range_min", [](LaserScan& s) { s.range_max_m = 0.05; },
+       SampleError::kInvalidRangeLimits},
+      {"range_max above limit", [](LaserScan& s) { s.range_max_m = 250.0; },
+       SampleError::kInvalidRangeLimits},
+      {"newer than ego-motion", [](LaserScan& s) { s.stamp_ns = 2000 * kMs; },
+       SampleError::kStampAfterEgoMotion},
+  };
+  GridMapper m = mapper();
+  SampleErrorCounts expected{};
+  for (const LaserCase& c : cases) {
+    SCOPED_TRACE(c.name);
+    LaserScan s = good_laser();
+    c.spoil(s);
+    const MapperUpdate u = m.insert_laser(s);
+    EXPECT_EQ(u.error, c.expected) << to_string(u.error);
+    ++expected[static_cast<std::size_t>(c.expected)];
+    EXPECT_TRUE(grid_untouched(m));
+  }
+  EXPECT_EQ(m.rejected(), expected);
+  const MapperUpdate u = m.insert_laser(good_laser());
+  EXPECT_TRUE(u.ok()) << to_string(u.error);
+  EXPECT_EQ(u.beams_no_return, 1);
+  EXPECT_EQ(u.beams_discarded, 2);
+  EXPECT_FALSE(grid_untouched(m));
+  EXPECT_EQ(m.rejected(), expected);
+}
+
+TEST(ValidationTest, LaserScanLimitsAtTheirEdges) {
+  const SampleLimits limits;
+  LaserScan s = good_laser();
+  s.ranges_m.assign(limits.max_laser_beams, 5.0f);
+  s.angle_increment_rad = 2.0 * M_PI / 4096.0;
+  EXPECT_EQ(validate_laser_scan(s, limits), SampleError::kNone);
+  // A full turn with both ends included (rplidar_ros: increment = 2 pi / (n - 1)), in float.
+  s.ranges_m.assign(360, 5.0f);
+  s.angle_min_rad = static_cast<float>(-M_PI);
+  s.angle_increment_rad = static_cast<float>(2.0 * M_PI / 359.0);
+  EXPECT_EQ(validate_laser_scan(s, limits), SampleError::kNone);
+  s.angle_increment_rad = -s.angle_increment_rad;  // clockwise
+  EXPECT_EQ(validate_laser_scan(s, limits), SampleError::kNone);
+  s.angle_increment_rad = 2.0 * M_PI / 358.0;  // a beam more than a turn
+  EXPECT_EQ(validate_laser_scan(s, limits), SampleError::kInvalidFieldOfView);
+  s = good_laser();
+  s.ranges_m.assign(1, 5.0f);  // one beam: no span at all
+  EXPECT_EQ(validate_laser_scan(s, limits), SampleError::kNone);
+  s.range_max_m = limits.max_laser_range_m;
+  EXPECT_EQ(validate_laser_scan(s, limits), SampleError::kNone);
+}
+
 struct ImageCase {
   const char* name;
   std::function<void(DisparityImage&)> spoil;
@@ -176,7 +273,8 @@ TEST(ValidationTest, MeasurementsBeforeAnyEgoMotionAreRejected) {
   GridMapper m({});
   EXPECT_EQ(m.insert_radar(good_scan()).error, SampleError::kNoEgoMotion);
   EXPECT_EQ(m.insert_disparity(good_image()).error, SampleError::kNoEgoMotion);
-  EXPECT_EQ(m.rejected()[static_cast<std::size_t>(SampleError::kNoEgoMotion)], 2u);
+  EXPECT_EQ(m.insert_laser(good_laser()).error, SampleError::kNoEgoMotion);
+  EXPECT_EQ(m.rejected()[static_cast<std::size_t>(SampleError::kNoEgoMotion)], 3u);
   EXPECT_TRUE(grid_untouched(m));
 }
 
@@ -203,6 +301,7 @@ TEST(ValidationTest, ReasonNamesAreDistinct) {
   EXPECT_EQ(names.size(), kSampleErrorCount);
   EXPECT_EQ(names.count("unknown"), 0u);
   EXPECT_STREQ(to_string(SampleError::kBufferSizeMismatch), "buffer_size_mismatch");
+  EXPECT_STREQ(to_string(SampleError::kTooManyBeams), "too_many_beams");
 }
 
 TEST(ValidationTest, OptionsValidationNamesSectionAndField) {

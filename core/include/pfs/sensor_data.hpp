@@ -52,15 +52,20 @@ struct DisparityImage {
 
 /// One planar laser scan (the geometry of ROS 2's sensor_msgs/LaserScan), beams in the sensor's
 /// own frame. Beam i has bearing angle_min_rad + i * angle_increment_rad, counter-clockwise from
-/// the sensor's x axis. A LaserScan message carries no mounting: it comes from configuration.
+/// the sensor's x axis (a negative increment scans clockwise). A LaserScan message carries no
+/// mounting: it comes from configuration. The message's angle_max is implied (angle_min +
+/// (n - 1) * increment) and its intensities are not used.
 struct LaserScan {
-  StampNs stamp_ns = 0;
+  StampNs stamp_ns = 0;              ///< acquisition time of the first beam (ROS convention)
   MountingPose mounting;             ///< sensor pose in the vehicle frame (configured)
   double angle_min_rad = 0.0;
   double angle_increment_rad = 0.0;
-  double range_min_m = 0.0;          ///< a range below this is no measurement
-  double range_max_m = 0.0;          ///< a range at or beyond this is no return
-  std::vector<float> ranges_m;       ///< NaN or inf = no return (ROS REP 117)
+  double time_increment_s = 0.0;     ///< between beams; carried, not used (no de-skewing yet)
+  double scan_time_s = 0.0;          ///< between scans; carried, not used
+  double range_min_m = 0.0;          ///< a reading below this is no measurement (discarded)
+  double range_max_m = 0.0;          ///< a reading at or beyond this is no return
+  /// Per beam [m]. NaN = erroneous, -inf = too close, +inf = no return (ROS REP 117).
+  std::vector<float> ranges_m;
 };
 
 /// One ego-motion sample from the vehicle's odometry.

@@ -25,6 +25,7 @@ void GridMapperOptions::validate() const {
   validate_section(ego_motion, "ego_motion");
   validate_section(radar, "radar");
   validate_section(stereo, "stereo");
+  validate_section(laser, "laser");
   validate_section(limits, "limits");
 }
 
@@ -33,7 +34,8 @@ GridMapper::GridMapper(const GridMapperOptions& options, const Pose2& start_pose
       ego_(options_.ego_motion, start_pose),
       grid_(options_.grid),
       radar_(options_.radar, grid_),
-      stereo_(options_.stereo, grid_) {
+      stereo_(options_.stereo, grid_),
+      laser_(options_.laser) {
   grid_.recenter(start_pose.position());
 }
 
@@ -97,6 +99,22 @@ MapperUpdate GridMapper::insert_disparity(const DisparityImage& image) {
   }
   const StereoUpdateStats s = stereo_.insert(image, pose.pose_in_world, grid_);
   out.cells_changed = s.cells_changed;
+  return out;
+}
+
+MapperUpdate GridMapper::insert_laser(const LaserScan& scan) {
+  MapperUpdate out;
+  out.error = validate_laser_scan(scan, options_.limits);
+  EgoPoseResult pose;
+  if (out.error == SampleError::kNone) out.error = prepare(scan.stamp_ns, pose);
+  if (out.error != SampleError::kNone) {
+    reject(out.error);
+    return out;
+  }
+  const LaserUpdateStats s = laser_.insert(scan, pose.pose_in_world, grid_);
+  out.cells_changed = s.cells_changed;
+  out.beams_no_return = s.beams_no_return;
+  out.beams_discarded = s.beams_discarded;
   return out;
 }
 

@@ -32,6 +32,9 @@ const char* to_string(SampleError error) {
     case SampleError::kStampBeforeHistory: return "stamp_before_history";
     case SampleError::kStampAfterEgoMotion: return "stamp_after_ego_motion";
     case SampleError::kNoEgoMotion: return "no_ego_motion";
+    case SampleError::kNoBeams: return "no_beams";
+    case SampleError::kTooManyBeams: return "too_many_beams";
+    case SampleError::kInvalidAngleIncrement: return "invalid_angle_increment";
     case SampleError::kCount: break;
   }
   return "unknown";
@@ -49,6 +52,9 @@ void SampleLimits::validate() const {
   require(std::isfinite(max_range_m) && max_range_m > 0.0, "max_range_m", "must be > 0");
   require(std::isfinite(fov_tolerance_rad) && fov_tolerance_rad >= 0.0, "fov_tolerance_rad",
           "must be >= 0");
+  require(max_laser_beams > 0, "max_laser_beams", "must be > 0");
+  require(std::isfinite(max_laser_range_m) && max_laser_range_m > 0.0, "max_laser_range_m",
+          "must be > 0");
 }
 
 SampleError validate_radar_scan(const RadarScan& scan, const SampleLimits& limits) {
@@ -88,6 +94,31 @@ SampleError validate_radar_scan(const RadarScan& scan, const SampleLimits& limit
     if (scan.fov_elevation_rad > 0.0 && std::abs(d.elevation_rad) > half_el) {
       return SampleError::kDetectionOutsideFov;
     }
+  }
+  return SampleError::kNone;
+}
+
+SampleError validate_laser_scan(const LaserScan& scan, const SampleLimits& limits) {
+  if (!is_finite(scan.mounting)) return SampleError::kNonFiniteMounting;
+  if (!std::isfinite(scan.angle_min_rad) || !std::isfinite(scan.angle_increment_rad) ||
+      !std::isfinite(scan.time_increment_s) || !std::isfinite(scan.scan_time_s) ||
+      !std::isfinite(scan.range_min_m) || !std::isfinite(scan.range_max_m)) {
+    return SampleError::kNonFiniteValue;
+  }
+  if (scan.ranges_m.empty()) return SampleError::kNoBeams;
+  if (scan.ranges_m.size() > limits.max_laser_beams) return SampleError::kTooManyBeams;
+  if (scan.angle_increment_rad == 0.0) return SampleError::kInvalidAngleIncrement;
+  // First to last beam within one turn. (n - 1), not n: drivers that include both ends of a
+  // full turn (rplidar_ros: increment = 2 pi / (n - 1)) are valid.
+  const double span = static_cast<double>(scan.ranges_m.size() - 1) *
+                      std::abs(scan.angle_increment_rad);
+  if (span > 2.0 * M_PI + limits.fov_tolerance_rad ||
+      std::abs(scan.angle_min_rad) > 2.0 * M_PI + limits.fov_tolerance_rad) {
+    return SampleError::kInvalidFieldOfView;
+  }
+  if (scan.range_min_m < 0.0 || scan.range_max_m <= scan.range_min_m ||
+      scan.range_max_m > limits.max_laser_range_m) {
+    return SampleError::kInvalidRangeLimits;
   }
   return SampleError::kNone;
 }

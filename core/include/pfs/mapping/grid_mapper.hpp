@@ -1,4 +1,5 @@
-// The mapping front end: ego-motion buffer + occupancy grid + radar and stereo inverse models.
+// The mapping front end: ego-motion buffer + occupancy grid + radar, stereo and laser inverse
+// models.
 // Every measurement is validated, placed with the ego pose at its own stamp, and fused into the
 // same log-odds grid (independent evidence adds up: agreement strengthens, conflict cancels).
 #pragma once
@@ -6,6 +7,7 @@
 #include <optional>
 
 #include "pfs/mapping/ego_motion.hpp"
+#include "pfs/mapping/laser_model.hpp"
 #include "pfs/mapping/occupancy_grid.hpp"
 #include "pfs/mapping/radar_model.hpp"
 #include "pfs/mapping/sample_validation.hpp"
@@ -18,6 +20,7 @@ struct GridMapperOptions {
   EgoMotionOptions ego_motion;
   RadarModelOptions radar;
   StereoModelOptions stereo;
+  LaserModelOptions laser;
   SampleLimits limits;
 
   /// Throws std::invalid_argument naming the field (prefixed with the section, e.g.
@@ -30,6 +33,8 @@ struct MapperUpdate {
   SampleError error = SampleError::kNone;  ///< kNone = inserted
   int cells_changed = 0;
   int detections_moving = 0;  ///< radar only
+  int beams_no_return = 0;    ///< laser only: beams at or beyond range_max, or +inf
+  int beams_discarded = 0;    ///< laser only: NaN, -inf or below range_min readings
   bool ok() const { return error == SampleError::kNone; }
 };
 
@@ -47,9 +52,10 @@ class GridMapper {
                              std::optional<StampNs> now_ns = std::nullopt);
   MapperUpdate insert_radar(const RadarScan& scan);
   MapperUpdate insert_disparity(const DisparityImage& image);
+  MapperUpdate insert_laser(const LaserScan& scan);
 
-  /// Per-reason counts of rejected samples (ego-motion, radar and stereo together; the caller
-  /// can count per topic from the return values).
+  /// Per-reason counts of rejected samples (ego-motion, radar, stereo and laser together; the
+  /// caller can count per topic from the return values).
   const SampleErrorCounts& rejected() const { return rejected_; }
 
   const OccupancyGrid& grid() const { return grid_; }
@@ -67,6 +73,7 @@ class GridMapper {
   OccupancyGrid grid_;
   RadarInverseModel radar_;
   StereoInverseModel stereo_;
+  LaserInverseModel laser_;
   SampleErrorCounts rejected_{};
   std::optional<StampNs> last_stamp_ns_;
   std::optional<StampNs> last_decay_stamp_ns_;

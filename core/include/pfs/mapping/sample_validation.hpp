@@ -1,5 +1,6 @@
-// Checks of outside input (radar scans, disparity images, ego-motion samples) before it may reach
-// the grid. Every check returns a reason the caller can count per topic; none throws or aborts.
+// Checks of outside input (radar and laser scans, disparity images, ego-motion samples) before it
+// may reach the grid. Every check returns a reason the caller can count per topic; none throws or
+// aborts.
 #pragma once
 
 #include <array>
@@ -36,6 +37,9 @@ enum class SampleError : std::uint8_t {
   kStampBeforeHistory,      ///< measurement older than the ego-motion history
   kStampAfterEgoMotion,     ///< measurement newer than the latest ego-motion sample
   kNoEgoMotion,             ///< no ego-motion sample yet
+  kNoBeams,                 ///< a laser scan without a single beam
+  kTooManyBeams,            ///< more beams than SampleLimits::max_laser_beams
+  kInvalidAngleIncrement,   ///< a laser scan's angle increment is 0
   kCount
 };
 
@@ -53,6 +57,12 @@ struct SampleLimits {
   std::size_t max_image_pixels = 4'000'000;   ///< width * height of a disparity image
   double max_range_m = 1000.0;                ///< upper bound for a scan's range_max_m
   double fov_tolerance_rad = 1e-6;            ///< slack at the FOV edge (float rounding)
+  /// Beams per laser scan. ROS drivers publish up to ~3600 (0.1 deg over a full turn); fr079's
+  /// scanner has 360. Bounds the work of one scan and the preallocated input slot.
+  std::size_t max_laser_beams = 4096;
+  /// Upper bound for a laser scan's range_max_m [m]. Plausibility only: the laser model's own
+  /// max_range_m bounds the ray length.
+  double max_laser_range_m = 200.0;
 
   /// Throws std::invalid_argument naming the field.
   void validate() const;
@@ -61,6 +71,13 @@ struct SampleLimits {
 /// Value checks of a radar scan: finiteness, FOV, range limits, each detection inside the FOV
 /// and the range limits. Stamps are checked against the ego-motion history by the mapper.
 SampleError validate_radar_scan(const RadarScan& scan, const SampleLimits& limits);
+
+/// Value checks of a laser scan: finite parameters and mounting, 1..max_laser_beams beams, a
+/// non-zero angle increment, all beams within one turn ((n - 1) |increment| <= 2 pi + the FOV
+/// tolerance), 0 <= range_min_m < range_max_m <= max_laser_range_m. Individual readings are not
+/// rejected: NaN, +-inf, negative and out-of-range readings are the model's no-return and
+/// discarded beams (REP 117 and the message's own rule). O(1): no loop over the beams.
+SampleError validate_laser_scan(const LaserScan& scan, const SampleLimits& limits);
 
 /// Value checks of a disparity image: size, buffer size, intrinsics, baseline, scale, mounting.
 SampleError validate_disparity_image(const DisparityImage& image, const SampleLimits& limits);
