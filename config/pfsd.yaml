@@ -39,6 +39,18 @@ v2v:
   fit_to_sample: true  # while a sample misses its 1.91 cm target within 188 B, give the maps fewer control points (full map and sample stay one map; docs/pfsd.md)
   min_control_points: 50  # fit_to_sample goes no lower than this (at or above extractor.control_points: never lowered)
 
+laser:
+  enabled: false  # subscribe to rt/sensors/laser/scan (sensor_msgs/LaserScan; one laser, its mounting below: the message's frame_id is not looked up)
+  timeout_s: 0.5  # [s] laser silent longer than this is reported stale
+  required: false  # when false, a vehicle without the laser is not degraded
+  mounting:
+    x_m: 0  # [m] forward of the vehicle origin (rear-axle centre)
+    y_m: 0  # [m] to the left
+    z_m: 0  # [m] above the ground (not used by the planar model)
+    roll_rad: 0  # [rad] about x; pi = mounted upside down (mirrors the bearings)
+    pitch_rad: 0  # [rad] about y; beams are projected onto the ground plane
+    yaw_rad: 0  # [rad] about z, counter-clockwise; 0 = looking forward
+
 grid:
   size_x_m: 80  # [m] grid extent along world x
   size_y_m: 80  # [m] grid extent along world y
@@ -81,11 +93,20 @@ stereo_model:
   free_margin_sigma: 2  # [sigma] a column's free ray stops this many sigma_z before its first obstacle
   pixel_step: 1  # [px] use every n-th pixel in u and v
 
+laser_model:
+  hit_probability: 0.7  # occupancy probability of a return's cell
+  miss_probability: 0.4  # occupancy probability of a cell a beam crossed
+  free_margin_m: 0.1  # [m] free evidence stops this far before a return
+  max_range_m: 60  # [m] readings are used up to this range: a farther return is free up to it and not occupied
+  free_beyond_range: false  # a beam with no return (at or beyond range_max, or +inf) is free up to min(range_max, max_range_m); false: it changes nothing
+
 limits:
   max_detections: 4096  # detections per radar scan
   max_image_pixels: 4000000  # [px] width x height of a disparity image (also the preallocated slot size)
   max_range_m: 1000  # [m] upper bound for a scan's range_max_m
   fov_tolerance_rad: 1e-06  # [rad] slack at the field-of-view edge
+  max_laser_beams: 4096  # beams per laser scan (the message's ranges are unbounded; a longer scan is rejected)
+  max_laser_range_m: 200  # [m] upper bound for a laser scan's range_max
 
 extractor:
   median_kernel_cells: 3  # [cells] Median filter size applied to the grid first (1 = off).

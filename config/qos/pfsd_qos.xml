@@ -58,6 +58,23 @@
       </qos>
     </data_reader>
 
+    <!-- Laser scans (sensor_msgs/LaserScan): ROS 2 drivers publish sensor data best effort
+         (rclcpp's SensorDataQoS: best effort, keep last 5); the same as the radar. -->
+    <data_writer profile_name="pfsd.laser.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>5</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="pfsd.laser.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>5</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+
     <data_writer profile_name="pfsd.disparity.writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos></topic>
       <qos>

@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
+#include <limits>
 #include <mutex>
 #include <optional>
 #include <random>
@@ -25,6 +27,7 @@
 #include "pfsd/dds/dds.hpp"
 #include "pfsd/dds/msg_bounds.hpp"
 #include "pfsd/dds/topics.hpp"
+#include "sensor_msgs/msg/LaserScanPubSubTypes.h"
 
 namespace pfsd {
 namespace {
@@ -293,6 +296,35 @@ TEST_F(DdsRoundTrip, OccupancyGrid) {
   EXPECT_EQ(back.data, grid.data);
   EXPECT_NEAR(back.origin.x_m, -40.0, 1e-12);
   EXPECT_NEAR(back.resolution_m, 0.16, 1e-6);
+}
+
+TEST_F(DdsRoundTrip, LaserScanWithMoreBeamsThanTheGeneratedDefaultSize) {
+  // ranges is unbounded (ROS 2's type): fastddsgen sizes the type for 100 elements, so 1081
+  // beams travel only because the history reallocates. REP 117's NaN and +inf survive.
+  pfs::LaserScan scan;
+  scan.stamp_ns = 1'700'000'000'000'000'001;
+  scan.angle_min_rad = -2.35619449f;
+  scan.angle_increment_rad = 0.004363323f;
+  scan.scan_time_s = 0.025f;
+  scan.range_min_m = 0.02f;
+  scan.range_max_m = 30.0f;
+  for (int i = 0; i < 1081; ++i) scan.ranges_m.push_back(1.0f + 0.02f * static_cast<float>(i));
+  scan.ranges_m[7] = std::numeric_limits<float>::quiet_NaN();
+  scan.ranges_m[8] = std::numeric_limits<float>::infinity();
+  sensor_msgs::msg::LaserScan msg;
+  to_msg(scan, "laser_front", msg);
+  const auto got = round_trip<sensor_msgs::msg::LaserScan, sensor_msgs::msg::LaserScanPubSubType>(
+      kDomainBase + 8, topics::kLaserScan, profiles::kSensorLaserWriter,
+      profiles::kSensorLaserReader, msg);
+  pfs::LaserScan back;
+  ASSERT_FALSE(from_msg(got, back).has_value());
+  EXPECT_EQ(got.header().frame_id(), "laser_front");
+  EXPECT_EQ(back.stamp_ns, scan.stamp_ns);
+  ASSERT_EQ(back.ranges_m.size(), 1081u);
+  EXPECT_TRUE(std::isnan(back.ranges_m[7]));
+  EXPECT_EQ(back.ranges_m[8], std::numeric_limits<float>::infinity());
+  EXPECT_EQ(back.ranges_m[1080], scan.ranges_m[1080]);
+  EXPECT_EQ(back.angle_increment_rad, scan.angle_increment_rad);
 }
 
 TEST_F(DdsRoundTrip, ASampleOverItsBoundNeverReachesCore) {

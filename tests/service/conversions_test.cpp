@@ -132,6 +132,98 @@ TEST(Conversions, EgoMotionRejectsNonFiniteValues) {
   EXPECT_FALSE(from_msg(msg, out).has_value());
 }
 
+// A 270-degree scanner at 0.25 degrees with REP 117's special readings.
+pfs::LaserScan laser_scan() {
+  pfs::LaserScan s;
+  s.stamp_ns = 1'700'000'000'123'456'789LL;
+  s.angle_min_rad = -2.35619449f;  // float values, so the round trip is exact
+  s.angle_increment_rad = 0.004363323f;
+  s.time_increment_s = 1.7361e-05f;
+  s.scan_time_s = 0.025f;
+  s.range_min_m = 0.02f;
+  s.range_max_m = 30.0f;
+  for (int i = 0; i < 1081; ++i) s.ranges_m.push_back(0.5f + 0.01f * static_cast<float>(i));
+  s.ranges_m[10] = std::numeric_limits<float>::quiet_NaN();
+  s.ranges_m[11] = std::numeric_limits<float>::infinity();
+  s.ranges_m[12] = -std::numeric_limits<float>::infinity();
+  return s;
+}
+
+TEST(Conversions, LaserScanRoundTrips) {
+  const pfs::LaserScan in = laser_scan();
+  sensor_msgs::msg::LaserScan msg;
+  msg.intensities().assign(5, 1.0f);  // a reused message: to_msg clears them
+  to_msg(in, "laser_front", msg);
+  EXPECT_EQ(msg.header().frame_id(), "laser_front");
+  EXPECT_TRUE(msg.intensities().empty());
+  EXPECT_FLOAT_EQ(msg.angle_max(),
+                  static_cast<float>(in.angle_min_rad + 1080 * in.angle_increment_rad));
+  pfs::LaserScan out;
+  out.mounting = {1.0, 0.2, 0.4, 0.0, 0.0, 0.1};  // configured: from_msg leaves it alone
+  ASSERT_FALSE(from_msg(msg, out).has_value());
+  EXPECT_EQ(out.stamp_ns, in.stamp_ns);
+  EXPECT_EQ(out.angle_min_rad, in.angle_min_rad);
+  EXPECT_EQ(out.angle_increment_rad, in.angle_increment_rad);
+  EXPECT_EQ(out.time_increment_s, in.time_increment_s);
+  EXPECT_EQ(out.scan_time_s, in.scan_time_s);
+  EXPECT_EQ(out.range_min_m, in.range_min_m);
+  EXPECT_EQ(out.range_max_m, in.range_max_m);
+  ASSERT_EQ(out.ranges_m.size(), in.ranges_m.size());
+  for (std::size_t i = 0; i < in.ranges_m.size(); ++i) {
+    if (std::isnan(in.ranges_m[i])) {
+      EXPECT_TRUE(std::isnan(out.ranges_m[i])) << i;  // REP 117 codes survive
+    } else {
+      EXPECT_EQ(out.ranges_m[i], in.ranges_m[i]) << i;
+    }
+  }
+  EXPECT_EQ(out.mounting.x_m, 1.0);
+  EXPECT_EQ(out.mounting.yaw_rad, 0.1);
+  // Reading into the same scan again reuses its buffer.
+  const float* buffer = out.ranges_m.data();
+  ASSERT_FALSE(from_msg(msg, out).has_value());
+  EXPECT_EQ(out.ranges_m.data(), buffer);
+}
+
+TEST(Conversions, LaserScanRejections) {
+  sensor_msgs::msg::LaserScan msg;
+  to_msg(laser_scan(), "laser", msg);
+  pfs::LaserScan out;
+  ASSERT_FALSE(from_msg(msg, out).has_value());
+  // The configured beam limit, on ranges and on intensities.
+  EXPECT_EQ(from_msg(msg, out, 1080)->reason, RejectReason::kBoundExceeded);
+  EXPECT_FALSE(from_msg(msg, out, 1081).has_value());
+  msg.intensities().assign(1082, 0.0f);
+  EXPECT_EQ(from_msg(msg, out, 1081)->reason, RejectReason::kBoundExceeded);
+  msg.intensities().clear();
+  // A limit above the project's own is capped at it.
+  sensor_msgs::msg::LaserScan huge = msg;
+  huge.ranges().assign(bounds::kLaserBeams + 1, 1.0f);
+  EXPECT_EQ(from_msg(huge, out, bounds::kLaserBeams * 2)->reason, RejectReason::kBoundExceeded);
+  for (auto spoil : std::vector<void (*)(sensor_msgs::msg::LaserScan&)>{
+           [](sensor_msgs::msg::LaserScan& m) { m.angle_min(NAN); },
+           [](sensor_msgs::msg::LaserScan& m) { m.angle_max(INFINITY); },
+           [](sensor_msgs::msg::LaserScan& m) { m.angle_increment(NAN); },
+           [](sensor_msgs::msg::LaserScan& m) { m.time_increment(NAN); },
+           [](sensor_msgs::msg::LaserScan& m) { m.scan_time(-INFINITY); },
+           [](sensor_msgs::msg::LaserScan& m) { m.range_min(NAN); },
+           [](sensor_msgs::msg::LaserScan& m) { m.range_max(INFINITY); }}) {
+    sensor_msgs::msg::LaserScan bad = msg;
+    spoil(bad);
+    ASSERT_TRUE(from_msg(bad, out).has_value());
+    EXPECT_EQ(from_msg(bad, out)->reason, RejectReason::kNonFinite);
+  }
+  sensor_msgs::msg::LaserScan bad = msg;
+  bad.header().stamp().nanosec(2'000'000'000u);
+  EXPECT_EQ(from_msg(bad, out)->reason, RejectReason::kBadStamp);
+  bad = msg;
+  bad.header().frame_id(std::string(bounds::kFrameIdChars + 1, 'x'));
+  EXPECT_EQ(from_msg(bad, out)->reason, RejectReason::kBoundExceeded);
+  // Writers check the limit too.
+  pfs::LaserScan too_many;
+  too_many.ranges_m.assign(bounds::kLaserBeams + 1, 1.0f);
+  EXPECT_THROW(to_msg(too_many, "laser", msg), std::invalid_argument);
+}
+
 TEST(Conversions, PfsMapRejections) {
   pfs::PfsMap map;
   for (int i = 0; i < 5; ++i) {

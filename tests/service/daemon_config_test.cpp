@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -103,6 +104,67 @@ TEST(DaemonConfig, WrongTypeAndOutOfRangeValuesAreErrors) {
   for (const auto& c : cases) {
     SCOPED_TRACE(c.text);
     const auto path = write_temp("bad", c.text);
+    try {
+      load_daemon_config(path);
+      ADD_FAILURE() << "no error";
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.key(), c.key) << e.what();
+      EXPECT_EQ(e.line(), c.line) << e.what();
+    }
+  }
+}
+
+TEST(DaemonConfig, LaserSectionReadsTheMountingAndTheModel) {
+  const DaemonConfig d;
+  EXPECT_FALSE(d.laser.enabled);
+  EXPECT_FALSE(d.laser.required);
+  EXPECT_FALSE(d.mapping.laser.free_beyond_range);
+  const auto path = write_temp("laser",
+                               "laser:\n"
+                               "  enabled: true\n"
+                               "  timeout_s: 0.3\n"
+                               "  mounting:\n"
+                               "    x_m: 3.7\n"
+                               "    z_m: 0.45\n"
+                               "    roll_rad: 3.141592653589793\n"
+                               "    yaw_rad: -0.5\n"
+                               "laser_model:\n"
+                               "  max_range_m: 30\n"
+                               "  free_beyond_range: true\n"
+                               "limits:\n"
+                               "  max_laser_beams: 2048\n");
+  const DaemonConfig c = load_daemon_config(path);
+  EXPECT_TRUE(c.laser.enabled);
+  EXPECT_DOUBLE_EQ(c.laser.timeout_s, 0.3);
+  EXPECT_DOUBLE_EQ(c.laser.mounting.x_m, 3.7);
+  EXPECT_DOUBLE_EQ(c.laser.mounting.y_m, 0.0);
+  EXPECT_DOUBLE_EQ(c.laser.mounting.z_m, 0.45);
+  EXPECT_DOUBLE_EQ(c.laser.mounting.roll_rad, M_PI);
+  EXPECT_DOUBLE_EQ(c.laser.mounting.yaw_rad, -0.5);
+  EXPECT_DOUBLE_EQ(c.mapping.laser.max_range_m, 30.0);
+  EXPECT_TRUE(c.mapping.laser.free_beyond_range);
+  EXPECT_EQ(c.mapping.limits.max_laser_beams, 2048u);
+}
+
+TEST(DaemonConfig, LaserSectionErrorsNameTheKey) {
+  struct Case {
+    const char* text;
+    const char* key;
+    int line;
+  };
+  const Case cases[] = {
+      {"laser:\n  mounting:\n    x: 1.0\n", "laser.mounting.x", 3},
+      {"laser:\n  mounting:\n    yaw_rad: 7\n", "laser.mounting.yaw_rad", 3},
+      {"laser:\n  mounting: 5\n", "laser.mounting", 2},
+      {"laser:\n  timeout_s: 0\n", "laser.timeout_s", 2},
+      {"laser_model:\n  hit_probability: 0.5\n", "laser_model.hit_probability", 2},
+      {"laser_model:\n  max_range_m: 0\n", "laser_model.max_range_m", 2},
+      {"limits:\n  max_laser_beams: 0\n", "limits.max_laser_beams", 2},
+      {"limits:\n  max_laser_beams: 100000\n", "limits.max_laser_beams", 2},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.text);
+    const auto path = write_temp("bad_laser", c.text);
     try {
       load_daemon_config(path);
       ADD_FAILURE() << "no error";

@@ -6,13 +6,14 @@
 #include <sstream>
 #include <string>
 
+#include "pfs/mapping/sample_validation.hpp"
 #include "pfsd/dds/msg_bounds.hpp"
 
 namespace pfsd {
 namespace {
 
-std::string read_idl(const std::string& name) {
-  std::ifstream in(std::string(PFS_SOURCE_DIR) + "/idl/pfs_msgs/msg/" + name + ".idl");
+std::string read_idl(const std::string& name, const std::string& package = "pfs_msgs") {
+  std::ifstream in(std::string(PFS_SOURCE_DIR) + "/idl/" + package + "/msg/" + name + ".idl");
   EXPECT_TRUE(in.good()) << name;
   std::stringstream s;
   s << in.rdbuf();
@@ -49,6 +50,18 @@ TEST(MsgBounds, MatchTheIdl) {
   EXPECT_EQ(bound_of(read_idl("InputStatus"), "rejected"), bounds::kRejectReasons);
   EXPECT_EQ(bound_of(read_idl("InputStatus"), "topic"), bounds::kTopicChars);
   EXPECT_EQ(bound_of(read_idl("RejectCount"), "reason"), bounds::kReasonChars);
+}
+
+TEST(MsgBounds, RosTypesStayUnboundedAndTheProjectLimitsThem) {
+  // ROS 2's own types are unbounded: a bound in the IDL would change the type on the wire and
+  // no ROS 2 node would match. The project's limits (bounds::kLaserBeams, kGridCells) and the
+  // configured limit (limits.max_laser_beams, at most kLaserBeams) stand in for the bound.
+  const std::string laser = read_idl("LaserScan", "sensor_msgs");
+  EXPECT_NE(laser.find("sequence<float> ranges;"), std::string::npos);
+  EXPECT_NE(laser.find("sequence<float> intensities;"), std::string::npos);
+  EXPECT_NE(read_idl("OccupancyGrid", "nav_msgs").find("sequence<int8> data;"),
+            std::string::npos);
+  EXPECT_GE(bounds::kLaserBeams, pfs::SampleLimits{}.max_laser_beams);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "pfsd/config/option_table.hpp"
+#include "pfsd/dds/msg_bounds.hpp"
 
 namespace pfsd {
 namespace {
@@ -106,6 +107,41 @@ const OptionTable<V2vOptions>& v2v_table() {
   return table;
 }
 
+const OptionTable<LaserInputOptions>& laser_table() {
+  static const auto table = [] {
+    OptionTable<LaserInputOptions> t;
+    t.boolean("enabled", &LaserInputOptions::enabled,
+              "subscribe to rt/sensors/laser/scan (sensor_msgs/LaserScan; one laser, its "
+              "mounting below: the message's frame_id is not looked up)")
+        .real("timeout_s", &LaserInputOptions::timeout_s, 0, 60, "s",
+              "laser silent longer than this is reported stale", true)
+        .boolean("required", &LaserInputOptions::required,
+                 "when false, a vehicle without the laser is not degraded");
+    return t;
+  }();
+  return table;
+}
+
+// laser.mounting: R = Rz(yaw) Ry(pitch) Rx(roll), as every MountingPose.
+const OptionTable<pfs::MountingPose>& mounting_table() {
+  static const auto table = [] {
+    using M = pfs::MountingPose;
+    constexpr double kTurn = 2.0 * M_PI;
+    OptionTable<M> t;
+    t.real("x_m", &M::x_m, -100, 100, "m", "forward of the vehicle origin (rear-axle centre)")
+        .real("y_m", &M::y_m, -100, 100, "m", "to the left")
+        .real("z_m", &M::z_m, -100, 100, "m", "above the ground (not used by the planar model)")
+        .real("roll_rad", &M::roll_rad, -kTurn, kTurn, "rad",
+              "about x; pi = mounted upside down (mirrors the bearings)")
+        .real("pitch_rad", &M::pitch_rad, -kTurn, kTurn, "rad",
+              "about y; beams are projected onto the ground plane")
+        .real("yaw_rad", &M::yaw_rad, -kTurn, kTurn, "rad",
+              "about z, counter-clockwise; 0 = looking forward");
+    return t;
+  }();
+  return table;
+}
+
 const OptionTable<pfs::OccupancyGridOptions>& grid_table() {
   static const auto table = [] {
     OptionTable<pfs::OccupancyGridOptions> t;
@@ -180,6 +216,28 @@ const OptionTable<pfs::RadarModelOptions>& radar_table() {
   return table;
 }
 
+const OptionTable<pfs::LaserModelOptions>& laser_model_table() {
+  static const auto table = [] {
+    using L = pfs::LaserModelOptions;
+    OptionTable<L> t;
+    t.real("hit_probability", &L::hit_probability, 0.5, 1, "",
+           "occupancy probability of a return's cell", true)
+        .real("miss_probability", &L::miss_probability, 0, 0.5, "",
+              "occupancy probability of a cell a beam crossed", true)
+        .real("free_margin_m", &L::free_margin_m, 0, 10, "m",
+              "free evidence stops this far before a return")
+        .real("max_range_m", &L::max_range_m, 0, 1000, "m",
+              "readings are used up to this range: a farther return is free up to it and not "
+              "occupied",
+              true)
+        .boolean("free_beyond_range", &L::free_beyond_range,
+                 "a beam with no return (at or beyond range_max, or +inf) is free up to "
+                 "min(range_max, max_range_m); false: it changes nothing");
+    return t;
+  }();
+  return table;
+}
+
 const OptionTable<pfs::StereoModelOptions>& stereo_table() {
   static const auto table = [] {
     using S = pfs::StereoModelOptions;
@@ -216,7 +274,13 @@ const OptionTable<pfs::SampleLimits>& limits_table() {
         .real("max_range_m", &L::max_range_m, 0, 10000, "m",
               "upper bound for a scan's range_max_m", true)
         .real("fov_tolerance_rad", &L::fov_tolerance_rad, 0, 0.1, "rad",
-              "slack at the field-of-view edge");
+              "slack at the field-of-view edge")
+        .integer("max_laser_beams", &L::max_laser_beams, 1,
+                 static_cast<long long>(bounds::kLaserBeams), "",
+                 "beams per laser scan (the message's ranges are unbounded; a longer scan is "
+                 "rejected)")
+        .real("max_laser_range_m", &L::max_laser_range_m, 0, 10000, "m",
+              "upper bound for a laser scan's range_max", true);
     return t;
   }();
   return table;
@@ -248,11 +312,14 @@ void append_table(std::ostringstream& s, const std::string& section,
   }
 }
 
+/// `depth` 1: a mapping nested in the section written just before (laser.mounting).
 void append_yaml(std::ostringstream& s, const std::string& section,
-                 const std::vector<OptionDescriptor>& rows) {
-  s << "\n" << section << ":\n";
+                 const std::vector<OptionDescriptor>& rows, int depth = 0) {
+  const std::string indent(2 * static_cast<std::size_t>(depth), ' ');
+  s << (depth == 0 ? "\n" : "") << indent << section << ":\n";
   for (const auto& r : rows) {
-    s << "  " << r.key << ": " << (r.default_value.empty() ? "\"\"" : r.default_value);
+    s << indent << "  " << r.key << ": "
+      << (r.default_value.empty() ? "\"\"" : r.default_value);
     s << "  # " << (r.unit.empty() ? "" : "[" + r.unit + "] ") << r.description << "\n";
   }
 }
@@ -267,10 +334,19 @@ DaemonConfig load_daemon_config(const std::string& path) {
   read_section(root, "realtime", realtime_table(), c.realtime);
   read_section(root, "pipeline", pipeline_table(), c.pipeline);
   read_section(root, "v2v", v2v_table(), c.v2v);
+  {
+    YamlMap section = root.get_map("laser");
+    laser_table().read(section, c.laser);
+    YamlMap mounting = section.get_map("mounting");
+    mounting_table().read(mounting, c.laser.mounting);
+    mounting.finish();
+    section.finish();
+  }
   read_section(root, "grid", grid_table(), c.mapping.grid);
   read_section(root, "ego_motion", ego_table(), c.mapping.ego_motion);
   read_section(root, "radar_model", radar_table(), c.mapping.radar);
   read_section(root, "stereo_model", stereo_table(), c.mapping.stereo);
+  read_section(root, "laser_model", laser_model_table(), c.mapping.laser);
   read_section(root, "limits", limits_table(), c.mapping.limits);
   {
     YamlMap section = root.get_map("extractor");
@@ -301,10 +377,13 @@ std::string config_reference_markdown() {
   append_table(s, "realtime", realtime_table().describe());
   append_table(s, "pipeline", pipeline_table().describe());
   append_table(s, "v2v", v2v_table().describe());
+  append_table(s, "laser", laser_table().describe());
+  append_table(s, "laser.mounting", mounting_table().describe());
   append_table(s, "grid", grid_table().describe());
   append_table(s, "ego_motion", ego_table().describe());
   append_table(s, "radar_model", radar_table().describe());
   append_table(s, "stereo_model", stereo_table().describe());
+  append_table(s, "laser_model", laser_model_table().describe());
   append_table(s, "limits", limits_table().describe());
   append_table(s, "extractor", extractor_option_descriptors());
   return s.str();
@@ -318,10 +397,13 @@ std::string default_config_yaml() {
   append_yaml(s, "realtime", realtime_table().describe());
   append_yaml(s, "pipeline", pipeline_table().describe());
   append_yaml(s, "v2v", v2v_table().describe());
+  append_yaml(s, "laser", laser_table().describe());
+  append_yaml(s, "mounting", mounting_table().describe(), 1);
   append_yaml(s, "grid", grid_table().describe());
   append_yaml(s, "ego_motion", ego_table().describe());
   append_yaml(s, "radar_model", radar_table().describe());
   append_yaml(s, "stereo_model", stereo_table().describe());
+  append_yaml(s, "laser_model", laser_model_table().describe());
   append_yaml(s, "limits", limits_table().describe());
   append_yaml(s, "extractor", extractor_option_descriptors());
   return s.str();

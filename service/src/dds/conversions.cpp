@@ -1,5 +1,6 @@
 #include "pfsd/dds/conversions.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -250,6 +251,47 @@ CheckResult from_msg(const pfs_msgs::msg::EgoMotion& in, pfs::EgoMotion& out) {
   out.yaw_rate_radps = in.yaw_rate_radps();
   out.has_acceleration = in.has_acceleration();
   out.acceleration_mps2 = in.has_acceleration() ? in.acceleration_mps2() : 0.0;
+  return std::nullopt;
+}
+
+// --- laser -----------------------------------------------------------------------------------
+
+void to_msg(const pfs::LaserScan& in, std::string_view frame_id, sensor_msgs::msg::LaserScan& out) {
+  if (in.ranges_m.size() > bounds::kLaserBeams) {
+    throw std::invalid_argument("laser scan has " + std::to_string(in.ranges_m.size()) +
+                                " beams, the limit is " + std::to_string(bounds::kLaserBeams));
+  }
+  fill_header(out.header(), in.stamp_ns, frame_id);
+  const std::size_t n = in.ranges_m.size();
+  out.angle_min(static_cast<float>(in.angle_min_rad));
+  out.angle_max(static_cast<float>(
+      in.angle_min_rad + (n > 0 ? static_cast<double>(n - 1) : 0.0) * in.angle_increment_rad));
+  out.angle_increment(static_cast<float>(in.angle_increment_rad));
+  out.time_increment(static_cast<float>(in.time_increment_s));
+  out.scan_time(static_cast<float>(in.scan_time_s));
+  out.range_min(static_cast<float>(in.range_min_m));
+  out.range_max(static_cast<float>(in.range_max_m));
+  out.ranges().assign(in.ranges_m.begin(), in.ranges_m.end());
+  out.intensities().clear();
+}
+
+CheckResult from_msg(const sensor_msgs::msg::LaserScan& in, pfs::LaserScan& out,
+                     std::size_t max_beams) {
+  max_beams = std::min(max_beams, bounds::kLaserBeams);
+  if (auto r = check_count("ranges", in.ranges().size(), max_beams)) return r;
+  if (auto r = check_count("intensities", in.intensities().size(), max_beams)) return r;
+  if (auto r = read_header(in.header(), out.stamp_ns)) return r;
+  if (!finite_all({in.angle_min(), in.angle_max(), in.angle_increment(), in.time_increment(),
+                   in.scan_time(), in.range_min(), in.range_max()})) {
+    return reject(RejectReason::kNonFinite, "non-finite scan parameter");
+  }
+  out.angle_min_rad = in.angle_min();
+  out.angle_increment_rad = in.angle_increment();
+  out.time_increment_s = in.time_increment();
+  out.scan_time_s = in.scan_time();
+  out.range_min_m = in.range_min();
+  out.range_max_m = in.range_max();
+  out.ranges_m.assign(in.ranges().begin(), in.ranges().end());
   return std::nullopt;
 }
 

@@ -55,13 +55,24 @@ struct V2vOptions {
   int min_control_points = 50;
 };
 
+/// The laser input (rt/sensors/laser/scan, sensor_msgs/LaserScan). pfsd reads one laser; the
+/// message names its frame but carries no pose, so the mounting is configured here.
+struct LaserInputOptions {
+  bool enabled = false;           ///< subscribe to rt/sensors/laser/scan
+  pfs::MountingPose mounting;     ///< the laser's pose in the vehicle frame
+  double timeout_s = 0.5;         ///< silent longer: the laser is reported stale
+  bool required = false;          ///< when false, a vehicle without the laser is not degraded
+};
+
 struct DaemonConfig {
   std::string path;  ///< the file it was read from
   ServiceOptions service;
   RealtimeOptions realtime;
   PipelineOptions pipeline;
   V2vOptions v2v;
-  pfs::GridMapperOptions mapping;  ///< sections grid, ego_motion, radar_model, stereo_model, limits
+  LaserInputOptions laser;
+  /// Sections grid, ego_motion, radar_model, stereo_model, laser_model (mapping.laser), limits.
+  pfs::GridMapperOptions mapping;
   pfs::ExtractorOptions extractor;
 };
 

@@ -26,6 +26,8 @@
 #include "pfs_msgs/msg/PfsMapV2V.h"
 #include "pfs_msgs/msg/RadarScan.h"
 #include "pfs_msgs/msg/Status.h"
+#include "pfsd/dds/msg_bounds.hpp"
+#include "sensor_msgs/msg/LaserScan.h"
 
 namespace pfsd {
 
@@ -66,6 +68,21 @@ CheckResult from_msg(const pfs_msgs::msg::DisparityImage& in, pfs::DisparityImag
 
 void to_msg(const pfs::EgoMotion& in, std::string_view frame_id, pfs_msgs::msg::EgoMotion& out);
 CheckResult from_msg(const pfs_msgs::msg::EgoMotion& in, pfs::EgoMotion& out);
+
+/// A laser scan as ROS 2 publishes it. frame_id names the sensor (pfsd reads one laser, whose
+/// mounting is configured: in.mounting is not written). angle_max is set to angle_min + (n - 1)
+/// angle_increment, intensities are left empty. Throws std::invalid_argument above
+/// bounds::kLaserBeams beams.
+void to_msg(const pfs::LaserScan& in, std::string_view frame_id, sensor_msgs::msg::LaserScan& out);
+/// Rejects more than `max_beams` ranges or intensities (kBoundExceeded: the sequences are
+/// unbounded on the wire; the daemon passes limits.max_laser_beams), a frame_id above its limit,
+/// a bad stamp, and non-finite scan parameters (angles, times, range limits). Readings are
+/// copied as they are (NaN and +-inf are REP 117's no-return codes; the laser model sorts them
+/// out); angle_max and intensities are not used (nor checked against the beam count: drivers
+/// disagree on whether angle_max is the last beam's angle). `out.mounting` is not touched:
+/// the message has none, the caller sets the configured one. Reuses out.ranges_m's capacity.
+CheckResult from_msg(const sensor_msgs::msg::LaserScan& in, pfs::LaserScan& out,
+                     std::size_t max_beams = bounds::kLaserBeams);
 
 // --- outputs --------------------------------------------------------------------------------
 /// Throws std::invalid_argument when the map exceeds the IDL bounds (a writer-side check).

@@ -1,7 +1,8 @@
-// Bounds of the IDL sequences and strings (idl/pfs_msgs/msg/*.idl). The generated code does not
-// check them (sequence<T, N> becomes an unchecked std::vector, string<N> truncates silently), so
-// the project checks them itself on both sides. tests/service/msg_bounds_test.cpp reads the IDL
-// files and fails when these constants drift from them.
+// Bounds of the IDL sequences and strings (idl/pfs_msgs/msg/*.idl), and the project's own limits
+// for the unbounded ones of the ROS 2 types it reads (std_msgs, nav_msgs, sensor_msgs). The
+// generated code does not check them (sequence<T, N> becomes an unchecked std::vector, string<N>
+// truncates silently), so the project checks them itself on both sides.
+// tests/service/msg_bounds_test.cpp reads the IDL files and fails when these constants drift.
 #pragma once
 
 #include <cstddef>
@@ -23,5 +24,9 @@ inline constexpr std::size_t kSummaryChars = 255;           // Status.summary
 inline constexpr std::size_t kFrameIdChars = 256;
 /// Not an IDL bound (nav_msgs/OccupancyGrid.data is unbounded): the project's own limit.
 inline constexpr std::size_t kGridCells = 4096 * 4096;
+/// Not an IDL bound (sensor_msgs/LaserScan.ranges and .intensities are unbounded, as in ROS 2,
+/// for wire compatibility): the most beams limits.max_laser_beams may allow. from_msg rejects
+/// a scan above the configured limit.
+inline constexpr std::size_t kLaserBeams = 16384;
 
 }  // namespace pfsd::bounds

@@ -6,6 +6,8 @@ namespace pfsd::topics {
 
 inline constexpr const char* kRadarScan = "rt/sensors/radar/scan";
 inline constexpr const char* kDisparity = "rt/sensors/stereo/disparity";
+/// sensor_msgs/msg/LaserScan, as ROS 2 laser drivers publish it (ROS topic /sensors/laser/scan).
+inline constexpr const char* kLaserScan = "rt/sensors/laser/scan";
 inline constexpr const char* kEgoMotion = "rt/vehicle/ego_motion";
 inline constexpr const char* kPfsMap = "rt/pfs/map";
 inline constexpr const char* kPfsV2v = "rt/pfs/v2v";
@@ -24,6 +26,8 @@ inline constexpr const char* kSensorRadarWriter = "pfsd.radar.writer";
 inline constexpr const char* kSensorRadarReader = "pfsd.radar.reader";
 inline constexpr const char* kSensorDisparityWriter = "pfsd.disparity.writer";
 inline constexpr const char* kSensorDisparityReader = "pfsd.disparity.reader";
+inline constexpr const char* kSensorLaserWriter = "pfsd.laser.writer";
+inline constexpr const char* kSensorLaserReader = "pfsd.laser.reader";
 inline constexpr const char* kEgoMotionWriter = "pfsd.ego_motion.writer";
 inline constexpr const char* kEgoMotionReader = "pfsd.ego_motion.reader";
 inline constexpr const char* kMapWriter = "pfsd.map.writer";
