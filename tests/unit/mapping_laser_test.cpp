@@ -346,6 +346,10 @@ TEST(LaserModelTest, OptionsNameTheirField) {
   o = {};
   o.max_range_m = 0.0;
   EXPECT_EQ(what(o).rfind("max_range_m", 0), 0u);
+  o.max_range_m = 1000.0;  // the config table's upper end is valid
+  EXPECT_EQ(what(o), "");
+  o.max_range_m = 1000.5;
+  EXPECT_EQ(what(o).rfind("max_range_m", 0), 0u);
   GridMapperOptions g;
   g.laser.max_range_m = std::nan("");
   EXPECT_THROW(g.validate(), std::invalid_argument);

@@ -15,7 +15,8 @@ void LaserModelOptions::validate() const {
   require(in_open_interval(miss_probability, 0.0, 0.5), "miss_probability", "must be in (0, 0.5)");
   require(std::isfinite(free_margin_m) && free_margin_m >= 0.0 && free_margin_m <= 10.0,
           "free_margin_m", "must be in [0, 10]");
-  require(in_open_interval(max_range_m, 0.0, 1000.0), "max_range_m", "must be in (0, 1000)");
+  require(std::isfinite(max_range_m) && max_range_m > 0.0 && max_range_m <= 1000.0, "max_range_m",
+          "must be in (0, 1000]");
 }
 
 LaserInverseModel::LaserInverseModel(const LaserModelOptions& options) : options_(options) {
