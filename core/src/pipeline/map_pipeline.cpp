@@ -129,7 +129,7 @@ void MapPipeline::handle(const Measurement& m, std::int64_t now_ns, PipelineSink
   MapperUpdate u;
   switch (sensor) {
     case Sensor::kRadar: u = mapper_.insert_radar(*m.radar); break;
-    case Sensor::kLaser: u.error = SampleError::kNoEgoMotion; break;  // until insert_laser lands
+    case Sensor::kLaser: u = mapper_.insert_laser(*m.laser); break;
     case Sensor::kStereo: u = mapper_.insert_disparity(*m.disparity); break;
   }
   if (!u.ok()) {

@@ -419,7 +419,7 @@ pfs::MapPipelineOptions pipeline_options(const DaemonConfig& c) {
   o.max_ego_wait_s = c.pipeline.max_ego_wait_s;
   o.scan_timeout_s = c.pipeline.radar_timeout_s;
   // Every slot of every sensor may be waiting at once.
-  o.max_pending = static_cast<std::size_t>(c.pipeline.input_queue_slots) * 3;
+  o.max_pending = static_cast<std::size_t>(c.pipeline.input_queue_slots) * 4;
   return o;
 }
 

@@ -19,6 +19,7 @@
 #include "pfs_msgs/msg/PfsMapV2VPubSubTypes.h"
 #include "pfs_msgs/msg/RadarScanPubSubTypes.h"
 #include "pfs_msgs/msg/StatusPubSubTypes.h"
+#include "sensor_msgs/msg/LaserScanPubSubTypes.h"
 #include "pfsd/daemon/inputs.hpp"
 #include "pfsd/daemon/status_report.hpp"
 #include "pfsd/daemon/tuning.hpp"
@@ -69,6 +70,7 @@ class ScopedFifo {
 struct Daemon::Impl : pfs::PipelineSink {
   using RadarSlot = Input<pfs::RadarScan>::SlotT;
   using DisparitySlot = Input<pfs::DisparityImage>::SlotT;
+  using LaserSlot = Input<pfs::LaserScan>::SlotT;
 
   DaemonConfig config;
   SignalFlags& flags;
@@ -118,6 +120,8 @@ struct Daemon::Impl : pfs::PipelineSink {
       disparity_reader;
   std::unique_ptr<dds::Reader<pfs_msgs::msg::EgoMotion, pfs_msgs::msg::EgoMotionPubSubType>>
       ego_reader;
+  std::unique_ptr<dds::Reader<sensor_msgs::msg::LaserScan, sensor_msgs::msg::LaserScanPubSubType>>
+      laser_reader;
 
   Impl(DaemonConfig c, SignalFlags& f)
       : config(std::move(c)),
@@ -212,6 +216,13 @@ struct Daemon::Impl : pfs::PipelineSink {
         [this](const pfs_msgs::msg::EgoMotion& msg, const dds::fdds::SampleInfo& info) {
           inputs.ego.admit(msg, to_ns(info.source_timestamp));
         });
+    if (config.laser.enabled) {
+      laser_reader = std::make_unique<std::decay_t<decltype(*laser_reader)>>(
+          *participant, topics::kLaserScan, profiles::kSensorLaserReader,
+          [this](const sensor_msgs::msg::LaserScan& msg, const dds::fdds::SampleInfo& info) {
+            inputs.laser.admit(msg, to_ns(info.source_timestamp));
+          });
+    }
   }
 
   // --- pipeline -------------------------------------------------------------------------------
@@ -237,6 +248,8 @@ struct Daemon::Impl : pfs::PipelineSink {
       pipeline.push(pfs::Measurement::of(s->sample, s->arrival_ns, s));
     while (DisparitySlot* s = inputs.stereo.queue().take())
       pipeline.push(pfs::Measurement::of(s->sample, s->arrival_ns, s));
+    while (LaserSlot* s = inputs.laser.queue().take())
+      pipeline.push(pfs::Measurement::of(s->sample, s->arrival_ns, s));
     pipeline.process(wall_ns(), *this);
   }
 
@@ -246,7 +259,7 @@ struct Daemon::Impl : pfs::PipelineSink {
     switch (m.sensor()) {
       case pfs::Sensor::kRadar: f(inputs.radar, static_cast<RadarSlot*>(m.tag)); break;
       case pfs::Sensor::kStereo: f(inputs.stereo, static_cast<DisparitySlot*>(m.tag)); break;
-      case pfs::Sensor::kLaser: break;
+      case pfs::Sensor::kLaser: f(inputs.laser, static_cast<LaserSlot*>(m.tag)); break;
     }
   }
 

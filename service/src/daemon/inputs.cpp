@@ -53,6 +53,7 @@ std::int64_t Input<T>::tuning_reject_period() {
 template class Input<pfs::RadarScan>;
 template class Input<pfs::DisparityImage>;
 template class Input<pfs::EgoMotion>;
+template class Input<pfs::LaserScan>;
 
 Inputs::Inputs(const DaemonConfig& config)
     : radar(topics::kRadarScan, config.pipeline.radar_timeout_s, true,
@@ -66,22 +67,34 @@ Inputs::Inputs(const DaemonConfig& config)
              }),
       ego(topics::kEgoMotion, config.pipeline.ego_timeout_s, true,
           static_cast<std::size_t>(config.pipeline.input_queue_slots) *
-              tuning::kEgoSlotsPerSensorSlot) {}
+              tuning::kEgoSlotsPerSensorSlot),
+      laser(topics::kLaserScan, config.laser.timeout_s,
+            config.laser.enabled && config.laser.required,
+            config.laser.enabled ? static_cast<std::size_t>(config.pipeline.input_queue_slots) : 1,
+            [&config](pfs::LaserScan& s) {
+              if (config.laser.enabled) s.ranges_m.reserve(config.mapping.limits.max_laser_beams);
+            }),
+      laser_enabled(config.laser.enabled) {
+  // A LaserScan message carries no mounting: pfsd's one laser is mounted by configuration.
+  const pfs::MountingPose mounting = config.laser.mounting;
+  laser.set_complete([mounting](pfs::LaserScan& s) { s.mounting = mounting; });
+}
 
 void Inputs::set_notify(const std::function<void()>& notify) {
   radar.queue().set_notify(notify);
   stereo.queue().set_notify(notify);
   ego.queue().set_notify(notify);
+  laser.queue().set_notify(notify);
 }
 
 bool Inputs::stale(std::int64_t now_ns) const {
   return radar.health().stale(now_ns) || stereo.health().stale(now_ns) ||
-         ego.health().stale(now_ns);
+         ego.health().stale(now_ns) || (laser_enabled && laser.health().stale(now_ns));
 }
 
 std::uint64_t Inputs::rejected_total() const {
   return radar.health().rejected_total() + stereo.health().rejected_total() +
-         ego.health().rejected_total();
+         ego.health().rejected_total() + laser.health().rejected_total();
 }
 
 }  // namespace pfsd

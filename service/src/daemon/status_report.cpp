@@ -104,7 +104,7 @@ const pfs_msgs::msg::Status& StatusReport::build(std::int64_t now, const Snapsho
   msg_.header().frame_id(world_frame_id_);
   msg_.vehicle_id(vehicle_id_);
   msg_.state(s.stats.cycles == 0 ? 0 : (s.inputs.stale(now) ? 2 : 1));
-  msg_.inputs().resize(3);
+  msg_.inputs().resize(s.inputs.laser_enabled ? 4 : 3);
   const Inputs& in = s.inputs;
   fill_input(msg_.inputs()[0], in.radar.health(),
              radar_rate_.update(in.radar.health().accepted_count(), now), now);
@@ -112,6 +112,9 @@ const pfs_msgs::msg::Status& StatusReport::build(std::int64_t now, const Snapsho
              stereo_rate_.update(in.stereo.health().accepted_count(), now), now);
   fill_input(msg_.inputs()[2], in.ego.health(),
              ego_rate_.update(in.ego.health().accepted_count(), now), now);
+  if (in.laser_enabled)
+    fill_input(msg_.inputs()[3], in.laser.health(),
+               laser_rate_.update(in.laser.health().accepted_count(), now), now);
   msg_.cycles(s.stats.cycles);
   msg_.overruns(s.stats.overruns);
   msg_.pipeline_ms_p50(static_cast<float>(pipeline_ms_.percentile(0.5)));

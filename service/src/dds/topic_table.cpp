@@ -8,6 +8,7 @@
 #include "pfs_msgs/msg/RadarScanPubSubTypes.h"
 #include "pfs_msgs/msg/StatusPubSubTypes.h"
 #include "pfsd/dds/topics.hpp"
+#include "sensor_msgs/msg/LaserScanPubSubTypes.h"
 
 namespace pfsd::topics {
 namespace {
@@ -26,6 +27,9 @@ const TopicInfo kTopics[] = {
      make<pfs_msgs::msg::DisparityImagePubSubType>},
     {kEgoMotion, "pfs_msgs/msg/EgoMotion", profiles::kEgoMotionReader, profiles::kEgoMotionWriter,
      Direction::kInput, Domain::kVehicle, make<pfs_msgs::msg::EgoMotionPubSubType>},
+    {kLaserScan, "sensor_msgs/msg/LaserScan", profiles::kSensorLaserReader,
+     profiles::kSensorLaserWriter, Direction::kInput, Domain::kVehicle,
+     make<sensor_msgs::msg::LaserScanPubSubType>},
     {kPfsMap, "pfs_msgs/msg/PfsMap", profiles::kMapReader, profiles::kMapWriter,
      Direction::kOutput, Domain::kVehicle, make<pfs_msgs::msg::PfsMapPubSubType>},
     {kStatus, "pfs_msgs/msg/Status", profiles::kStatusReader, profiles::kStatusWriter,

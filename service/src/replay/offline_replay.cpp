@@ -11,6 +11,7 @@
 #include "pfs_msgs/msg/PfsMapV2VPubSubTypes.h"
 #include "pfs_msgs/msg/RadarScanPubSubTypes.h"
 #include "pfsd/daemon/v2v_sender.hpp"
+#include "sensor_msgs/msg/LaserScanPubSubTypes.h"
 #include "pfsd/dds/cdr.hpp"
 #include "pfsd/dds/conversions.hpp"
 #include "pfsd/dds/topics.hpp"
@@ -27,7 +28,7 @@ std::uint64_t OfflineReplayStats::rejected_total() const {
 
 namespace {
 
-enum class Kind { kNone, kRadar, kStereo, kEgo };
+enum class Kind { kNone, kRadar, kStereo, kEgo, kLaser };
 
 /// Owns the measurements the pipeline holds and writes what it makes.
 struct Driver : pfs::PipelineSink {
@@ -38,6 +39,7 @@ struct Driver : pfs::PipelineSink {
   OfflineReplayStats& stats;
   std::unordered_map<const void*, std::unique_ptr<pfs::RadarScan>> radars;
   std::unordered_map<const void*, std::unique_ptr<pfs::DisparityImage>> images;
+  std::unordered_map<const void*, std::unique_ptr<pfs::LaserScan>> lasers;
   std::uint64_t now_ns = 0;
   pfs_msgs::msg::PfsMap map_msg;
 
@@ -52,6 +54,7 @@ struct Driver : pfs::PipelineSink {
   void done(const pfs::Measurement& m) override {
     radars.erase(m.radar);
     images.erase(m.disparity);
+    lasers.erase(m.laser);
   }
   void map(const pfs::Measurement&, const pfs::PipelineMap& made) override {
     ++stats.maps;
@@ -107,6 +110,7 @@ OfflineReplayStats replay_offline(const std::string& in, const std::string& out,
       if (ch.topic == topics::kRadarScan) k = Kind::kRadar;
       if (ch.topic == topics::kDisparity) k = Kind::kStereo;
       if (ch.topic == topics::kEgoMotion) k = Kind::kEgo;
+      if (ch.topic == topics::kLaserScan) k = config.laser.enabled ? Kind::kLaser : Kind::kNone;
     }
     kinds[id] = k;
   }
@@ -118,6 +122,7 @@ OfflineReplayStats replay_offline(const std::string& in, const std::string& out,
   pfs_msgs::msg::RadarScan radar_msg;
   pfs_msgs::msg::DisparityImage image_msg;
   pfs_msgs::msg::EgoMotion ego_msg;
+  sensor_msgs::msg::LaserScan laser_msg;
   pfs::EgoMotion ego;
   std::uint64_t seen_first = 0;
   auto next_progress = std::chrono::steady_clock::now();
@@ -143,6 +148,20 @@ OfflineReplayStats replay_offline(const std::string& in, const std::string& out,
               if (d.pipeline.push(pfs::Measurement::of(*scan, now))) {
                 const void* key = scan.get();
                 d.radars.emplace(key, std::move(scan));
+              } else {
+                ++stats.rejected["queue_overflow"];
+              }
+            }
+            break;
+          }
+          case Kind::kLaser: {
+            auto scan = std::make_unique<pfs::LaserScan>();
+            if (d.decode<sensor_msgs::msg::LaserScan, sensor_msgs::msg::LaserScanPubSubType>(m, laser_msg, *scan)) {
+              ++stats.inputs;
+              scan->mounting = config.laser.mounting;  // configured, as in pfsd
+              if (d.pipeline.push(pfs::Measurement::of(*scan, now))) {
+                const void* key = scan.get();
+                d.lasers.emplace(key, std::move(scan));
               } else {
                 ++stats.rejected["queue_overflow"];
               }

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <string_view>
@@ -64,6 +65,9 @@ class Input {
     if (prepare) prepare(scratch_);
   }
 
+  /// What the configuration adds to every sample after its checks (a laser's mounting).
+  void set_complete(std::function<void(T&)> complete) { complete_ = std::move(complete); }
+
   /// DDS thread: check, then copy into a slot (by swapping buffers: no allocation), return.
   template <class Msg>
   void admit(const Msg& msg, std::int64_t source_ns) {
@@ -73,6 +77,7 @@ class Input {
              rejection->detail);
       return;
     }
+    if (complete_) complete_(scratch_);
     const Admission a = queue_.admit([&](SlotT& slot) {
       std::swap(slot.sample, scratch_);
       slot.source_ns = source_ns;
@@ -107,6 +112,7 @@ class Input {
   RateLimitedLog log_;
   SlotQueue<SlotT> queue_;
   T scratch_;
+  std::function<void(T&)> complete_;
 };
 
 /// The daemon's inputs. Construction prepares every slot (capacities from the configuration);
@@ -117,6 +123,8 @@ struct Inputs {
   Input<pfs::RadarScan> radar;
   Input<pfs::DisparityImage> stereo;
   Input<pfs::EgoMotion> ego;
+  Input<pfs::LaserScan> laser;  ///< read only when laser.enabled
+  bool laser_enabled;
 
   /// Wakes the pipeline thread after a sample was queued.
   void set_notify(const std::function<void()>& notify);

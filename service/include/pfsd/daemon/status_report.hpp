@@ -49,7 +49,7 @@ class StatusReport {
   PercentileWindow pipeline_ms_;
   PercentileWindow latency_ms_;
   PercentileWindow dds_in_ms_, queue_wait_ms_, processing_ms_, write_ms_;
-  RateMeter map_rate_, radar_rate_, stereo_rate_, ego_rate_;
+  RateMeter map_rate_, radar_rate_, stereo_rate_, ego_rate_, laser_rate_;
   double last_map_rate_hz_ = 0.0;
   std::uint64_t v2v_bytes_at_last_ = 0;
   std::int64_t last_build_mono_ns_ = 0;
