@@ -7,12 +7,15 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)  # MCAP chunk compression
 pfs_find_opencv_module(imgcodecs)
+find_package(BZip2 REQUIRED)  # compressed recordings (CARMEN .clf.bz2)
+find_package(ZLIB REQUIRED)   # compressed recordings (.gz)
 
 file(GLOB_RECURSE PFS_SERVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(pfs_service STATIC ${PFS_SERVICE_SOURCES})
 target_include_directories(pfs_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pfs_service PUBLIC pfs_core pfs_msgs yaml-cpp CLI11::CLI11 spdlog::spdlog
-                                         opencv_imgcodecs PkgConfig::SYSTEMD PkgConfig::ZSTD pthread)
+                                         opencv_imgcodecs PkgConfig::SYSTEMD PkgConfig::ZSTD BZip2::BZip2
+                                         ZLIB::ZLIB pthread)
 target_compile_definitions(pfs_service PUBLIC
   PFS_VERSION="${PROJECT_VERSION}"
   PFS_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/pfsd"
