@@ -11,7 +11,17 @@ find_package(BZip2 REQUIRED)  # compressed recordings (CARMEN .clf.bz2)
 find_package(ZLIB REQUIRED)   # compressed recordings (.gz)
 
 file(GLOB_RECURSE PFS_SERVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(pfs_service STATIC ${PFS_SERVICE_SOURCES})
+# The IDL texts, embedded for self-describing MCAP recordings (schema encoding "ros2idl").
+file(GLOB_RECURSE PFS_IDL_TEXT_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/idl/*.idl)
+set(PFS_IDL_TEXTS_CPP ${CMAKE_CURRENT_BINARY_DIR}/gen/idl_texts_data.cpp)
+add_custom_command(
+  OUTPUT ${PFS_IDL_TEXTS_CPP}
+  COMMAND ${CMAKE_COMMAND} -DIDL_DIR=${PROJECT_SOURCE_DIR}/idl -DOUTPUT=${PFS_IDL_TEXTS_CPP}
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed_idl.cmake
+  DEPENDS ${PFS_IDL_TEXT_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_idl.cmake
+  COMMENT "embedding idl/*.idl"
+  VERBATIM)
+add_library(pfs_service STATIC ${PFS_SERVICE_SOURCES} ${PFS_IDL_TEXTS_CPP})
 target_include_directories(pfs_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pfs_service PUBLIC pfs_core pfs_msgs yaml-cpp CLI11::CLI11 spdlog::spdlog
                                          opencv_imgcodecs PkgConfig::SYSTEMD PkgConfig::ZSTD BZip2::BZip2

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   pfsd::cli::add_echo_command(app, exit_code);
   pfsd::cli::add_view_command(app, exit_code);
   pfsd::cli::add_sim_command(app, exit_code);
+  pfsd::cli::add_convert_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -18,5 +18,7 @@ void add_extract_command(CLI::App& app, int& exit_code);
 void add_echo_command(CLI::App& app, int& exit_code);
 void add_view_command(CLI::App& app, int& exit_code);
 void add_sim_command(CLI::App& app, int& exit_code);  ///< `pfs sim` (service/src/cli/cli_sim.cpp)
+/// `pfs convert carmen|comma2k19` (service/src/cli/cli_convert.cpp)
+void add_convert_command(CLI::App& app, int& exit_code);
 
 }  // namespace pfsd::cli
