@@ -16,6 +16,7 @@
 #include <string>
 
 #include "pfs/mapping/ego_motion.hpp"
+#include "pfs/mapping/grid_mapper.hpp"
 
 namespace pfsd::carmen {
 namespace {
@@ -194,6 +195,110 @@ TEST(CarmenTest, FreiburgCampusWithoutTime) {
   EXPECT_LT(max_heading, 0.005);                        // measured 0.0020 rad
   EXPECT_LT(quantile(err, 0.5), 5.0);                   // measured 3.45 m
   EXPECT_LT(quantile(err, 1.0), 0.005 * s.distance_m);  // measured 5.73 m of 1755 m
+}
+
+// --- the converted scans through core's laser model --------------------------------------------
+
+/// Consistency of each scan with the grid built from the scans before it: a return must land
+/// on (or next to) a cell already occupied, the beam before it on cells already free. Only
+/// cells the grid already knows count; from scan 50 on.
+struct GridCheck {
+  int scans_inserted = 0;
+  int endpoints = 0, walls = 0;
+  int corridor_points = 0, corridor_free = 0;
+  double walls_occupied() const { return static_cast<double>(walls) / std::max(1, endpoints); }
+  double corridor_free_fraction() const {
+    return static_cast<double>(corridor_free) / std::max(1, corridor_points);
+  }
+};
+
+GridCheck map_laser(const RecordedInputs& in, const Summary& s, double resolution_m, double size_m,
+                    double max_range_m) {
+  pfs::GridMapperOptions o;
+  o.grid.resolution_m = resolution_m;
+  o.grid.size_x_m = size_m;
+  o.grid.size_y_m = size_m;
+  o.laser.max_range_m = max_range_m;
+  pfs::GridMapper mapper(o, s.start_pose);
+  GridCheck c;
+  std::size_t e = 0;
+  for (const auto& scan : in.laser_scans) {
+    while (e < in.ego.size() && in.ego[e].log_time_ns <= scan.log_time_ns)
+      mapper.add_ego_motion(in.ego[e++].value);
+    const pfs::EgoPoseResult pose = mapper.ego_motion().pose_at(scan.value.stamp_ns);
+    if (!pose.ok()) continue;
+    const pfs::LaserScan& l = scan.value;
+    const pfs::Pose2 sensor =
+        pose.pose_in_world.compose({l.mounting.x_m, l.mounting.y_m, l.mounting.yaw_rad});
+    const pfs::OccupancyGrid& g = mapper.grid();
+    if (c.scans_inserted >= 50) {
+      for (std::size_t i = 0; i < l.ranges_m.size(); i += 2) {
+        const double r = l.ranges_m[i];
+        if (!std::isfinite(r) || r > max_range_m) continue;
+        const double a =
+            sensor.yaw_rad + l.angle_min_rad + static_cast<double>(i) * l.angle_increment_rad;
+        const pfs::Vec2 dir(std::cos(a), std::sin(a));
+        int col, row;
+        if (g.world_to_cell(sensor.position() + r * dir, col, row) && col >= 1 && row >= 1 &&
+            col < g.width() - 1 && row < g.height() - 1) {
+          pfs::LogOdds best = -32767;
+          bool known = false;
+          for (int dr = -1; dr <= 1; ++dr)
+            for (int dc = -1; dc <= 1; ++dc) {
+              known = known || g.log_odds(col + dc, row + dr) != 0;
+              best = std::max(best, g.log_odds(col + dc, row + dr));
+            }
+          if (known) {
+            ++c.endpoints;
+            c.walls += best > 0 ? 1 : 0;
+          }
+        }
+        for (double t = 0.3; t < r - 0.5; t += 0.5) {
+          if (!g.world_to_cell(sensor.position() + t * dir, col, row)) continue;
+          const pfs::LogOdds v = g.log_odds(col, row);
+          if (v == 0) continue;
+          ++c.corridor_points;
+          c.corridor_free += v < 0 ? 1 : 0;
+        }
+      }
+    }
+    const pfs::MapperUpdate u = mapper.insert_laser(l);
+    EXPECT_TRUE(u.ok()) << pfs::to_string(u.error);
+    c.scans_inserted += u.ok() ? 1 : 0;
+  }
+  return c;
+}
+
+TEST(CarmenGridTest, Fr079ExcerptMapsWallsAndFreeCorridors) {
+  RecordedInputs in;
+  const Summary s = convert(kExcerpt, Options{}, in);
+  const GridCheck c = map_laser(in, s, 0.05, 40.0, 30.0);
+  std::printf(
+      "fr079 excerpt laser grid: %d scans; returns on occupied cells %.3f (%d), beams on "
+      "free cells %.3f (%d)\n",
+      c.scans_inserted, c.walls_occupied(), c.endpoints, c.corridor_free_fraction(),
+      c.corridor_points);
+  EXPECT_GE(c.scans_inserted, 495);
+  EXPECT_GT(c.endpoints, 20000);
+  EXPECT_GT(c.walls_occupied(), 0.90);
+  EXPECT_GT(c.corridor_free_fraction(), 0.95);
+}
+
+TEST(CarmenGridTest, FreiburgCampusMapsWallsAndFreePaths) {
+  SKIP_WITHOUT(kCampus);
+  RecordedInputs in;
+  const Summary s = convert(kCampus, Options{}, in);
+  // Outdoors: 0.2 m cells, a 100 m window, returns up to 40 m (buildings and trees).
+  const GridCheck c = map_laser(in, s, 0.2, 100.0, 40.0);
+  std::printf(
+      "campus laser grid: %d scans; returns on occupied cells %.3f (%d), beams on free "
+      "cells %.3f (%d)\n",
+      c.scans_inserted, c.walls_occupied(), c.endpoints, c.corridor_free_fraction(),
+      c.corridor_points);
+  EXPECT_EQ(c.scans_inserted, 2008);
+  EXPECT_GT(c.endpoints, 100000);
+  EXPECT_GT(c.walls_occupied(), 0.70);
+  EXPECT_GT(c.corridor_free_fraction(), 0.90);
 }
 
 // --- malformed input ---------------------------------------------------------------------------

@@ -1,6 +1,5 @@
 // `pfs convert`: the built binary on the real recordings in tests/fixtures, read back with
-// pfsd's MCAP reader and the CDR of the generated types; its exit statuses on bad input. Also the
-// embedded IDL texts the MCAP schemas carry.
+// pfsd's MCAP reader and the CDR of the generated types; its exit statuses on bad input.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -14,9 +13,11 @@
 #include "pfsd/dds/cdr.hpp"
 #include "pfsd/dds/conversions.hpp"
 #include "pfsd/dds/topics.hpp"
+#include "pfsd/formats/carmen.hpp"
 #include "pfsd/formats/comma2k19.hpp"
-#include "pfsd/formats/idl_texts.hpp"
+#include "pfsd/formats/idl_schema.hpp"
 #include "pfsd/formats/mcap.hpp"
+#include "sensor_msgs/msg/LaserScanPubSubTypes.h"
 #include "test_files.hpp"
 
 namespace pfsd {
@@ -27,6 +28,7 @@ using pfsd::testing::TempDir;
 
 const std::string kPfs = PFS_BINARY_DIR "/service/pfs";
 const std::string kComma = PFS_FIXTURE_DIR "/comma2k19";
+const std::string kFr079 = PFS_FIXTURE_DIR "/fr079/fr079_excerpt.clf.bz2";
 
 struct PfsRun {
   int status = -1;
@@ -58,7 +60,7 @@ TEST(CliConvert, Comma2k19ToMcapAndBack) {
     const mcap::Schema& s = reader.schemas().at(c.schema_id);
     EXPECT_EQ(s.encoding, "ros2idl");
     const std::string text(s.data.begin(), s.data.end());
-    EXPECT_EQ(text.rfind(std::string(*idl_text(s.name)), 0), 0u) << s.name;  // its own IDL first
+    EXPECT_EQ(text, idl::ros2idl_schema(s.name));
     EXPECT_NE(text.find("IDL: std_msgs/msg/Header"), std::string::npos) << s.name;
     channel_of[c.topic] = id;
   }
@@ -108,6 +110,48 @@ TEST(CliConvert, Comma2k19ToMcapAndBack) {
   EXPECT_EQ(ego, 4972u);
 }
 
+TEST(CliConvert, CarmenToMcapAndBack) {
+  TempDir dir;
+  const std::string out = dir.file("fr079.mcap");
+  const PfsRun r =
+      pfs(dir, "convert carmen '" + kFr079 + "' '" + out + "' --laser-frame front_laser");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("500 scans"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("laser at x -0.040"), std::string::npos) << r.err;
+
+  RecordedInputs direct;
+  carmen::convert(kFr079, carmen::Options{}, direct);
+  mcap::Reader reader(out);
+  std::map<std::string, std::uint16_t> channel_of;
+  for (const auto& [id, c] : reader.channels()) channel_of[c.topic] = id;
+  ASSERT_EQ(channel_of.size(), 2u);
+  ASSERT_TRUE(channel_of.count(topics::kLaserScan));
+  EXPECT_EQ(
+      reader.schemas().at(reader.channels().at(channel_of[topics::kLaserScan]).schema_id).name,
+      "sensor_msgs/msg/LaserScan");
+  std::size_t laser = 0, ego = 0;
+  reader.for_each_message([&](const mcap::MessageView& m) {
+    if (m.channel_id == channel_of[topics::kLaserScan]) {
+      sensor_msgs::msg::LaserScan msg;
+      EXPECT_TRUE(dds::deserialize<sensor_msgs::msg::LaserScanPubSubType>(m.data, msg));
+      pfs::LaserScan scan;
+      EXPECT_FALSE(from_msg(msg, scan).has_value());
+      const pfs::LaserScan& want = direct.laser_scans.at(laser).value;
+      EXPECT_EQ(msg.header().frame_id(), "front_laser");
+      EXPECT_EQ(scan.stamp_ns, want.stamp_ns);
+      EXPECT_EQ(scan.ranges_m.size(), 360u);
+      EXPECT_NEAR(scan.angle_min_rad, -M_PI / 2, 1e-6);
+      EXPECT_EQ(scan.ranges_m[100], want.ranges_m[100]);
+      ++laser;
+    } else {
+      ++ego;
+    }
+    return true;
+  });
+  EXPECT_EQ(laser, 500u);
+  EXPECT_EQ(ego, direct.ego.size());
+}
+
 TEST(CliConvert, BadInputIsExit2NamingFileAndLine) {
   TempDir dir;
   for (const char* f : {"can_radar.csv", "imu_accelerometer.csv", "imu_gyro.csv"})
@@ -133,27 +177,6 @@ TEST(CliConvert, BadInputIsExit2NamingFileAndLine) {
   EXPECT_EQ(r.status, 2) << r.err;
   r = pfs(dir, "convert carmen '" + dir.file("bad.clf") + "' '" + out + "' --scan-rate 0");
   EXPECT_EQ(r.status, 2) << r.err;
-}
-
-TEST(IdlTexts, Ros2IdlSchemaHasEachIncludedTypeOnce) {
-  const std::string s = ros2idl_schema("pfs_msgs/msg/RadarScan");
-  const std::string sep = std::string(80, '=') + "\nIDL: ";
-  for (const char* dep :
-       {"std_msgs/msg/Header", "builtin_interfaces/msg/Time", "geometry_msgs/msg/Pose",
-        "geometry_msgs/msg/Point", "geometry_msgs/msg/Quaternion", "pfs_msgs/msg/RadarDetection"}) {
-    const std::size_t at = s.find(sep + dep + "\n");
-    EXPECT_NE(at, std::string::npos) << dep;
-    EXPECT_EQ(s.find(sep + dep + "\n", at + 1), std::string::npos) << dep << " twice";
-  }
-  EXPECT_EQ(s.find(sep + "pfs_msgs/msg/RadarScan"), std::string::npos);
-  EXPECT_THROW(ros2idl_schema("pfs_msgs/msg/Nothing"), std::invalid_argument);
-  // Every shipped IDL file is embedded and its includes resolve.
-  std::size_t files = 0;
-  for (const auto& e :
-       std::filesystem::recursive_directory_iterator(std::string(PFS_SOURCE_DIR) + "/idl"))
-    files += e.path().extension() == ".idl" ? 1 : 0;
-  EXPECT_EQ(idl_texts().size(), files);
-  for (const IdlText& t : idl_texts()) EXPECT_NO_THROW(ros2idl_schema(t.type_name)) << t.type_name;
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
 // An InputSink that writes what it receives to an MCAP file the way `pfs record` would have
-// recorded it from DDS: one channel per pfsd topic (rt/...), message encoding "cdr", schemas
-// named by ROS 2 type with their IDL text ("ros2idl"). Used by `pfs convert`.
+// recorded it from DDS (through the same RecordingWriter): one channel per pfsd topic, message
+// encoding "cdr", schemas with the types' IDL. Used by `pfs convert`.
 #pragma once
 
 #include <cstdint>
@@ -10,6 +10,7 @@
 
 #include "pfsd/formats/input_sink.hpp"
 #include "pfsd/formats/mcap.hpp"
+#include "pfsd/formats/recording.hpp"
 
 namespace pfsd {
 
@@ -20,8 +21,10 @@ struct McapInputWriterOptions {
   mcap::WriterOptions mcap;
 };
 
-/// Channels are added on their first message, so a file holds only the topics it has.
-/// Throws mcap::McapError on I/O failure. Thread-compatible.
+/// Channels are added on their first message, so a file holds only the topics it has. Log time =
+/// the sink's log time, publish time = the message's stamp. A LaserScan's mounting is not in the
+/// message (pfsd configures it): the converter reports it. Throws mcap::McapError on I/O
+/// failure. Thread-compatible.
 class McapInputWriter final : public InputSink {
  public:
   McapInputWriter(const std::string& path, McapInputWriterOptions options = {});
@@ -33,21 +36,11 @@ class McapInputWriter final : public InputSink {
 
   /// Writes the summary and closes the file (the destructor does too, swallowing errors).
   void close();
-  std::uint64_t messages() const { return messages_; }
+  std::uint64_t messages() const { return writer_.statistics().message_count; }
 
  private:
-  struct Topic {
-    std::uint16_t channel = 0;
-    std::uint32_t sequence = 0;
-  };
-  std::uint16_t channel_for(Topic& t, const char* topic, const char* type);
-  void write(Topic& t, pfs::StampNs log_time_ns, pfs::StampNs stamp_ns);
-
   McapInputWriterOptions options_;
-  mcap::Writer writer_;
-  Topic ego_, radar_, laser_;
-  std::vector<std::uint8_t> buffer_;
-  std::uint64_t messages_ = 0;
+  RecordingWriter writer_;
   struct Msgs;
   std::unique_ptr<Msgs> msgs_;  ///< reused generated message objects
 };
