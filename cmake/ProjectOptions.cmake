@@ -8,8 +8,8 @@ function(pfs_project_target target)
 endfunction()
 
 if(PFS_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
 endif()
 
 # OpenCV: Debian's narrow packages (libopencv-core-dev, -imgproc-dev, -imgcodecs-dev) ship

@@ -86,6 +86,8 @@ limits:
   max_image_pixels: 4000000  # [px] width x height of a disparity image (also the preallocated slot size)
   max_range_m: 1000  # [m] upper bound for a scan's range_max_m
   fov_tolerance_rad: 1e-06  # [rad] slack at the field-of-view edge
+  max_range_accuracy_m: 2  # [m] a radar scan with a coarser range accuracy is rejected (accuracy_out_of_limits): the accuracies set each detection's footprint, so they bound a scan's cost
+  max_azimuth_accuracy_rad: 0.035  # [rad] a radar scan with a coarser azimuth accuracy is rejected (accuracy_out_of_limits)
 
 extractor:
   median_kernel_cells: 3  # [cells] Median filter size applied to the grid first (1 = off).

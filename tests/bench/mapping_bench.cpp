@@ -81,6 +81,38 @@ void BM_RadarScan(benchmark::State& state) {
 }
 BENCHMARK(BM_RadarScan)->Args({200, 17})->Args({200, 150})->Unit(benchmark::kMicrosecond);
 
+// The most expensive radar scan the mapper accepts (issue: hostile publisher): a 360 degree
+// list of `detections` spread up to the grid's corners, at the given accuracies. Args: number
+// of detections, range accuracy [cm], azimuth accuracy [millirad]. Before the accuracy limits
+// 100 m / 3 rad passed validation (each footprint the whole grid); now the worst is
+// SampleLimits' 2 m / 2 degrees (35 mrad). Called on the model, which does not check limits.
+void BM_RadarWorstAcceptedScan(benchmark::State& state) {
+  OccupancyGrid grid({});
+  RadarInverseModel model({}, grid);
+  const int n = static_cast<int>(state.range(0));
+  RadarScan s = radar_scan(n, 2.0 * M_PI, 200.0);
+  s.range_accuracy_m = static_cast<double>(state.range(1)) * 0.01;
+  s.azimuth_accuracy_rad = static_cast<double>(state.range(2)) * 0.001;
+  for (int i = 0; i < n; ++i) {
+    s.detections[static_cast<std::size_t>(i)].range_m =
+        5.0 + 55.0 * std::fmod(i * 0.6180339887, 1.0);
+    s.detections[static_cast<std::size_t>(i)].range_rate_mps = 0.0;
+  }
+  const Pose2 pose{0.3, -0.2, 0.4};
+  RadarUpdateStats st;
+  for (auto _ : state) {
+    st = model.insert(s, pose, {}, grid);
+    benchmark::DoNotOptimize(st);
+  }
+  state.counters["footprint_cells"] = static_cast<double>(st.footprint_cells);
+}
+BENCHMARK(BM_RadarWorstAcceptedScan)
+    ->Args({1024, 25, 9})        // an ordinary radar: 0.25 m, 0.5 degrees
+    ->Args({1024, 200, 35})      // the limits (2 m, 2 degrees): the worst accepted now
+    ->Args({4096, 200, 35})      // the same at core's max_detections (DDS carries 1024)
+    ->Args({1024, 10000, 3000})  // 100 m, 3 rad: accepted before the limits
+    ->Unit(benchmark::kMillisecond);
+
 void BM_Stereo(benchmark::State& state) {
   OccupancyGrid grid({});
   StereoInverseModel model({}, grid);

@@ -83,6 +83,7 @@ MapperUpdate GridMapper::insert_radar(const RadarScan& scan) {
   const RadarUpdateStats s = radar_.insert(scan, pose.pose_in_world, pose.rates, grid_);
   out.cells_changed = s.cells_changed;
   out.detections_moving = s.detections_moving;
+  out.footprint_cells = s.footprint_cells;
   return out;
 }
 

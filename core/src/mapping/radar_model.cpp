@@ -53,7 +53,17 @@ double static_range_rate_mps(const MountingPose& mounting, const EgoRates& rates
 
 namespace {
 constexpr int kHitLutSize = 1024;
+
+/// floor(v) clamped to [lo, hi], for any double (NaN gives lo). Casting first is undefined once
+/// v leaves int's range, which a footprint bound does for accuracies or ranges of 1e30; so the
+/// clamp comes before the conversion. A lower bound clamped to [0, n] and an upper bound to
+/// [-1, n - 1] give an empty loop when the footprint misses the grid.
+int floor_index(double v, int lo, int hi) {
+  if (!(v > lo)) return lo;
+  if (v >= hi) return hi;
+  return static_cast<int>(std::floor(v));
 }
+}  // namespace
 
 RadarInverseModel::RadarInverseModel(const RadarModelOptions& options, const OccupancyGrid& grid)
     : options_(options) {
@@ -126,12 +136,12 @@ RadarUpdateStats RadarInverseModel::insert(const RadarScan& scan, const Pose2& e
     const double ground_range = d.range_m * std::cos(d.elevation_rad);
     farthest_m = std::max(farthest_m, ground_range);
     // The detection shadows the bins within the beam's width: free evidence stops before it.
-    const double free_range = std::max(0.0, ground_range - options_.free_margin_sigma * sigma_r);
-    const int b_lo = std::max(
-        0, static_cast<int>(std::floor((d.azimuth_rad - shadow_half_width + half_fov) / step)));
-    const int b_hi = std::min(
-        n_bins - 1,
-        static_cast<int>(std::floor((d.azimuth_rad + shadow_half_width + half_fov) / step)));
+    // Capped at the longest ray before it becomes a float (as every bin's range is below).
+    const double free_range =
+        std::min(std::max(0.0, ground_range - options_.free_margin_sigma * sigma_r), longest);
+    const int b_lo = floor_index((d.azimuth_rad - shadow_half_width + half_fov) / step, 0, n_bins);
+    const int b_hi =
+        floor_index((d.azimuth_rad + shadow_half_width + half_fov) / step, -1, n_bins - 1);
     for (int b = b_lo; b <= b_hi; ++b) {
       float& f = bin_free_range_m_[static_cast<std::size_t>(b)];
       if (f < 0.0f || free_range < f) f = static_cast<float>(free_range);
@@ -154,10 +164,12 @@ RadarUpdateStats RadarInverseModel::insert(const RadarScan& scan, const Pose2& e
     // Axis-aligned half extents of the k-sigma ellipse.
     const double hx = k * std::sqrt(var_r * ux * ux + var_t * uy * uy);
     const double hy = k * std::sqrt(var_r * uy * uy + var_t * ux * ux);
-    const int c_lo = std::max(0, static_cast<int>(std::floor((px - hx - o.x()) / res)));
-    const int c_hi = std::min(grid.width() - 1, static_cast<int>(std::floor((px + hx - o.x()) / res)));
-    const int r_lo = std::max(0, static_cast<int>(std::floor((py - hy - o.y()) / res)));
-    const int r_hi = std::min(grid.height() - 1, static_cast<int>(std::floor((py + hy - o.y()) / res)));
+    const int c_lo = floor_index((px - hx - o.x()) / res, 0, grid.width());
+    const int c_hi = floor_index((px + hx - o.x()) / res, -1, grid.width() - 1);
+    const int r_lo = floor_index((py - hy - o.y()) / res, 0, grid.height());
+    const int r_hi = floor_index((py + hy - o.y()) / res, -1, grid.height() - 1);
+    if (c_hi >= c_lo && r_hi >= r_lo)
+      stats.footprint_cells += static_cast<std::int64_t>(c_hi - c_lo + 1) * (r_hi - r_lo + 1);
     for (int r = r_lo; r <= r_hi; ++r) {
       const double dy = o_center.y() + r * res - py;
       for (int c = c_lo; c <= c_hi; ++c) {
@@ -165,7 +177,7 @@ RadarUpdateStats RadarInverseModel::insert(const RadarScan& scan, const Pose2& e
         const double a = dx * ux + dy * uy;   // along the beam
         const double b = -dx * uy + dy * ux;  // across
         const double m2 = a * a * inv_var_r + b * b * inv_var_t;
-        if (m2 >= k2) continue;
+        if (!(m2 < k2)) continue;  // also NaN (0 * inf once a variance overflows)
         grid.stage(grid.storage_index_of_cell(c, r),
                    hit_lut_[static_cast<std::size_t>(m2 * hit_lut_scale_)]);
       }
@@ -185,7 +197,8 @@ RadarUpdateStats RadarInverseModel::insert(const RadarScan& scan, const Pose2& e
     float& f = bin_free_range_m_[static_cast<std::size_t>(b)];
     LogOdds delta = miss_delta_;
     if (f < 0.0f) {
-      f = options_.free_when_no_detection ? static_cast<float>(free_range_silent) : 0.0f;
+      f = options_.free_when_no_detection ? static_cast<float>(std::min(free_range_silent, longest))
+                                          : 0.0f;
       delta = no_detection_miss_delta_;
     }
     f = static_cast<float>(std::min(static_cast<double>(f), longest));

@@ -32,6 +32,7 @@ const char* to_string(SampleError error) {
     case SampleError::kStampBeforeHistory: return "stamp_before_history";
     case SampleError::kStampAfterEgoMotion: return "stamp_after_ego_motion";
     case SampleError::kNoEgoMotion: return "no_ego_motion";
+    case SampleError::kAccuracyOutOfLimits: return "accuracy_out_of_limits";
     case SampleError::kCount: break;
   }
   return "unknown";
@@ -49,6 +50,11 @@ void SampleLimits::validate() const {
   require(std::isfinite(max_range_m) && max_range_m > 0.0, "max_range_m", "must be > 0");
   require(std::isfinite(fov_tolerance_rad) && fov_tolerance_rad >= 0.0, "fov_tolerance_rad",
           "must be >= 0");
+  require(std::isfinite(max_range_accuracy_m) && max_range_accuracy_m > 0.0, "max_range_accuracy_m",
+          "must be > 0");
+  require(std::isfinite(max_azimuth_accuracy_rad) && max_azimuth_accuracy_rad > 0.0 &&
+              max_azimuth_accuracy_rad <= M_PI,
+          "max_azimuth_accuracy_rad", "must be in (0, pi]");
 }
 
 SampleError validate_radar_scan(const RadarScan& scan, const SampleLimits& limits) {
@@ -68,6 +74,10 @@ SampleError validate_radar_scan(const RadarScan& scan, const SampleLimits& limit
   }
   if (scan.range_accuracy_m < 0.0 || scan.azimuth_accuracy_rad < 0.0) {
     return SampleError::kInvalidAccuracy;
+  }
+  if (scan.range_accuracy_m > limits.max_range_accuracy_m ||
+      scan.azimuth_accuracy_rad > limits.max_azimuth_accuracy_rad) {
+    return SampleError::kAccuracyOutOfLimits;
   }
   if (scan.detections.size() > limits.max_detections) return SampleError::kTooManyDetections;
   const double half_az = 0.5 * scan.fov_azimuth_rad + limits.fov_tolerance_rad;

@@ -1,5 +1,6 @@
 #include "pfsd/config/daemon_config.hpp"
 
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 
@@ -216,7 +217,14 @@ const OptionTable<pfs::SampleLimits>& limits_table() {
         .real("max_range_m", &L::max_range_m, 0, 10000, "m",
               "upper bound for a scan's range_max_m", true)
         .real("fov_tolerance_rad", &L::fov_tolerance_rad, 0, 0.1, "rad",
-              "slack at the field-of-view edge");
+              "slack at the field-of-view edge")
+        .real("max_range_accuracy_m", &L::max_range_accuracy_m, 0, 100, "m",
+              "a radar scan with a coarser range accuracy is rejected (accuracy_out_of_limits): "
+              "the accuracies set each detection's footprint, so they bound a scan's cost",
+              true)
+        .real("max_azimuth_accuracy_rad", &L::max_azimuth_accuracy_rad, 0, M_PI, "rad",
+              "a radar scan with a coarser azimuth accuracy is rejected (accuracy_out_of_limits)",
+              true);
     return t;
   }();
   return table;

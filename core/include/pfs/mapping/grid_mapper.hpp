@@ -3,6 +3,7 @@
 // same log-odds grid (independent evidence adds up: agreement strengthens, conflict cancels).
 #pragma once
 
+#include <cstdint>
 #include <optional>
 
 #include "pfs/mapping/ego_motion.hpp"
@@ -30,6 +31,7 @@ struct MapperUpdate {
   SampleError error = SampleError::kNone;  ///< kNone = inserted
   int cells_changed = 0;
   int detections_moving = 0;  ///< radar only
+  std::int64_t footprint_cells = 0;  ///< radar only: RadarUpdateStats::footprint_cells
   bool ok() const { return error == SampleError::kNone; }
 };
 

@@ -59,6 +59,9 @@ struct RadarUpdateStats {
   int detections_moving = 0;   ///< removed as moving targets
   int beams = 0;               ///< angular bins cast
   int cells_changed = 0;
+  /// Cells the occupied footprints visited (their bounding boxes inside the grid): the part of
+  /// the cost that grows with the accuracies, counted so tests can bound it without a clock.
+  std::int64_t footprint_cells = 0;
 };
 
 /// Expected raw range rate [m/s] of a static target seen at (azimuth, elevation) by a sensor at

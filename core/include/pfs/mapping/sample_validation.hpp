@@ -36,6 +36,7 @@ enum class SampleError : std::uint8_t {
   kStampBeforeHistory,      ///< measurement older than the ego-motion history
   kStampAfterEgoMotion,     ///< measurement newer than the latest ego-motion sample
   kNoEgoMotion,             ///< no ego-motion sample yet
+  kAccuracyOutOfLimits,     ///< range or azimuth accuracy above SampleLimits::max_*_accuracy
   kCount
 };
 
@@ -53,6 +54,14 @@ struct SampleLimits {
   std::size_t max_image_pixels = 4'000'000;   ///< width * height of a disparity image
   double max_range_m = 1000.0;                ///< upper bound for a scan's range_max_m
   double fov_tolerance_rad = 1e-6;            ///< slack at the FOV edge (float rounding)
+  /// Upper bounds of a scan's 1-sigma accuracies. They set the size of every detection's
+  /// occupied footprint (k sigma along and across the beam), so they bound a scan's cost: at
+  /// 100 m / 3 rad each footprint covers the whole grid and a 1024-detection scan costs seconds.
+  /// 2 m and 0.035 rad (2 degrees) are 5 times the coarsest automotive radar's (about 0.4 m,
+  /// 0.4 degrees at the boresight, 1.6 degrees at the FOV edge) and leave at most an 85 x 85
+  /// cell box per detection on the default grid (docs/grid-mapping.md).
+  double max_range_accuracy_m = 2.0;
+  double max_azimuth_accuracy_rad = 0.035;
 
   /// Throws std::invalid_argument naming the field.
   void validate() const;
