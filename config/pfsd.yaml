@@ -50,6 +50,8 @@ grid:
 ego_motion:
   history_size_samples: 1024  # ego-motion samples kept (1024 = about 10 s at 100 Hz)
   max_gap_s: 0.5  # [s] a larger gap between samples is reported, not integrated
+  max_jump_s: 2  # [s] a forward gap up to this restarts the history at once; a larger jump, or a stamp going back, only once restart_confirm_samples samples continue it (stamp_jump / stamp_backwards until then); at least max_gap_s
+  restart_confirm_samples: 5  # consecutive samples that confirm a jump or a step back as a restarted source (a looped replay); 1 = believe one sample
   max_future_s: 0.05  # [s] tolerance for stamps ahead of the wall clock
   max_extrapolation_s: 0.05  # [s] a measurement up to this much newer than the newest ego-motion sample is placed with the CTRV-extrapolated pose at once instead of waiting; 0 = always wait
   max_speed_mps: 100  # [m/s] |speed| above this: sample rejected

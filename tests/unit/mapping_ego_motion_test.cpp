@@ -136,10 +136,21 @@ TEST(EgoMotionBufferTest, ExtremeStampsAreReportedWithoutOverflow) {
   EgoMotionBuffer buf({});
   EXPECT_EQ(buf.add(sample(hi, 1.0, 0.0), lo), SampleError::kStampInFuture);
   EXPECT_EQ(buf.add(sample(lo, 1.0, 0.0)), SampleError::kNone);
-  EXPECT_EQ(buf.add(sample(hi, 1.0, 0.0)), SampleError::kStampGap);
+  // One sample's jump is not believed (max_jump_s, restart_confirm_samples): the history stays.
+  EXPECT_EQ(buf.add(sample(hi, 1.0, 0.0)), SampleError::kStampJump);
   EXPECT_EQ(buf.add(sample(lo, 1.0, 0.0)), SampleError::kStampBackwards);
-  EXPECT_EQ(buf.pose_at(lo).error, SampleError::kStampBeforeHistory);
-  EXPECT_TRUE(buf.pose_at(hi).ok());
+  EXPECT_TRUE(buf.pose_at(lo).ok());
+  EXPECT_EQ(buf.pose_at(hi).error, SampleError::kStampAfterEgoMotion);
+  // Believed at once when one sample confirms a restart.
+  EgoMotionOptions once;
+  once.restart_confirm_samples = 1;
+  EgoMotionBuffer trusting(once);
+  EXPECT_EQ(trusting.add(sample(lo, 1.0, 0.0)), SampleError::kNone);
+  EXPECT_EQ(trusting.add(sample(hi, 1.0, 0.0)), SampleError::kStampGap);
+  EXPECT_EQ(trusting.pose_at(lo).error, SampleError::kStampBeforeHistory);
+  EXPECT_TRUE(trusting.pose_at(hi).ok());
+  EXPECT_EQ(trusting.add(sample(lo, 1.0, 0.0)), SampleError::kStampGap);
+  EXPECT_TRUE(trusting.pose_at(lo).ok());
   EXPECT_NEAR(seconds_between(lo, hi), 18446744073.709551615, 1e-6);
   EXPECT_NEAR(seconds_between(hi, lo), -18446744073.709551615, 1e-6);
   EXPECT_DOUBLE_EQ(seconds_between(5, 3), -2e-9);
@@ -268,6 +279,12 @@ TEST(EgoMotionOptionsTest, ValidateNamesTheField) {
   EgoMotionOptions g;
   g.max_gap_s = -1.0;
   EXPECT_THROW(g.validate(), std::invalid_argument);
+  EgoMotionOptions j;
+  j.max_jump_s = 0.1;  // below max_gap_s
+  EXPECT_THROW(j.validate(), std::invalid_argument);
+  EgoMotionOptions c;
+  c.restart_confirm_samples = 0;
+  EXPECT_THROW(c.validate(), std::invalid_argument);
   for (double bad : {-0.01, 1.5, std::nan("")}) {
     EgoMotionOptions x;
     x.max_extrapolation_s = bad;

@@ -3,8 +3,10 @@
 // history. Every test here failed before its fix.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "pfs/mapping/grid_mapper.hpp"
@@ -84,9 +86,8 @@ TEST(HostileRadarTest, EveryAcceptedScanVisitsABoundedNumberOfCellsPerDetection)
   struct Case {
     double range_accuracy_m, azimuth_accuracy_rad;
   };
-  const Case cases[] = {{0.25, 0.01}, {2.0, 0.035},
-                        {100.0, 3.0}, {100.0, 0.01},
-                        {0.25, 3.0},  {1e30, 1e30}};
+  const Case cases[] = {{0.25, 0.01},  {2.0, 0.035}, {100.0, 3.0},
+                        {100.0, 0.01}, {0.25, 3.0},  {1e30, 1e30}};
   int accepted = 0;
   for (const Case& c : cases) {
     SCOPED_TRACE(testing::Message()
@@ -150,6 +151,155 @@ TEST(HostileRadarTest, TheModelCalledDirectlyWithHugeFiniteValuesStaysInsideTheG
     EXPECT_LE(st.footprint_cells, grid_cells * static_cast<std::int64_t>(s.detections.size()));
     EXPECT_LE(st.cells_changed, grid_cells);
   }
+}
+
+// --- ego-motion stamps (check_future_stamps: false, as docs recommend for replays) ---------
+
+constexpr StampNs kS = 1'000'000'000;
+constexpr StampNs k2037 = 2'114'380'800LL * kS;  // 2037-01-01T00:00:00Z
+
+EgoMotion ego(StampNs t, double v, double w = 0.0) {
+  EgoMotion e;
+  e.stamp_ns = t;
+  e.speed_mps = v;
+  e.yaw_rate_radps = w;
+  return e;
+}
+
+// A small forward radar whose scans any pose can place.
+RadarScan front_scan(StampNs t) {
+  RadarScan s = wide_scan(16, 0.25, 0.01);
+  s.stamp_ns = t;
+  return s;
+}
+
+// Inserts a scan stamped `t`; when it is inserted, how far the grid's centre is from the ego
+// position at `t` goes into `worst_offset_m` (recentring keeps it within a cell diagonal).
+bool insert_scan(GridMapper& m, StampNs t, double& worst_offset_m) {
+  if (!m.insert_radar(front_scan(t)).ok()) return false;
+  const OccupancyGrid& g = m.grid();
+  const Vec2 centre = g.origin_in_world_m() + 0.5 * g.resolution_m() * Vec2(g.width(), g.height());
+  const EgoPoseResult pose = m.ego_motion().pose_at(t);
+  worst_offset_m = std::max(worst_offset_m, (centre - pose.pose_in_world.position()).norm());
+  return true;
+}
+
+TEST(HostileEgoMotionTest, OneSampleStampedIn2037NeitherStopsTheMapNorMovesThePose) {
+  GridMapper m({});
+  EgoMotionBuffer truth({});  // the same stream without the outlier
+  int scans = 0, inserted = 0;
+  double worst_offset_m = 0.0;
+  for (int i = 0; i <= 300; ++i) {
+    const EgoMotion e = ego(i * 10 * kMs, 10.0, 0.2);
+    EXPECT_EQ(m.add_ego_motion(e), SampleError::kNone) << i;
+    ASSERT_EQ(truth.add(e), SampleError::kNone);
+    if (i == 100) {
+      EXPECT_EQ(m.add_ego_motion(ego(k2037, 10.0, 0.2)), SampleError::kStampJump);
+    }
+    if (i > 0 && i % 3 == 0) {
+      ++scans;
+      inserted += insert_scan(m, i * 10 * kMs - 5 * kMs, worst_offset_m) ? 1 : 0;
+    }
+  }
+  EXPECT_EQ(inserted, scans);
+  EXPECT_EQ(m.ego_motion().latest_stamp_ns(), 3 * kS);
+  EXPECT_LT((m.ego_motion().latest_pose().position() - truth.latest_pose().position()).norm(),
+            0.01);
+  EXPECT_NEAR(m.ego_motion().latest_pose().yaw_rad, truth.latest_pose().yaw_rad, 1e-6);
+  EXPECT_LT(worst_offset_m, 0.25);
+  EXPECT_EQ(m.rejected()[static_cast<std::size_t>(SampleError::kStampJump)], 1u);
+}
+
+TEST(HostileEgoMotionTest, AGenuineJumpIsBelievedOnceConfirmedAndSoIsTheWayBack) {
+  // A source that restarts with a new clock (stamps jump to 2037 and go on from there), then
+  // back to the old clock: each restart is confirmed by restart_confirm_samples samples, and
+  // the pose goes on from where it was (no motion invented across a restart).
+  GridMapper m({});
+  const std::size_t n = m.ego_motion().options().restart_confirm_samples;
+  ASSERT_GE(n, 2u);
+  for (int i = 0; i <= 100; ++i)
+    ASSERT_EQ(m.add_ego_motion(ego(i * 10 * kMs, 10.0)), SampleError::kNone);
+  const double x_before = m.ego_motion().latest_pose().x_m;  // 10 m
+  double worst_offset_m = 0.0;
+  auto run = [&](StampNs t0, SampleError first_reason) {
+    for (std::size_t k = 0; k < 100; ++k) {
+      const SampleError e = m.add_ego_motion(ego(t0 + static_cast<StampNs>(k) * 10 * kMs, 10.0));
+      const SampleError want = k + 1 < n    ? first_reason
+                               : k + 1 == n ? SampleError::kStampGap
+                                            : SampleError::kNone;
+      EXPECT_EQ(e, want) << "sample " << k << ": " << to_string(e);
+    }
+    // Scans on the new clock are placed, and the grid follows them.
+    for (int k = 1; k <= 9; ++k) {
+      EXPECT_TRUE(insert_scan(m, t0 + k * 100 * kMs + 5 * kMs, worst_offset_m)) << k;
+    }
+  };
+  run(k2037, SampleError::kStampJump);
+  // 0.99 s of motion after the restart, none across it.
+  EXPECT_NEAR(m.ego_motion().latest_pose().x_m, x_before + 9.9, 1e-9);
+  run(2 * kS, SampleError::kStampBackwards);
+  EXPECT_NEAR(m.ego_motion().latest_pose().x_m, x_before + 2 * 9.9, 1e-9);
+  EXPECT_LT(worst_offset_m, 0.25);
+}
+
+TEST(HostileEgoMotionTest, AReplayThatLoopsBackRecoversAndTheGridFollowsAgain) {
+  // A 20 s recording replayed in a loop: ego-motion and scans go back 20 s at once. The
+  // history restarts after restart_confirm_samples samples; the mapper's own stamp order
+  // (recentring, decay) must follow it, or the grid stays where the first loop ended.
+  GridMapper m({});
+  const std::size_t n = m.ego_motion().options().restart_confirm_samples;
+  int late_scans = 0, late_inserted = 0;
+  double worst_offset_m = 0.0;
+  for (int loop = 0; loop < 2; ++loop) {
+    for (int i = 0; i <= 2000; ++i) {
+      const StampNs t = i * 10 * kMs;
+      const SampleError e = m.add_ego_motion(ego(t, 10.0));
+      if (loop == 0 || i + 1 > static_cast<int>(n)) {
+        EXPECT_EQ(e, SampleError::kNone) << loop << " " << i;
+      }
+      if (i % 10 == 5) {
+        const bool ok = insert_scan(m, t - 5 * kMs, worst_offset_m);
+        if (i > 100) {  // well after the restart was confirmed
+          ++late_scans;
+          late_inserted += ok ? 1 : 0;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(late_inserted, late_scans);
+  // Two loops of 20 s at 10 m/s, no motion across the loop.
+  EXPECT_NEAR(m.ego_motion().latest_pose().x_m, 400.0, 1e-6);
+  EXPECT_LT(worst_offset_m, 0.25);
+}
+
+TEST(HostileEgoMotionTest, OneScanWithAnAbsurdStampDoesNotStopRecentring) {
+  // The mapper's stamp order state (recentring only forward) is set only by scans the
+  // ego-motion history can place, so a scan from 2037, or from before 1970, is rejected and
+  // the next good scans are inserted and recentre the grid as the vehicle moves on.
+  GridMapper m({});
+  double worst_offset_m = 0.0;
+  for (int i = 0; i <= 300; ++i) {
+    ASSERT_EQ(m.add_ego_motion(ego(i * 10 * kMs, 10.0)), SampleError::kNone);
+    if (i == 100) {
+      EXPECT_EQ(m.insert_radar(front_scan(k2037)).error, SampleError::kStampAfterEgoMotion);
+      EXPECT_EQ(m.insert_radar(front_scan(std::numeric_limits<StampNs>::max())).error,
+                SampleError::kStampAfterEgoMotion);
+      EXPECT_EQ(m.insert_radar(front_scan(std::numeric_limits<StampNs>::min())).error,
+                SampleError::kStampBeforeHistory);
+      DisparityImage img;
+      img.stamp_ns = k2037;
+      img.width = img.height = 4;
+      img.data.assign(16, 0);
+      img.fx_px = img.fy_px = 50.0;
+      img.baseline_m = 0.3;
+      EXPECT_EQ(m.insert_disparity(img).error, SampleError::kStampAfterEgoMotion);
+    }
+    if (i > 100 && i % 3 == 0) {
+      EXPECT_TRUE(insert_scan(m, i * 10 * kMs, worst_offset_m)) << i;
+    }
+  }
+  EXPECT_NEAR(m.ego_motion().latest_pose().x_m, 30.0, 1e-9);
+  EXPECT_LT(worst_offset_m, 0.25);
 }
 
 }  // namespace

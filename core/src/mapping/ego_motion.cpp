@@ -16,6 +16,10 @@ void EgoMotionOptions::validate() const {
   require(history_size_samples >= 2, "history_size_samples", "must be >= 2");
   require(history_size_samples <= 1'000'000, "history_size_samples", "must be <= 1000000");
   require(std::isfinite(max_gap_s) && max_gap_s > 0.0, "max_gap_s", "must be > 0");
+  require(std::isfinite(max_jump_s) && max_jump_s >= max_gap_s, "max_jump_s",
+          "must be >= max_gap_s");
+  require(restart_confirm_samples >= 1 && restart_confirm_samples <= history_size_samples,
+          "restart_confirm_samples", "must be in [1, history_size_samples]");
   require(std::isfinite(max_future_s) && max_future_s >= 0.0, "max_future_s", "must be >= 0");
   // A longer horizon would turn a lost ego-motion stream into invented motion; one second is
   // already far beyond what a 100 Hz source needs.
@@ -46,6 +50,7 @@ EgoMotionBuffer::EgoMotionBuffer(const EgoMotionOptions& options, const Pose2& s
   options_.validate();
   if (!is_finite(start_pose)) throw std::invalid_argument("start_pose: must be finite");
   ring_.resize(options_.history_size_samples);
+  candidate_.resize(options_.restart_confirm_samples);
   max_extrapolation_ns_ = static_cast<std::uint64_t>(std::llround(options_.max_extrapolation_s * 1e9));
 }
 
@@ -85,6 +90,34 @@ void EgoMotionBuffer::reset() {
   restart_pose_ = latest_pose();
   head_ = 0;
   count_ = 0;
+  candidate_count_ = 0;
+}
+
+SampleError EgoMotionBuffer::add_candidate(const Entry& e, SampleError reason) {
+  bool continues = false;
+  if (candidate_count_ > 0) {
+    const StampNs prev = candidate_[candidate_count_ - 1].stamp_ns;
+    continues = e.stamp_ns > prev && seconds_between(prev, e.stamp_ns) <= options_.max_gap_s;
+  }
+  if (!continues) candidate_count_ = 0;  // a new possible restart begins here
+  candidate_[candidate_count_++] = e;
+  if (candidate_count_ < candidate_.size()) return reason;
+  // Confirmed: the source restarted (a looped replay, a rebooted clock). The history restarts
+  // from the last pose with the candidate's samples, integrated as if they had come in order.
+  const std::size_t n = candidate_count_;
+  reset();
+  Entry first = candidate_[0];
+  first.pose = restart_pose_;
+  push(first);
+  for (std::size_t i = 1; i < n; ++i) {
+    const Entry& last = at(count_ - 1);
+    Entry next = candidate_[i];
+    const EgoRates r = interval_rates(last, next);
+    next.pose = integrate_ctrv(last.pose, r.speed_mps, r.yaw_rate_radps,
+                               seconds_between(last.stamp_ns, next.stamp_ns));
+    push(next);
+  }
+  return SampleError::kStampGap;
 }
 
 SampleError EgoMotionBuffer::add(const EgoMotion& sample, std::optional<StampNs> now_ns) {
@@ -100,8 +133,12 @@ SampleError EgoMotionBuffer::add(const EgoMotion& sample, std::optional<StampNs>
     return SampleError::kNone;
   }
   const Entry& last = at(count_ - 1);
-  if (sample.stamp_ns <= last.stamp_ns) return SampleError::kStampBackwards;
+  // A stamp before the newest, or a jump no dropout explains, is one sample's word against the
+  // whole history: it restarts the history only when the samples after it agree.
+  if (sample.stamp_ns <= last.stamp_ns) return add_candidate(entry, SampleError::kStampBackwards);
   const double dt_s = seconds_between(last.stamp_ns, sample.stamp_ns);
+  if (dt_s > options_.max_jump_s) return add_candidate(entry, SampleError::kStampJump);
+  candidate_count_ = 0;  // the history goes on: what was kept aside was an outlier
   if (dt_s > options_.max_gap_s) {
     // Motion during the gap is unknown: restart from the last pose, drop the old history so
     // no query interpolates across the gap.

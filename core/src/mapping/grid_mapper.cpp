@@ -51,6 +51,15 @@ SampleError GridMapper::add_ego_motion(const EgoMotion& sample, std::optional<St
 SampleError GridMapper::prepare(StampNs stamp_ns, EgoPoseResult& pose) {
   pose = ego_.pose_at(stamp_ns);
   if (!pose.ok()) return pose.error;
+  // A stamp newer than anything the ego-motion history can place belongs to a history it has
+  // since restarted from (a looped replay went back in time): kept, it would stop recentring
+  // and decay for as long as the loop is behind it. Within one history it cannot happen: every
+  // stamp kept here had a pose, and the history only grows forward.
+  const auto abandoned = [&](const std::optional<StampNs>& t) {
+    return t && *t > ego_.latest_stamp_ns() && !ego_.covers(*t);
+  };
+  if (abandoned(last_stamp_ns_)) last_stamp_ns_.reset();
+  if (abandoned(last_decay_stamp_ns_)) last_decay_stamp_ns_.reset();
   // Recentre only forward in time, so a slightly late measurement does not scroll the grid back.
   if (!last_stamp_ns_ || stamp_ns >= *last_stamp_ns_) {
     grid_.recenter(pose.pose_in_world.position());

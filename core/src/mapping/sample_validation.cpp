@@ -33,6 +33,7 @@ const char* to_string(SampleError error) {
     case SampleError::kStampAfterEgoMotion: return "stamp_after_ego_motion";
     case SampleError::kNoEgoMotion: return "no_ego_motion";
     case SampleError::kAccuracyOutOfLimits: return "accuracy_out_of_limits";
+    case SampleError::kStampJump: return "stamp_jump";
     case SampleError::kCount: break;
   }
   return "unknown";

@@ -134,6 +134,15 @@ const OptionTable<pfs::EgoMotionOptions>& ego_table() {
               "", "ego-motion samples kept (1024 = about 10 s at 100 Hz)")
         .real("max_gap_s", &pfs::EgoMotionOptions::max_gap_s, 0, 60, "s",
               "a larger gap between samples is reported, not integrated", true)
+        .real("max_jump_s", &pfs::EgoMotionOptions::max_jump_s, 0, 1e9, "s",
+              "a forward gap up to this restarts the history at once; a larger jump, or a "
+              "stamp going back, only once restart_confirm_samples samples continue it "
+              "(stamp_jump / stamp_backwards until then); at least max_gap_s",
+              true)
+        .integer("restart_confirm_samples", &pfs::EgoMotionOptions::restart_confirm_samples, 1,
+                 1000, "",
+                 "consecutive samples that confirm a jump or a step back as a restarted source "
+                 "(a looped replay); 1 = believe one sample")
         .real("max_future_s", &pfs::EgoMotionOptions::max_future_s, 0, 60, "s",
               "tolerance for stamps ahead of the wall clock")
         .real("max_extrapolation_s", &pfs::EgoMotionOptions::max_extrapolation_s, 0, 0.5, "s",

@@ -22,6 +22,16 @@ enum class EgoIntervalRule : std::uint8_t {
 struct EgoMotionOptions {
   std::size_t history_size_samples = 1024;  ///< bounded history (1024 = ~10 s at 100 Hz)
   double max_gap_s = 0.5;        ///< a larger gap is reported and not integrated
+  /// A forward gap up to this restarts the history at once (the source was silent, kStampGap).
+  /// A larger jump, or any stamp before the history's newest, is believed only when
+  /// restart_confirm_samples consecutive samples continue it (each within max_gap_s of the
+  /// last): until then each is kStampJump / kStampBackwards and the history goes on, so one
+  /// sample stamped in 2037 cannot replace it. A looped replay or a restarted source confirms
+  /// itself within those samples. Must be >= max_gap_s (equal: every restart is confirmed).
+  double max_jump_s = 2.0;
+  /// Consecutive consistent samples that confirm a jump or a step back as a restart of the
+  /// source; 1 = the first one does (no protection).
+  std::size_t restart_confirm_samples = 5;
   double max_future_s = 0.05;    ///< tolerance for stamps ahead of the caller's clock
   /// A query up to this far after the newest sample is answered by CTRV extrapolation with that
   /// sample's rates, so a measurement need not wait for the next ego-motion sample (one period,
@@ -67,15 +77,19 @@ Pose2 integrate_ctrv(const Pose2& start, double speed_mps, double yaw_rate_radps
 /// Ring buffer of integrated poses. Samples must arrive in stamp order; a sample that goes
 /// backwards, comes from the future or follows a gap is reported, not integrated. After a gap the
 /// integration restarts from the last pose (no motion is invented across the gap) and the
-/// history before the gap is dropped, so no query interpolates across it.
+/// history before the gap is dropped, so no query interpolates across it. A jump beyond
+/// max_jump_s or a step back restarts the history only once restart_confirm_samples consecutive
+/// samples agree with it (EgoMotionOptions::max_jump_s); then, too, from the last pose.
 /// Allocates only in the constructor. Thread-compatible.
 class EgoMotionBuffer {
  public:
   explicit EgoMotionBuffer(const EgoMotionOptions& options, const Pose2& start_pose = {});
 
   /// Adds one sample. `now_ns` is the caller's clock for the future check (none: no check).
-  /// Returns kNone when integrated, else the reason it was not (the state is unchanged, except
-  /// for kStampGap: the sample becomes the new start of the history).
+  /// Returns kNone when integrated, else the reason it was not (the history is unchanged, except
+  /// for kStampGap: the history restarted, at this sample after a gap, or at the first of the
+  /// samples that confirmed a jump or a step back). kStampJump and kStampBackwards samples are
+  /// kept aside as a possible restart until a sample continues the history instead.
   SampleError add(const EgoMotion& sample, std::optional<StampNs> now_ns = std::nullopt);
 
   /// The pose at any stamp within the history, interpolated on the CTRV arc; up to
@@ -109,12 +123,17 @@ class EgoMotionBuffer {
   bool within_horizon(StampNs latest_ns, StampNs stamp_ns) const;
   EgoRates interval_rates(const Entry& older, const Entry& newer) const;
   void push(const Entry& e);
+  /// A sample that neither continues the history nor follows a short gap: it starts or extends
+  /// the candidate restart, which replaces the history once it is long enough.
+  SampleError add_candidate(const Entry& e, SampleError reason);
 
   EgoMotionOptions options_;
   std::vector<Entry> ring_;
   std::size_t head_ = 0;  ///< index of the oldest entry
   std::size_t count_ = 0;
   Pose2 restart_pose_;
+  std::vector<Entry> candidate_;  ///< consecutive samples of a possible restart (rates, stamps)
+  std::size_t candidate_count_ = 0;
   std::uint64_t max_extrapolation_ns_ = 0;
 };
 

@@ -30,13 +30,14 @@ enum class SampleError : std::uint8_t {
   kInvalidDisparityScale,   ///< disparity_scale <= 0
   kSpeedOutOfLimits,        ///< |speed| above EgoMotionOptions::max_speed_mps
   kYawRateOutOfLimits,      ///< |yaw rate| above EgoMotionOptions::max_yaw_rate_radps
-  kStampBackwards,          ///< ego-motion stamp not after the previous one
+  kStampBackwards,          ///< ego-motion stamp not after the previous one (unconfirmed)
   kStampGap,                ///< ego-motion gap above EgoMotionOptions::max_gap_s (not integrated)
   kStampInFuture,           ///< stamp later than the caller's clock + tolerance
   kStampBeforeHistory,      ///< measurement older than the ego-motion history
   kStampAfterEgoMotion,     ///< measurement newer than the latest ego-motion sample
   kNoEgoMotion,             ///< no ego-motion sample yet
   kAccuracyOutOfLimits,     ///< range or azimuth accuracy above SampleLimits::max_*_accuracy
+  kStampJump,               ///< ego-motion jump above EgoMotionOptions::max_jump_s, unconfirmed
   kCount
 };
 
