@@ -36,6 +36,7 @@ v2v:
   position_step_m: 0.033  # [m] finest control-point lattice step (nearest points: error <= step / sqrt(3), 0.033 gives 1.9 cm); a map that does not fit 188 B is sent coarser with a curve search (docs/v2v-format.md)
   max_rate_hz: 10  # [Hz] at most this many samples per second, by map stamp; 0 = one per map
   subscribe: true  # receive and count other vehicles' samples
+  max_vehicles: 64  # other vehicles the V2V reader keeps apart (its DDS instances: max_instances, max_samples = max_vehicles x history depth); beyond them a new vehicle is not heard until one goes away
   fit_to_sample: true  # while a sample misses its 1.91 cm target within 188 B, give the maps fewer control points (full map and sample stay one map; docs/pfsd.md)
   min_control_points: 50  # fit_to_sample goes no lower than this (at or above extractor.control_points: never lowered)
 

@@ -123,7 +123,9 @@
          multicast port, 7401 + 250 x domain). A writer then sends each sample once to the
          group, however many vehicles listen: with unicast locators it sent one copy per reader,
          and the flow controller, which counts a sample once whatever its number of copies, let
-         the link carry several times its limit (docs/topics.md). -->
+         the link carry several times its limit (docs/topics.md). Its resource limits
+         (max_instances = vehicles heard) are set in code from v2v.max_vehicles: Fast DDS's
+         default of 10 instances locked the 11th vehicle out. -->
     <data_reader profile_name="pfsd.v2v.reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>

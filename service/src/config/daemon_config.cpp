@@ -96,6 +96,10 @@ const OptionTable<V2vOptions>& v2v_table() {
         .real("max_rate_hz", &V2vOptions::max_rate_hz, 0, 100, "Hz",
               "at most this many samples per second, by map stamp; 0 = one per map")
         .boolean("subscribe", &V2vOptions::subscribe, "receive and count other vehicles' samples")
+        .integer("max_vehicles", &V2vOptions::max_vehicles, 1, 4096, "",
+                 "other vehicles the V2V reader keeps apart (its DDS instances: max_instances, "
+                 "max_samples = max_vehicles x history depth); beyond them a new vehicle is not "
+                 "heard until one goes away")
         .boolean("fit_to_sample", &V2vOptions::fit_to_sample,
                  "while a sample misses its 1.91 cm target within 188 B, give the maps fewer "
                  "control points (full map and sample stay one map; docs/pfsd.md)")

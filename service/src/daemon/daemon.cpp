@@ -162,8 +162,6 @@ struct Daemon::Impl {
   std::int64_t last_status_mono_ns = 0;
   std::int64_t last_grid_mono_ns = 0;
   std::int64_t last_watchdog_mono_ns = 0;
-  std::atomic<std::uint64_t> v2v_received{0};  // updated on a DDS thread
-  std::atomic<std::uint64_t> v2v_rejected{0};
   // Decoding target of other vehicles' samples, reused so the DDS thread allocates nothing once
   // warmed up (the reader's listener calls come one at a time, like its own sample buffer).
   pfs::PfsMap v2v_decoded;
@@ -281,12 +279,13 @@ struct Daemon::Impl {
               // Other vehicles' samples: checked and counted (the map fusion of V2V maps is not
               // part of pfsd; consumers subscribe to rt/pfs/v2v themselves).
               if (decode_msg(msg, v2v_decoded, v2v_header).has_value()) {
-                ++v2v_rejected;
+                ++stats.v2v_rejected;
               } else if (v2v_header.vehicle_id !=
                          static_cast<std::uint32_t>(config.service.vehicle_id)) {
-                ++v2v_received;
+                ++stats.v2v_received;
               }
-            });
+            },
+            dds::ReaderTweaks{config.v2v.max_vehicles});
       }
     }
 

@@ -5,6 +5,7 @@
 #include <fastrtps/attributes/LibrarySettingsAttributes.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
+#include <algorithm>
 #include <fstream>
 #include <thread>
 
@@ -94,6 +95,22 @@ fdds::DataWriterQos Participant::writer_qos(const std::string& profile) const {
   if (!profile.empty() &&
       publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
     throw DdsError("unknown data writer profile '" + profile + "' (are the QoS profiles loaded?)");
+  }
+  return qos;
+}
+
+fdds::DataReaderQos apply_reader_tweaks(fdds::DataReaderQos qos, const ReaderTweaks& tweaks) {
+  if (tweaks.max_instances > 0) {
+    // KEEP_ALL has no depth: one sample per instance is what a keep-last-1 reader holds.
+    const int depth = qos.history().kind == fdds::KEEP_LAST_HISTORY_QOS
+                          ? std::max(1, qos.history().depth)
+                          : std::max(1, qos.resource_limits().max_samples_per_instance);
+    fdds::ResourceLimitsQosPolicy& r = qos.resource_limits();
+    r.max_instances = tweaks.max_instances;
+    r.max_samples_per_instance = depth;
+    r.max_samples = tweaks.max_instances * depth;
+    // Preallocate no more than is allowed (Fast DDS refuses allocated > max).
+    r.allocated_samples = std::min(r.allocated_samples, r.max_samples);
   }
   return qos;
 }

@@ -47,6 +47,10 @@ struct V2vOptions {
   double position_step_m = 0.033;           ///< hexagonal lattice step of the codec (error step/sqrt 3)
   double max_rate_hz = 10.0;                ///< at most this many samples per second; 0 = every map
   bool subscribe = true;                    ///< count other vehicles' samples in Status
+  /// Vehicles the V2V reader keeps apart (its DDS instances, one per vehicle id): sets its
+  /// resource limits. Fast DDS's default of 10 let ten ids, forged or real, lock every other
+  /// vehicle out for as long as their writers lived.
+  int max_vehicles = 64;
   /// Rate control: while a V2V sample misses the codec's error target within its 188 bytes, the
   /// maps get fewer control points (4 per step, down to min_control_points), and get them back
   /// once the samples fit with room to spare (docs/pfsd.md, "V2V rate control"). The full map

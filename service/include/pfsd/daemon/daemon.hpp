@@ -20,6 +20,10 @@ struct DaemonStats {
   std::atomic<std::uint64_t> overruns{0};
   std::atomic<std::uint64_t> reloads{0};
   std::atomic<std::uint64_t> reloads_rejected{0};
+  /// Other vehicles' V2V samples received and decoded (v2v.subscribe), and those that did not
+  /// decode. Updated on a DDS thread.
+  std::atomic<std::uint64_t> v2v_received{0};
+  std::atomic<std::uint64_t> v2v_rejected{0};
   /// V2V samples sent above the codec's error target (V2vEncodeReport::error_within_target),
   /// and how often v2v.fit_to_sample changed the number of control points.
   std::atomic<std::uint64_t> v2v_above_target{0};

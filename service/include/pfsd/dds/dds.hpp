@@ -168,6 +168,18 @@ class Writer {
   fdds::DataWriter* writer_ = nullptr;
 };
 
+/// Adjustments of a reader's QoS applied in code after the profile, from the configuration.
+struct ReaderTweaks {
+  /// > 0: the reader keeps this many instances (keys) apart, with the profile's history depth
+  /// each: resource_limits max_instances = n, max_samples_per_instance = depth, max_samples =
+  /// n x depth. Fast DDS's default is 10 instances, and an instance whose writer is alive is
+  /// never freed for a new one. 0 = the profile's limits.
+  int max_instances = 0;
+};
+
+/// The reader QoS `qos` with `tweaks` applied (a function of its own, so a test can check it).
+fdds::DataReaderQos apply_reader_tweaks(fdds::DataReaderQos qos, const ReaderTweaks& tweaks);
+
 /// A typed reader whose callback runs on a Fast DDS thread for every valid sample taken. The
 /// callback must be short (check, copy, return). The sample object is reused between calls.
 template <class Msg, class PubSubType>
@@ -176,11 +188,12 @@ class Reader : private fdds::DataReaderListener {
   using Callback = std::function<void(const Msg&, const fdds::SampleInfo&)>;
 
   Reader(Participant& participant, const std::string& topic, const std::string& profile,
-         Callback callback)
+         Callback callback, ReaderTweaks tweaks = {})
       : participant_(participant), callback_(std::move(callback)) {
     fdds::Topic* t = participant.topic(topic, fdds::TypeSupport(new PubSubType()));
-    reader_ = participant.subscriber()->create_datareader(t, participant.reader_qos(profile),
-                                                          this, fdds::StatusMask::all());
+    reader_ = participant.subscriber()->create_datareader(
+        t, apply_reader_tweaks(participant.reader_qos(profile), tweaks), this,
+        fdds::StatusMask::all());
     if (reader_ == nullptr) throw DdsError("cannot create a reader on " + topic);
   }
   ~Reader() override {
