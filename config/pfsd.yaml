@@ -36,6 +36,7 @@ v2v:
   position_step_m: 0.033  # [m] finest control-point lattice step (nearest points: error <= step / sqrt(3), 0.033 gives 1.9 cm); a map that does not fit 188 B is sent coarser with a curve search (docs/v2v-format.md)
   max_rate_hz: 10  # [Hz] at most this many samples per second, by map stamp; 0 = one per map
   subscribe: true  # receive and count other vehicles' samples
+  max_vehicles: 64  # other vehicles the V2V reader keeps apart (its DDS instances: max_instances, max_samples = max_vehicles x history depth); beyond them a new vehicle is not heard until one goes away
   fit_to_sample: true  # while a sample misses its 1.91 cm target within 188 B, give the maps fewer control points (full map and sample stay one map; docs/pfsd.md)
   min_control_points: 50  # fit_to_sample goes no lower than this (at or above extractor.control_points: never lowered)
 
@@ -62,6 +63,8 @@ grid:
 ego_motion:
   history_size_samples: 1024  # ego-motion samples kept (1024 = about 10 s at 100 Hz)
   max_gap_s: 0.5  # [s] a larger gap between samples is reported, not integrated
+  max_jump_s: 2  # [s] a forward gap up to this restarts the history at once; a larger jump, or a stamp going back, only once restart_confirm_samples samples continue it (stamp_jump / stamp_backwards until then); at least max_gap_s
+  restart_confirm_samples: 5  # consecutive samples that confirm a jump or a step back as a restarted source (a looped replay); 1 = believe one sample
   max_future_s: 0.05  # [s] tolerance for stamps ahead of the wall clock
   max_extrapolation_s: 0.05  # [s] a measurement up to this much newer than the newest ego-motion sample is placed with the CTRV-extrapolated pose at once instead of waiting; 0 = always wait
   max_speed_mps: 100  # [m/s] |speed| above this: sample rejected
@@ -107,6 +110,8 @@ limits:
   fov_tolerance_rad: 1e-06  # [rad] slack at the field-of-view edge
   max_laser_beams: 4096  # beams per laser scan (the message's ranges are unbounded; a longer scan is rejected)
   max_laser_range_m: 200  # [m] upper bound for a laser scan's range_max
+  max_range_accuracy_m: 2  # [m] a radar scan with a coarser range accuracy is rejected (accuracy_out_of_limits): the accuracies set each detection's footprint, so they bound a scan's cost
+  max_azimuth_accuracy_rad: 0.035  # [rad] a radar scan with a coarser azimuth accuracy is rejected (accuracy_out_of_limits)
 
 extractor:
   median_kernel_cells: 3  # [cells] Median filter size applied to the grid first (1 = off).

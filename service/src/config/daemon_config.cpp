@@ -2,6 +2,7 @@
 
 #include "pfsd/dds/dds.hpp"
 
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 
@@ -99,6 +100,10 @@ const OptionTable<V2vOptions>& v2v_table() {
         .real("max_rate_hz", &V2vOptions::max_rate_hz, 0, 100, "Hz",
               "at most this many samples per second, by map stamp; 0 = one per map")
         .boolean("subscribe", &V2vOptions::subscribe, "receive and count other vehicles' samples")
+        .integer("max_vehicles", &V2vOptions::max_vehicles, 1, 4096, "",
+                 "other vehicles the V2V reader keeps apart (its DDS instances: max_instances, "
+                 "max_samples = max_vehicles x history depth); beyond them a new vehicle is not "
+                 "heard until one goes away")
         .boolean("fit_to_sample", &V2vOptions::fit_to_sample,
                  "while a sample misses its 1.91 cm target within 188 B, give the maps fewer "
                  "control points (full map and sample stay one map; docs/pfsd.md)")
@@ -172,6 +177,15 @@ const OptionTable<pfs::EgoMotionOptions>& ego_table() {
               "", "ego-motion samples kept (1024 = about 10 s at 100 Hz)")
         .real("max_gap_s", &pfs::EgoMotionOptions::max_gap_s, 0, 60, "s",
               "a larger gap between samples is reported, not integrated", true)
+        .real("max_jump_s", &pfs::EgoMotionOptions::max_jump_s, 0, 1e9, "s",
+              "a forward gap up to this restarts the history at once; a larger jump, or a "
+              "stamp going back, only once restart_confirm_samples samples continue it "
+              "(stamp_jump / stamp_backwards until then); at least max_gap_s",
+              true)
+        .integer("restart_confirm_samples", &pfs::EgoMotionOptions::restart_confirm_samples, 1,
+                 1000, "",
+                 "consecutive samples that confirm a jump or a step back as a restarted source "
+                 "(a looped replay); 1 = believe one sample")
         .real("max_future_s", &pfs::EgoMotionOptions::max_future_s, 0, 60, "s",
               "tolerance for stamps ahead of the wall clock")
         .real("max_extrapolation_s", &pfs::EgoMotionOptions::max_extrapolation_s, 0, 0.5, "s",
@@ -283,7 +297,14 @@ const OptionTable<pfs::SampleLimits>& limits_table() {
                  "beams per laser scan (the message's ranges are unbounded; a longer scan is "
                  "rejected)")
         .real("max_laser_range_m", &L::max_laser_range_m, 0, 10000, "m",
-              "upper bound for a laser scan's range_max", true);
+              "upper bound for a laser scan's range_max", true)
+        .real("max_range_accuracy_m", &L::max_range_accuracy_m, 0, 100, "m",
+              "a radar scan with a coarser range accuracy is rejected (accuracy_out_of_limits): "
+              "the accuracies set each detection's footprint, so they bound a scan's cost",
+              true)
+        .real("max_azimuth_accuracy_rad", &L::max_azimuth_accuracy_rad, 0, M_PI, "rad",
+              "a radar scan with a coarser azimuth accuracy is rejected (accuracy_out_of_limits)",
+              true);
     return t;
   }();
   return table;

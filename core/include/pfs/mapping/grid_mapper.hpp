@@ -4,6 +4,7 @@
 // same log-odds grid (independent evidence adds up: agreement strengthens, conflict cancels).
 #pragma once
 
+#include <cstdint>
 #include <optional>
 
 #include "pfs/mapping/ego_motion.hpp"
@@ -35,6 +36,7 @@ struct MapperUpdate {
   int detections_moving = 0;  ///< radar only
   int beams_no_return = 0;    ///< laser only: beams at or beyond range_max, or +inf
   int beams_discarded = 0;    ///< laser only: NaN, -inf or below range_min readings
+  std::int64_t footprint_cells = 0;  ///< radar only: RadarUpdateStats::footprint_cells
   bool ok() const { return error == SampleError::kNone; }
 };
 

@@ -31,7 +31,7 @@ enum class SampleError : std::uint8_t {
   kInvalidDisparityScale,   ///< disparity_scale <= 0
   kSpeedOutOfLimits,        ///< |speed| above EgoMotionOptions::max_speed_mps
   kYawRateOutOfLimits,      ///< |yaw rate| above EgoMotionOptions::max_yaw_rate_radps
-  kStampBackwards,          ///< ego-motion stamp not after the previous one
+  kStampBackwards,          ///< ego-motion stamp not after the previous one (unconfirmed)
   kStampGap,                ///< ego-motion gap above EgoMotionOptions::max_gap_s (not integrated)
   kStampInFuture,           ///< stamp later than the caller's clock + tolerance
   kStampBeforeHistory,      ///< measurement older than the ego-motion history
@@ -40,6 +40,8 @@ enum class SampleError : std::uint8_t {
   kNoBeams,                 ///< a laser scan without a single beam
   kTooManyBeams,            ///< more beams than SampleLimits::max_laser_beams
   kInvalidAngleIncrement,   ///< a laser scan's angle increment is 0
+  kAccuracyOutOfLimits,     ///< range or azimuth accuracy above SampleLimits::max_*_accuracy
+  kStampJump,               ///< ego-motion jump above EgoMotionOptions::max_jump_s, unconfirmed
   kCount
 };
 
@@ -63,6 +65,14 @@ struct SampleLimits {
   /// Upper bound for a laser scan's range_max_m [m]. Plausibility only: the laser model's own
   /// max_range_m bounds the ray length.
   double max_laser_range_m = 200.0;
+  /// Upper bounds of a scan's 1-sigma accuracies. They set the size of every detection's
+  /// occupied footprint (k sigma along and across the beam), so they bound a scan's cost: at
+  /// 100 m / 3 rad each footprint covers the whole grid and a 1024-detection scan costs seconds.
+  /// 2 m and 0.035 rad (2 degrees) are 5 times the coarsest automotive radar's (about 0.4 m,
+  /// 0.4 degrees at the boresight, 1.6 degrees at the FOV edge) and leave at most an 85 x 85
+  /// cell box per detection on the default grid (docs/grid-mapping.md).
+  double max_range_accuracy_m = 2.0;
+  double max_azimuth_accuracy_rad = 0.035;
 
   /// Throws std::invalid_argument naming the field.
   void validate() const;
