@@ -2,11 +2,22 @@
 // @mcap/core) and expected.json, what every one of them holds: header, schemas, channels and
 // every message, payloads in hex.
 //
+// --describe: copies files the project's commands wrote (pfs record, pfs replay --offline) into
+// OUT_DIR and writes expected.json for them as pfsd::mcap::Reader reads them: per file its
+// header, schemas, channels, statistics, chunk indexes and every message in file order. A file
+// after --truncated must read as truncated (a killed recorder: check_mcap.mjs then reads it with
+// the stream reader only, up to its last complete record); every other one must not. A file
+// without messages is refused (an empty recording would check nothing).
+//
 // Usage: mcap_sample_writer OUT_DIR
+//        mcap_sample_writer --describe OUT_DIR [--truncated] FILE [[--truncated] FILE]...
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -99,11 +110,156 @@ void write_file(const std::string& path, const WriterOptions& opt,
   w.close();
 }
 
+// One file as pfsd::mcap::Reader sees it, as a member of expected.json's "files".
+void describe(std::ostream& j, const std::string& name, const std::string& path,
+              bool want_truncated) {
+  pfsd::mcap::Reader r(path);
+  if (r.truncated() != want_truncated)
+    throw std::runtime_error(path + (want_truncated ? ": expected a truncated file, pfsd's reader "
+                                                      "reads it as complete"
+                                                    : ": pfsd's reader finds it truncated: " +
+                                                          r.truncation()));
+  std::vector<Message> messages;
+  r.for_each_message([&](const pfsd::mcap::MessageView& m) {
+    messages.push_back(m.to_message());
+    return true;
+  });
+  if (messages.empty()) throw std::runtime_error(path + ": no messages");
+  // The summary of a complete file; a truncated one was scanned (no summary, no chunk indexes).
+  const bool summary = r.used_summary();
+  if (!want_truncated && (!summary || !r.statistics() || r.chunk_indexes().empty()))
+    throw std::runtime_error(path + ": a complete file without summary, statistics or chunk indexes");
+
+  j << "{\"name\": " << json_string(name) << ", \"summary\": " << (summary ? "true" : "false")
+    << ", \"truncated\": " << (want_truncated ? "true" : "false")
+    << ", \"truncation\": " << json_string(r.truncation())
+    << ",\n \"profile\": " << json_string(r.header().profile)
+    << ", \"library\": " << json_string(r.header().library) << ",\n \"schemas\": [";
+  bool first = true;
+  for (const auto& [id, s] : r.schemas()) {
+    j << (first ? "\n  " : ",\n  ") << "{\"id\": " << id << ", \"name\": " << json_string(s.name)
+      << ", \"encoding\": " << json_string(s.encoding)
+      << ", \"dataHex\": \"" << hex(s.data.data(), s.data.size()) << "\"}";
+    first = false;
+  }
+  j << "],\n \"channels\": [";
+  first = true;
+  for (const auto& [id, c] : r.channels()) {
+    j << (first ? "\n  " : ",\n  ") << "{\"id\": " << id << ", \"schemaId\": " << c.schema_id
+      << ", \"topic\": " << json_string(c.topic)
+      << ", \"messageEncoding\": " << json_string(c.message_encoding) << ", \"metadata\": {";
+    bool first_kv = true;
+    for (const auto& [k, v] : c.metadata) {
+      j << (first_kv ? "" : ", ") << json_string(k) << ": " << json_string(v);
+      first_kv = false;
+    }
+    j << "}}";
+    first = false;
+  }
+  j << "]";
+  if (summary && r.statistics()) {
+    const pfsd::mcap::Statistics& st = *r.statistics();
+    j << ",\n \"statistics\": {\"messageCount\": \"" << st.message_count
+      << "\", \"schemaCount\": " << st.schema_count << ", \"channelCount\": " << st.channel_count
+      << ", \"chunkCount\": " << st.chunk_count << ", \"messageStartTime\": \""
+      << st.message_start_time_ns << "\", \"messageEndTime\": \"" << st.message_end_time_ns
+      << "\", \"channelMessageCounts\": {";
+    bool first_kv = true;
+    for (const auto& [id, n] : st.channel_message_counts) {
+      j << (first_kv ? "" : ", ") << "\"" << id << "\": \"" << n << "\"";
+      first_kv = false;
+    }
+    j << "}}";
+  }
+  if (summary) {
+    j << ",\n \"chunkIndexes\": [";
+    first = true;
+    for (const pfsd::mcap::ChunkIndex& c : r.chunk_indexes()) {
+      j << (first ? "\n  " : ",\n  ") << "{\"messageStartTime\": \"" << c.message_start_time_ns
+        << "\", \"messageEndTime\": \"" << c.message_end_time_ns << "\", \"chunkStartOffset\": \""
+        << c.chunk_start_offset << "\", \"chunkLength\": \"" << c.chunk_length
+        << "\", \"messageIndexLength\": \"" << c.message_index_length
+        << "\", \"compression\": " << json_string(c.compression) << ", \"compressedSize\": \""
+        << c.compressed_size << "\", \"uncompressedSize\": \"" << c.uncompressed_size
+        << "\", \"messageIndexOffsets\": {";
+      bool first_kv = true;
+      for (const auto& [id, off] : c.message_index_offsets) {
+        j << (first_kv ? "" : ", ") << "\"" << id << "\": \"" << off << "\"";
+        first_kv = false;
+      }
+      j << "}}";
+      first = false;
+    }
+    j << "]";
+  }
+  j << ",\n \"messages\": [";
+  for (std::size_t i = 0; i < messages.size(); ++i) {
+    const Message& m = messages[i];
+    j << (i ? ",\n  " : "\n  ") << "{\"channelId\": " << m.channel_id
+      << ", \"sequence\": " << m.sequence << ", \"logTime\": \"" << m.log_time_ns
+      << "\", \"publishTime\": \"" << m.publish_time_ns << "\", \"data\": \""
+      << hex(m.data.data(), m.data.size()) << "\"}";
+  }
+  j << "]}";
+  std::cout << name << ": " << messages.size() << " messages on " << r.channels().size()
+            << " channels, " << (summary ? std::to_string(r.chunk_indexes().size()) + " chunks"
+                                         : "truncated: " + r.truncation())
+            << "\n";
+}
+
+int describe_main(int argc, char** argv) {
+  if (argc < 4) {
+    std::cerr << "usage: mcap_sample_writer --describe OUT_DIR [--truncated] FILE...\n";
+    return 2;
+  }
+  const std::filesystem::path dir = argv[2];
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  const std::string json = (dir / "expected.json").string();
+  std::ofstream j(json);
+  j << "{\"files\": [";
+  bool first = true, truncated = false;
+  try {
+    for (int i = 3; i < argc; ++i) {
+      const std::string arg = argv[i];
+      if (arg == "--truncated") {
+        truncated = true;
+        continue;
+      }
+      const std::filesystem::path from = arg;
+      const std::string name = from.filename().string();
+      if (std::filesystem::exists(dir / name))
+        throw std::runtime_error(arg + ": a second file named " + name);
+      std::filesystem::copy_file(from, dir / name);
+      j << (first ? "\n" : ",\n");
+      describe(j, name, (dir / name).string(), truncated);
+      first = false;
+      truncated = false;
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "mcap_sample_writer --describe: " << e.what() << "\n";
+    return 1;
+  }
+  if (first) {
+    std::cerr << "mcap_sample_writer --describe: no file given\n";
+    return 2;
+  }
+  j << "\n]}\n";
+  j.close();
+  if (!j) {
+    std::cerr << "mcap_sample_writer: cannot write " << json << "\n";
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc >= 2 && std::string(argv[1]) == "--describe") return describe_main(argc, argv);
   if (argc != 2) {
-    std::cerr << "usage: mcap_sample_writer OUT_DIR\n";
+    std::cerr << "usage: mcap_sample_writer OUT_DIR\n"
+                 "       mcap_sample_writer --describe OUT_DIR [--truncated] FILE...\n";
     return 2;
   }
   const std::string dir = argv[1];
