@@ -27,7 +27,7 @@ RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       libfastrtps2.9 libfastcdr1 \
       libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 \
-      libyaml-cpp0.7 libspdlog1.10 libfmt9 libsystemd0 \
+      libyaml-cpp0.7 libspdlog1.10 libfmt9 libsystemd0 libzstd1 libbz2-1.0 zlib1g \
       iproute2 \
  && rm -rf /var/lib/apt/lists/*
 # END runtime packages

@@ -2,7 +2,7 @@
 // reader keeps one DDS instance per vehicle; with Fast DDS's default resource limits it kept
 // 10, and an instance whose writer lives is never freed: ten ids (forged ones, or just the
 // first ten vehicles in range) locked every other vehicle out. pfsd (the Daemon, on its own
-// thread) subscribes on the V2V domain while 20 vehicles publish. DDS domains 210-211 belong to
+// thread) subscribes on the V2V domain while 20 vehicles publish. DDS domains 210-213 belong to
 // this file.
 #include <gtest/gtest.h>
 
@@ -29,15 +29,21 @@ namespace {
 using namespace std::chrono_literals;
 using V2vWriter = dds::Writer<pfs_msgs::msg::PfsMapV2V, pfs_msgs::msg::PfsMapV2VPubSubType>;
 
-constexpr int kDomain = 210;
-constexpr int kV2vDomain = 211;
+// Each test its own pair of domains (ctest runs them in parallel): in-vehicle, V2V.
+struct Domains {
+  int vehicle;
+  int v2v;
+};
+constexpr Domains kAllHeard{210, 211};
+constexpr Domains kLimit{212, 213};
 
-std::string write_config(const std::string& extra) {
-  const auto path = std::filesystem::temp_directory_path() / "pfsd_v2v_capacity.yaml";
-  std::ofstream(path) << "service:\n  domain_id: " << kDomain
+std::string write_config(const Domains& d, const std::string& extra) {
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("pfsd_v2v_capacity_" + std::to_string(d.v2v) + ".yaml");
+  std::ofstream(path) << "service:\n  domain_id: " << d.vehicle
                       << "\n  transport: loopback\n  vehicle_id: 5\n"
                       << "  qos_file: " << PFS_SOURCE_DIR << "/config/qos/pfsd_qos.xml\n"
-                      << "v2v:\n  domain_id: " << kV2vDomain << "\n  subscribe: true\n"
+                      << "v2v:\n  domain_id: " << d.v2v << "\n  subscribe: true\n"
                       << extra;
   return path.string();
 }
@@ -62,7 +68,7 @@ class DaemonThread {
 /// vehicles have), publishing a valid encoded map under their own id.
 class Fleet {
  public:
-  explicit Fleet(int vehicles) : participant_(options()) {
+  Fleet(const Domains& d, int vehicles) : participant_(options(d.v2v)) {
     std::mt19937_64 rng(3);
     const pfs::PfsMap map = pfs::v2v_test::road_map(rng, pfs::v2v_test::Spacing::kCurvature, 0.02);
     pfs::V2vEncodeOptions eo;
@@ -89,9 +95,9 @@ class Fleet {
   }
 
  private:
-  static dds::ParticipantOptions options() {
+  static dds::ParticipantOptions options(int domain) {
     dds::ParticipantOptions o;
-    o.domain_id = kV2vDomain;
+    o.domain_id = domain;
     o.name = "fleet";
     o.profile = profiles::kV2vParticipant;
     o.transport = dds::Transport::kLoopbackOnly;
@@ -117,8 +123,8 @@ class V2vCapacity : public ::testing::Test {
 TEST_F(V2vCapacity, TwentyVehiclesAreAllHeard) {
   constexpr int kVehicles = 20;
   constexpr int kRounds = 10;
-  DaemonThread pfsd(write_config(""));
-  Fleet fleet(kVehicles);
+  DaemonThread pfsd(write_config(kAllHeard, ""));
+  Fleet fleet(kAllHeard, kVehicles);
   ASSERT_TRUE(fleet.wait_matched());
   std::this_thread::sleep_for(200ms);  // the reader's side of discovery too
   for (int r = 0; r < kRounds; ++r) {
@@ -143,8 +149,8 @@ TEST_F(V2vCapacity, TwentyVehiclesAreAllHeard) {
 TEST_F(V2vCapacity, MaxVehiclesIsTheReadersInstanceLimit) {
   constexpr int kVehicles = 12;
   constexpr int kRounds = 5;
-  DaemonThread pfsd(write_config("  max_vehicles: 8\n"));
-  Fleet fleet(kVehicles);
+  DaemonThread pfsd(write_config(kLimit, "  max_vehicles: 8\n"));
+  Fleet fleet(kLimit, kVehicles);
   ASSERT_TRUE(fleet.wait_matched());
   std::this_thread::sleep_for(200ms);
   for (int r = 0; r < kRounds; ++r) {

@@ -35,6 +35,7 @@ std::vector<double> pose_errors_at_scans(const RecordedInputs& in, const Summary
                                          double* max_heading_rad = nullptr) {
   pfs::EgoMotionOptions o;
   o.max_gap_s = 1e6;  // an untimed log's samples are as far apart as its scan rate says
+  o.max_jump_s = 1e6;  // (the restart rule needs max_jump_s >= max_gap_s)
   o.max_speed_mps = 1000.0;
   o.max_yaw_rate_radps = 1000.0;
   pfs::EgoMotionBuffer buffer(o, s.start_pose);

@@ -93,6 +93,9 @@ int run_dds(const ReplayArgs& a) {
       if (w->matched() == 0) return stop_requested();
     return true;
   }, std::chrono::milliseconds(3000));
+  // A writer sees the match before the reader's side has finished its own: the first samples
+  // would be lost. A moment more, as a recorder on the other end needs.
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
 
   std::uint64_t sent = 0, refused = 0;
   dds::RawSample sample;

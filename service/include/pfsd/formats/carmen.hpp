@@ -1,5 +1,5 @@
 // CARMEN robot logs (.clf, .log; plain, .gz or .bz2): FLASER laser scans and ODOM odometry
-// converted to pfsd's inputs. docs/convert.md describes the mapping and its assumptions.
+// converted to pfsd's inputs. docs/recording.md describes the mapping and its assumptions.
 #pragma once
 
 #include <cstddef>
@@ -20,14 +20,14 @@ enum class EgoSource {
   /// Speed and yaw rate from consecutive ODOM poses (the exact inverse of a CTRV arc), so that
   /// integrating them reproduces the robot's own odometry.
   kPoses,
-  /// ODOM's tv and rv fields as logged (fr079's rv is ~560 times too small: docs/convert.md).
+  /// ODOM's tv and rv fields as logged (fr079's rv is ~560 times too small: docs/recording.md).
   kFields,
 };
 
 struct Options {
   /// Logs without time (every stamp 0, e.g. the corrected Freiburg campus log) get scan k at
   /// k / scan_rate_hz. 0.5 Hz: that log keeps one scan per ~1 m of path, so the robot drives
-  /// at ~0.5 m/s, under its robot_max_t_vel of 0.7 m/s (docs/convert.md).
+  /// at ~0.5 m/s, under its robot_max_t_vel of 0.7 m/s (docs/recording.md).
   double scan_rate_hz = 0.5;
   /// Ego-motion samples per second between two poses (piecewise constant rates, the last
   /// sample at the pose's stamp); 0 = one sample per pose.

@@ -1,5 +1,5 @@
 // comma2k19 (commaai/comma2k19, MIT) segments as CSV files: CAN radar tracks, CAN speed, IMU and
-// the fused global pose, converted to pfsd's inputs. docs/convert.md describes the mapping and
+// the fused global pose, converted to pfsd's inputs. docs/recording.md describes the mapping and
 // its assumptions.
 #pragma once
 
