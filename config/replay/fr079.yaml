@@ -4,3 +4,7 @@ laser:
   enabled: true
   mounting:
     x_m: -0.04
+# The robot (a Pioneer, about 0.5 m wide), not a car: the free space is eroded by its own half
+# width, or the 2 m corridors of building 079 vanish under a car's 1.1 m.
+extractor:
+  vehicle_radius_m: 0.3

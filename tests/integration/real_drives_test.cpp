@@ -43,8 +43,17 @@ TEST_P(RealDrives, MapsFlowOfflineAndPfsdOverDdsMakesTheSameMaps) {
   ASSERT_EQ(test::run(conv, scratch(std::string(d.name) + "-convert.log")), 0)
       << "pfs convert failed";
 
-  // Offline: a map at every scan.
-  const DaemonConfig config = load_daemon_config((kSource / "config/replay" / d.config).string());
+  const path cfg = scratch(std::string(d.name) + "-pfsd.yaml");
+  {
+    std::ifstream in(kSource / "config/replay" / d.config);
+    std::ostringstream text;
+    text << in.rdbuf() << "service:\n  domain_id: " << d.domain
+         << "\n  transport: loopback\nv2v:\n  enabled: false\n";
+    std::ofstream(cfg) << text.str();
+  }
+  // Offline: a map at every scan, with the very configuration pfsd gets below (the V2V rate
+  // control changes the maps' control points, so it must be off in both or on in both).
+  const DaemonConfig config = load_daemon_config(cfg.string());
   const path offline_file = scratch(std::string(d.name) + "-offline.mcap");
   const OfflineReplayStats s = replay_offline(rec.string(), offline_file.string(), config);
   std::printf("[ %-8s ] offline: %.1f s of drive, %llu inputs, %llu maps, %llu rejected, "
@@ -59,14 +68,6 @@ TEST_P(RealDrives, MapsFlowOfflineAndPfsdOverDdsMakesTheSameMaps) {
   EXPECT_LE(s.rejected_total(), s.inputs / 100);  // at most 1 % of the inputs
 
   // Over DDS: pfsd on the recording, its maps recorded.
-  const path cfg = scratch(std::string(d.name) + "-pfsd.yaml");
-  {
-    std::ifstream in(kSource / "config/replay" / d.config);
-    std::ostringstream text;
-    text << in.rdbuf() << "service:\n  domain_id: " << d.domain
-         << "\n  transport: loopback\nv2v:\n  enabled: false\n";
-    std::ofstream(cfg) << text.str();
-  }
   const std::string domain = std::to_string(d.domain);
   Proc pfsd({(kBin / "pfsd").string(), "--config", cfg.string()},
             scratch(std::string(d.name) + "-pfsd.log"));
