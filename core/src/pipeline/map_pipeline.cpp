@@ -16,28 +16,6 @@ const char* to_string(Sensor sensor) {
   return "unknown";
 }
 
-Measurement Measurement::of(const RadarScan& s, std::int64_t arrival_ns, void* tag) {
-  Measurement m;
-  m.radar = &s;
-  m.arrival_ns = arrival_ns;
-  m.tag = tag;
-  return m;
-}
-Measurement Measurement::of(const LaserScan& s, std::int64_t arrival_ns, void* tag) {
-  Measurement m;
-  m.laser = &s;
-  m.arrival_ns = arrival_ns;
-  m.tag = tag;
-  return m;
-}
-Measurement Measurement::of(const DisparityImage& s, std::int64_t arrival_ns, void* tag) {
-  Measurement m;
-  m.disparity = &s;
-  m.arrival_ns = arrival_ns;
-  m.tag = tag;
-  return m;
-}
-
 Sensor Measurement::sensor() const {
   if (radar != nullptr) return Sensor::kRadar;
   if (laser != nullptr) return Sensor::kLaser;

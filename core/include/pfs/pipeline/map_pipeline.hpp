@@ -24,6 +24,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <type_traits>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -48,9 +49,22 @@ struct Measurement {
   std::int64_t arrival_ns = 0;  ///< on the caller's clock
   void* tag = nullptr;          ///< the caller's (e.g. its input slot)
 
-  static Measurement of(const RadarScan& s, std::int64_t arrival_ns, void* tag = nullptr);
-  static Measurement of(const LaserScan& s, std::int64_t arrival_ns, void* tag = nullptr);
-  static Measurement of(const DisparityImage& s, std::int64_t arrival_ns, void* tag = nullptr);
+  /// A radar scan, laser scan or disparity image.
+  template <class Sample>
+  static Measurement of(const Sample& s, std::int64_t arrival_ns, void* tag = nullptr) {
+    Measurement m;
+    if constexpr (std::is_same_v<Sample, RadarScan>) {
+      m.radar = &s;
+    } else if constexpr (std::is_same_v<Sample, LaserScan>) {
+      m.laser = &s;
+    } else {
+      static_assert(std::is_same_v<Sample, DisparityImage>, "not a measurement type");
+      m.disparity = &s;
+    }
+    m.arrival_ns = arrival_ns;
+    m.tag = tag;
+    return m;
+  }
   Sensor sensor() const;
   StampNs stamp_ns() const;
 };
