@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
+#include <list>
 #include <limits>
 #include <stdexcept>
 
@@ -100,10 +100,9 @@ FidelityResult evaluate_scene(const Scenario& scenario, const FidelityOptions& o
   window.resolution_m = options.window_resolution_m;
   const double half_m = 0.5 * options.window_cells * options.window_resolution_m;
 
-  // The measurements the pipeline holds, in arrival order per kind (each kind comes in stamp
-  // order and the pipeline takes the oldest first, so the one it is done with is at the front).
-  std::deque<RadarScan> radars;
-  std::deque<DisparityImage> images;
+  // The measurements the pipeline holds (a list: erasing one keeps the others where they are).
+  std::list<RadarScan> radars;
+  std::list<DisparityImage> images;
 
   // Scores the maps of radar scans; counts what the pipeline did with every measurement.
   struct Scorer : PipelineSink {
@@ -126,17 +125,14 @@ FidelityResult evaluate_scene(const Scenario& scenario, const FidelityOptions& o
         : scenario(sc), options(o), times(t), duration_s(d), sim(s), result(r), window(w),
           half_m(h), truth(tr), pfs_free(pf), map_in_world(mw), on_frame(f) {}
 
-    std::deque<RadarScan>* radars = nullptr;
-    std::deque<DisparityImage>* images = nullptr;
+    std::list<RadarScan>* radars = nullptr;
+    std::list<DisparityImage>* images = nullptr;
 
     void done(const Measurement& m) override {
-      if (m.radar != nullptr && !radars->empty() && m.radar == &radars->front()) {
-        radars->pop_front();
-      } else if (m.disparity != nullptr && !images->empty() && m.disparity == &images->front()) {
-        images->pop_front();
-      } else {
-        throw std::logic_error("evaluate_scene: the simulator delivered a sensor out of order");
-      }
+      if (m.radar != nullptr)
+        radars->remove_if([&](const RadarScan& s) { return &s == m.radar; });
+      if (m.disparity != nullptr)
+        images->remove_if([&](const DisparityImage& s) { return &s == m.disparity; });
     }
     void rejected(const Measurement&, SampleError) override { ++result.rejected; }
     void inserted(const Measurement& m, const MapperUpdate&) override {

@@ -243,13 +243,23 @@ struct Daemon::Impl : pfs::PipelineSink {
 
   void run_cycle() {
     drain_ego_motion();
-    while (RadarSlot* s = inputs.radar.queue().take())
-      pipeline.push(pfs::Measurement::of(s->sample, s->arrival_ns, s));
-    while (DisparitySlot* s = inputs.stereo.queue().take())
-      pipeline.push(pfs::Measurement::of(s->sample, s->arrival_ns, s));
-    while (LaserSlot* s = inputs.laser.queue().take())
-      pipeline.push(pfs::Measurement::of(s->sample, s->arrival_ns, s));
+    take_all(inputs.radar);
+    take_all(inputs.stereo);
+    take_all(inputs.laser);
     pipeline.process(wall_ns(), *this);
+  }
+
+  /// Hands every queued sample of an input to the pipeline. The pipeline holds at most every
+  /// slot of every input (max_pending), so a refusal cannot happen; were it to, the slot goes
+  /// back and the sample is counted, never leaked.
+  template <class T>
+  void take_all(Input<T>& input) {
+    while (auto* s = input.queue().take()) {
+      if (!pipeline.push(pfs::Measurement::of(s->sample, s->arrival_ns, s))) {
+        input.health().rejected(RejectCatalogue::kQueueOverflow);
+        input.queue().release(s);
+      }
+    }
   }
 
   // PipelineSink: what the pipeline does with each measurement.

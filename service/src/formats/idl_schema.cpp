@@ -1,8 +1,8 @@
 #include "pfsd/formats/idl_schema.hpp"
 
-#include <regex>
 #include <set>
 #include <stdexcept>
+#include <vector>
 
 namespace pfsd::idl {
 namespace {
@@ -13,14 +13,24 @@ const char* find_text(const std::string& name) {
   return nullptr;
 }
 
+/// The types a definition includes (`#include "pkg/msg/Type.idl"`), in order.
+std::vector<std::string> includes(const std::string& body) {
+  std::vector<std::string> out;
+  const std::string key = "#include \"";
+  for (std::size_t p = body.find(key); p != std::string::npos; p = body.find(key, p + 1)) {
+    const std::size_t start = p + key.size();
+    const std::size_t end = body.find(".idl\"", start);
+    if (end == std::string::npos) break;
+    out.push_back(body.substr(start, end - start));
+  }
+  return out;
+}
+
 /// Depth first, each type once, in the order of the includes.
 void collect(const std::string& name, std::set<std::string>& seen, std::string& out) {
-  static const std::regex include_line(R"re(#include\s+"([A-Za-z0-9_]+/msg/[A-Za-z0-9_]+)\.idl")re");
   const char* text = find_text(name);
   if (text == nullptr) throw std::invalid_argument("no IDL for the type " + name);
-  const std::string body(text);
-  for (std::sregex_iterator it(body.begin(), body.end(), include_line), end; it != end; ++it) {
-    const std::string dep = (*it)[1].str();
+  for (const std::string& dep : includes(text)) {
     if (!seen.insert(dep).second) continue;
     out += "\n" + std::string(80, '=') + "\nIDL: " + dep + "\n";
     out += find_text(dep) != nullptr ? find_text(dep) : "";
