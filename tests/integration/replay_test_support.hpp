@@ -78,10 +78,26 @@ inline int run(const std::vector<std::string>& args, const fs::path& log) {
   return p.wait();
 }
 
+/// The scratch folders this process made, removed when it exits (tests clean up after
+/// themselves; the child processes are gone by then: every Proc is scoped to its test).
+struct ScratchFolders {
+  std::vector<fs::path> dirs;
+  ~ScratchFolders() {
+    for (const auto& d : dirs) {
+      std::error_code ec;
+      fs::remove_all(d, ec);
+    }
+  }
+};
+inline ScratchFolders g_scratch_folders;
+
 /// A file name in this test process's own scratch folder.
 inline fs::path scratch(const std::string& prefix, const std::string& name) {
   const fs::path d = fs::temp_directory_path() / (prefix + "-" + std::to_string(::getpid()));
-  fs::create_directories(d);
+  if (!fs::exists(d)) {
+    fs::create_directories(d);
+    g_scratch_folders.dirs.push_back(d);
+  }
   return d / name;
 }
 
