@@ -3,3 +3,8 @@
 # nothing about free space.
 radar_model:
   free_when_no_detection: false
+# A scan waits for the ego-motion sample that covers it instead of being placed with an
+# extrapolated pose, so a replay over DDS (where that sample may arrive a moment after the scan)
+# makes the maps an offline replay makes.
+ego_motion:
+  max_extrapolation_s: 0

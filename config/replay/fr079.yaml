@@ -8,3 +8,8 @@ laser:
 # width, or the 2 m corridors of building 079 vanish under a car's 1.1 m.
 extractor:
   vehicle_radius_m: 0.3
+# A scan waits for the ego-motion sample that covers it instead of being placed with an
+# extrapolated pose: over DDS that sample may arrive a moment after the scan, offline it never
+# does, so extrapolation would make the two differ (one map at IoU 0.97 with 0.05 s).
+ego_motion:
+  max_extrapolation_s: 0

@@ -1,7 +1,7 @@
 // Real recordings through pfsd: the comma2k19 highway minute (CAN radar tracks, CAN speed, IMU)
 // and the fr079 laser log excerpt, converted with pfs convert, replayed offline (a map at every
 // scan, the numbers in docs/recording.md) and over DDS into a running pfsd, whose maps must be
-// the offline ones (mean IoU >= 0.99). The Freiburg campus log runs offline when ../shared has it.
+// the offline ones (mean and per-map IoU >= 0.99). The Freiburg campus log runs offline when ../shared has it.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -31,6 +31,8 @@ struct Drive {
   double rate;                       // replay speed over DDS
   std::uint64_t min_maps;            // offline
 };
+// gtest prints the parameter in the test's name line: the drive's name, not its bytes.
+void PrintTo(const Drive& d, std::ostream* os) { *os << d.name; }
 
 class RealDrives : public ::testing::TestWithParam<Drive> {};
 
@@ -94,6 +96,7 @@ TEST_P(RealDrives, MapsFlowOfflineAndPfsdOverDdsMakesTheSameMaps) {
   EXPECT_GE(static_cast<double>(live.size()), 0.9 * static_cast<double>(offline.size()));
   EXPECT_GE(static_cast<double>(a.matched), 0.9 * static_cast<double>(offline.size()));
   EXPECT_GE(a.mean_iou, 0.99);
+  EXPECT_GE(a.worst_iou, 0.99);  // per map: the replay configurations wait for ego-motion
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -112,9 +115,8 @@ TEST(RealDrivesShared, TheFreiburgCampusMapsAtEveryScanOffline) {
   ASSERT_EQ(test::run({(kBin / "pfs").string(), "convert", "carmen", log.string(), rec.string()},
                       scratch("campus-convert.log")),
             0);
-  const DaemonConfig config = load_daemon_config((kSource / "config/replay/fr079.yaml").string());
-  DaemonConfig campus = config;
-  campus.laser.mounting = {};  // the corrected log's laser pose is the robot pose
+  const DaemonConfig campus = load_daemon_config((kSource / "config/replay/campus.yaml").string());
+  ASSERT_TRUE(campus.laser.enabled);
   const OfflineReplayStats s = replay_offline(rec.string(), scratch("campus-maps.mcap").string(), campus);
   std::printf("[ campus   ] offline: %.0f s of drive, %llu inputs, %llu maps, %llu rejected, "
               "extraction mean %.2f ms max %.2f ms\n",

@@ -1,0 +1,13 @@
+# pfsd for the Freiburg campus CARMEN log with corrected poses (pfs convert carmen;
+# docs/recording.md): outdoor, one planar laser whose pose in the corrected log is the robot's
+# pose (mounting zero), no radar, a scan every 2 s (the log has no time: the converter gives it
+# 0.5 Hz).
+laser:
+  enabled: true
+# The robot (a Pioneer, about 0.5 m wide), not a car: the free space is eroded by its own half
+# width, or the paths between the buildings close under a car's 1.1 m.
+extractor:
+  vehicle_radius_m: 0.3
+# A scan waits for the ego-motion sample that covers it (replays over DDS make the offline maps).
+ego_motion:
+  max_extrapolation_s: 0
