@@ -21,6 +21,7 @@ function(pfs_add_tests glob_dir)
 endfunction()
 
 pfs_add_tests(unit pfs_core)
+add_subdirectory(fuzz)  # the V2V decoder's fuzz target, run for a bounded time
 if(PFS_BUILD_SERVICE)
   pfs_add_tests(service pfs_service)
   pfs_add_tests(integration pfs_service)

@@ -1,4 +1,5 @@
-// libFuzzer target for the V2V decoder (not built by CMake). Build and run with clang:
+// libFuzzer target for the V2V decoder. CMake builds it with clang when clang++ and its fuzzer
+// runtime are there (tests/fuzz/CMakeLists.txt; ctest runs it: fuzz.V2vDecoder). By hand:
 //
 //   clang++ -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
 //     -I core/include -I /usr/include/eigen3 \
