@@ -31,6 +31,7 @@ v2v:
   enabled: true  # publish rt/pfs/v2v
   domain_id: 0  # DDS domain of the V2V network
   participant_profile: "pfsd.v2v_participant"  # participant profile of the V2V participant (UDP only)
+  interfaces: ""  # network interfaces (names or IPv4 addresses, comma-separated) the V2V participant sends on and receives from: the radio; "" = every interface. One that this host does not have is an error at start, with the list of those it has
   bandwidth_bytes_per_s: 10000  # [B/s] flow-controller limit of the V2V writer (CAN: 50 kB/s)
   max_message_size: 1400  # [B] UDP datagram size of the V2V participant; equal on every vehicle
   position_step_m: 0.033  # [m] finest control-point lattice step (nearest points: error <= step / sqrt(3), 0.033 gives 1.9 cm); a map that does not fit 188 B is sent coarser with a curve search (docs/v2v-format.md)

@@ -38,6 +38,7 @@ x-sim: &sim
 x-v2v-env: &v2v-env
   PFSD_V2V_DOMAIN_ID: "0"
   PFSD_V2V_BANDWIDTH: "10000"
+  PFSD_V2V_INTERFACES: eth0  # the container's interface on the shared network v2v: the radio
 
 services:
   pfsd-1:

@@ -19,6 +19,8 @@
 #   PFSD_DEBUG_GRID            -> service.debug_grid (true | false)
 #   PFSD_V2V_DOMAIN_ID         -> v2v.domain_id
 #   PFSD_V2V_BANDWIDTH         -> v2v.bandwidth_bytes_per_s
+#   PFSD_V2V_INTERFACES        -> v2v.interfaces (the radio: interface names or IPv4 addresses,
+#                                 comma-separated, e.g. eth0)
 # The scene for `sim`: PFS_SIM_SCENE (a shipped name such as inner_city, or a file), with the ego
 # start pose replaced when any of PFS_SIM_START_X_M, PFS_SIM_START_Y_M, PFS_SIM_START_YAW_DEG is
 # set (each vehicle gets its own position in the same world). `sim` publishes on
@@ -80,6 +82,11 @@ collect_overrides() {
   if [ -n "${PFSD_V2V_BANDWIDTH:-}" ]; then
     is_int "$PFSD_V2V_BANDWIDTH" || die "PFSD_V2V_BANDWIDTH must be a non-negative integer (bytes per second)"
     add_override v2v.bandwidth_bytes_per_s "$PFSD_V2V_BANDWIDTH"
+  fi
+  if [ -n "${PFSD_V2V_INTERFACES:-}" ]; then
+    printf '%s' "$PFSD_V2V_INTERFACES" | grep -Eq '^[A-Za-z0-9._:-]+(,[A-Za-z0-9._:-]+)*$' ||
+      die "PFSD_V2V_INTERFACES must be interface names or IPv4 addresses separated by commas"
+    add_override v2v.interfaces "\"$PFSD_V2V_INTERFACES\""
   fi
 }
 

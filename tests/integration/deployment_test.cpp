@@ -488,7 +488,8 @@ TEST_F(InstallTest, ContainerProfileAndEntrypointRenderAValidConfiguration) {
   for (const fs::path& base : {profile, kSource / "config" / "pfsd.yaml"}) {
     const std::string vars = "PFSD_CONFIG=" + shell_quote(base.string()) +
                              " PFSD_VEHICLE_ID=7 PFSD_DOMAIN_ID=182 PFSD_V2V_DOMAIN_ID=183"
-                             " PFSD_V2V_BANDWIDTH=20000 PFSD_DEBUG_GRID=true PFSD_LOG_LEVEL=debug";
+                             " PFSD_V2V_BANDWIDTH=20000 PFSD_DEBUG_GRID=true PFSD_LOG_LEVEL=debug"
+                             " PFSD_V2V_INTERFACES=lo";
     r = entrypoint(staged_, l, vars, "render-config");
     ASSERT_EQ(r.status, 0) << r.output;
     const fs::path rendered = staged_.root() / "rendered.yaml";
@@ -503,6 +504,7 @@ TEST_F(InstallTest, ContainerProfileAndEntrypointRenderAValidConfiguration) {
     EXPECT_EQ(y["service"]["log_level"].as<std::string>(), "debug") << base;
     EXPECT_EQ(y["v2v"]["domain_id"].as<int>(), 183) << base;
     EXPECT_EQ(y["v2v"]["bandwidth_bytes_per_s"].as<int>(), 20000) << base;
+    EXPECT_EQ(y["v2v"]["interfaces"].as<std::string>(), "lo") << base;
     // Everything else is the file's own.
     const YAML::Node original = YAML::LoadFile(base.string());
     EXPECT_EQ(y["service"]["transport"].as<std::string>(),
@@ -521,7 +523,8 @@ TEST_F(InstallTest, ContainerProfileAndEntrypointRenderAValidConfiguration) {
 
   // Malformed variables never reach the file.
   for (const char* bad : {"PFSD_VEHICLE_ID='1; rm -rf /'", "PFSD_DOMAIN_ID=-1",
-                          "PFSD_TRANSPORT=shm", "PFSD_DEBUG_GRID=yes"}) {
+                          "PFSD_TRANSPORT=shm", "PFSD_DEBUG_GRID=yes",
+                          "PFSD_V2V_INTERFACES='eth0; rm -rf /'"}) {
     r = entrypoint(staged_, l, std::string("PFSD_CONFIG=") + shell_quote(profile.string()) + " " + bad,
                    "render-config");
     EXPECT_EQ(r.status, 2) << bad << ": " << r.output;
@@ -535,6 +538,18 @@ TEST_F(InstallTest, ContainerProfileAndEntrypointRenderAValidConfiguration) {
   EXPECT_EQ(run(shell_quote(pfsd.string()) + " --check-config " + shell_quote(out_of_range.string()))
                 .status,
             2);
+  // A radio interface this host does not have: status 2, with the interfaces there are.
+  r = entrypoint(staged_, l,
+                 "PFSD_CONFIG=" + shell_quote(profile.string()) + " PFSD_V2V_INTERFACES=nosuch0",
+                 "render-config");
+  ASSERT_EQ(r.status, 0);
+  const fs::path no_radio = staged_.root() / "no-radio.yaml";
+  write_text(no_radio, r.output);
+  const CommandResult missing =
+      run(shell_quote(pfsd.string()) + " --check-config " + shell_quote(no_radio.string()));
+  EXPECT_EQ(missing.status, 2) << missing.output;
+  EXPECT_NE(missing.output.find("nosuch0"), std::string::npos) << missing.output;
+  EXPECT_NE(missing.output.find("lo (127.0.0.1)"), std::string::npos) << missing.output;
 }
 
 TEST_F(InstallTest, EntrypointMovesTheSimulatedVehiclesStart) {

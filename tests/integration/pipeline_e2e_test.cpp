@@ -479,12 +479,22 @@ TEST(V2v, RateLimitThinsTheLinkWhileMapsFlowAtTheRadarRate) {
               stamps.size());
   ASSERT_GT(scans, 40);  // two radars at about 15 Hz
   EXPECT_GE(peer.maps(), scans * 7 / 10);
-  // 5 Hz over 4 s of stamps: at most 21 samples; a scan every ~33 ms means none is much later
-  // than 200 ms after the last, so at least ~3.5 Hz arrive.
+  // 5 Hz over 4 s of stamps, on the rate rule's schedule (v2v_rate_rule.hpp): at most 21
+  // samples, and the rate met, not undershot (the old minimum-interval rule gave ~3.9 Hz from
+  // maps every ~33 ms: every seventh map).
   EXPECT_LE(stamps.size(), static_cast<std::size_t>(duration_s * 5.0) + 1);
-  EXPECT_GE(stamps.size(), static_cast<std::size_t>(duration_s * 3.5));
+  ASSERT_GE(stamps.size(), 10u);
+  const double rate_hz = static_cast<double>(stamps.size() - 1) /
+                         (static_cast<double>(stamps.back() - stamps.front()) * 1e-9);
+  EXPECT_NEAR(rate_hz, 5.0, 0.25);
+  // Never faster: any 1 s of stamps holds at most 6 samples, and no two come closer than one
+  // slot less a map period (no burst).
+  for (std::size_t i = 0, j = 0; i < stamps.size(); ++i) {
+    while (stamps[i] - stamps[j] > 1'000'000'000) ++j;
+    EXPECT_LE(i - j + 1, 6u) << "samples " << j << " to " << i;
+  }
   for (std::size_t i = 1; i < stamps.size(); ++i) {
-    EXPECT_GE(stamps[i] - stamps[i - 1], 199'000'000) << "samples " << i - 1 << " and " << i;
+    EXPECT_GE(stamps[i] - stamps[i - 1], 100'000'000) << "samples " << i - 1 << " and " << i;
   }
 }
 

@@ -3,9 +3,13 @@
 # "radio"), and a packet analyser on the link. Vehicle A runs pfsd fed by `pfs sim` on its own
 # loopback; vehicle B runs pfsd with no sensors, which only receives and counts A's V2V samples,
 # plus `pfs echo rt/pfs/v2v`. A raw AF_PACKET capture on B's end of the link sees every frame
-# that crosses it. The test asserts that B receives A's samples over the link, that each sample
-# crosses it as one datagram of at most 344 bytes of IP, and that the whole V2V domain (samples,
-# discovery) stays within 3.5 kB/s of the link once discovery is over.
+# that crosses it. Vehicle A also has a second interface, its in-vehicle network (a veth pair to a
+# third namespace, with a capture of its own), and `v2v.interfaces` names the radio. The test
+# asserts that B receives A's samples over the link, that each sample crosses it as one datagram
+# of at most 344 bytes of IP, that A's V2V domain never appears on its in-vehicle network, that A
+# sends 10 +- 0.5 samples a second (v2v.max_rate_hz 10 from ~30 maps a second), and that the
+# whole V2V domain (samples, discovery) stays within 4.5 kB/s of the link once discovery is over
+# (10 samples a second of at most 344 B, discovery under 1 kB/s).
 #
 #   v2v_link_test.sh PFSD PFS SOURCE_DIR SERVICE_DOMAIN V2V_DOMAIN
 #
@@ -20,7 +24,7 @@ fi
 ip netns del "pfs-probe-$$"
 
 tag=$$
-ns_a=pfs-v2v-a-$tag ns_b=pfs-v2v-b-$tag
+ns_a=pfs-v2v-a-$tag ns_b=pfs-v2v-b-$tag ns_c=pfs-v2v-c-$tag
 work=$(mktemp -d /tmp/pfsd-v2v-link.XXXXXX)
 pids=()
 cleanup() {
@@ -28,20 +32,27 @@ cleanup() {
   for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
   ip netns del "$ns_a" 2>/dev/null || true
   ip netns del "$ns_b" 2>/dev/null || true
+  ip netns del "$ns_c" 2>/dev/null || true
   rm -rf "$work"
 }
 trap cleanup EXIT
 
 ip netns add "$ns_a"
 ip netns add "$ns_b"
-ip link add va$tag netns "$ns_a" type veth peer name vb$tag netns "$ns_b"
+ip netns add "$ns_c"
+ip link add va$tag netns "$ns_a" type veth peer name vb$tag netns "$ns_b"  # the radio
+ip link add wa$tag netns "$ns_a" type veth peer name wc$tag netns "$ns_c"  # A's in-vehicle network
 ip -n "$ns_a" addr add 10.77.0.1/24 dev va$tag
 ip -n "$ns_b" addr add 10.77.0.2/24 dev vb$tag
-for ns in "$ns_a" "$ns_b"; do
+ip -n "$ns_a" addr add 10.78.0.1/24 dev wa$tag
+ip -n "$ns_c" addr add 10.78.0.2/24 dev wc$tag
+for ns in "$ns_a" "$ns_b" "$ns_c"; do
   ip -n "$ns" link set lo up
 done
 ip -n "$ns_a" link set va$tag up
 ip -n "$ns_b" link set vb$tag up
+ip -n "$ns_a" link set wa$tag up
+ip -n "$ns_c" link set wc$tag up
 
 # Vehicle A: in-vehicle traffic (sim and pfsd's service participant) and V2V over UDP on every
 # interface, so V2V goes over the link (the analyser counts the V2V domain's ports only).
@@ -58,11 +69,14 @@ pipeline:
   check_future_stamps: false
 v2v:
   domain_id: $v2v_domain
+  max_rate_hz: 10
+  interfaces: "$([ $v = a ] && echo va$tag)"
 EOF
 done
 
-# The analyser starts first so that it sees discovery from the beginning.
-ip netns exec "$ns_b" python3 - "vb$tag" "$work/capture.json" <<'EOF' &
+# The analysers start first so that they see discovery from the beginning: one on B's end of the
+# radio, one on the far end of A's in-vehicle network.
+cat >"$work/analyser.py" <<'EOF'
 import json, socket, struct, sys, time, signal
 ifname, out = sys.argv[1], sys.argv[2]
 s = socket.socket(socket.AF_PACKET, socket.SOCK_RAW, socket.htons(0x0003))
@@ -105,9 +119,12 @@ while not stop:
                 break
             p += 4 + ln
         kind = 'user' if 'user' in kinds else '+'.join(sorted(kinds)) or 'rtps'
-    frames.append([time.time() - t0, ip_len, dport, kind])
+    frames.append([time.time() - t0, ip_len, dport, kind, socket.inet_ntoa(ip[12:16])])
 json.dump(frames, open(out, 'w'))
 EOF
+ip netns exec "$ns_b" python3 "$work/analyser.py" "vb$tag" "$work/capture.json" &
+pids+=($!)
+ip netns exec "$ns_c" python3 "$work/analyser.py" "wc$tag" "$work/capture-in-vehicle.json" &
 pids+=($!)
 sleep 0.5
 
@@ -129,14 +146,17 @@ ip netns exec "$ns_a" "$pfs" sim inner_city --duration 10 --domain "$domain" --t
   >"$work/sim.log" 2>&1 || { echo "pfs sim failed:"; cat "$work/sim.log"; exit 1; }
 sleep 1
 kill -INT "$echo_pid" 2>/dev/null || true
-kill -TERM "${pids[0]}"  # the analyser writes its capture
+kill -TERM "${pids[0]}" "${pids[1]}"  # the analysers write their captures
 wait "${pids[0]}" || true
+wait "${pids[1]}" || true
 kill -TERM "$pfsd_a" 2>/dev/null || true
 wait "$pfsd_a" 2>/dev/null || true
 
-if python3 - "$work/capture.json" "$work/v2v-b.jsonl" "$work/pfsd-a.log" "$v2v_domain" <<'EOF'
+if python3 - "$work/capture.json" "$work/v2v-b.jsonl" "$work/pfsd-a.log" "$v2v_domain" \
+  "$work/capture-in-vehicle.json" <<'EOF'
 import json, sys
 frames = json.load(open(sys.argv[1]))
+in_vehicle = json.load(open(sys.argv[5]))
 v2v = [json.loads(l) for l in open(sys.argv[2]) if l.strip()]
 from_a = [m for m in v2v if m.get("vehicle_id") == 11]
 dom = int(sys.argv[4])
@@ -167,6 +187,18 @@ if len(user) > 1.05 * (sent or 0) + 2:
     print("FAIL: more sample datagrams on the link than samples: not one multicast datagram each"); ok = False
 if any(f[1] > 344 for f in user):
     print("FAIL: a sample datagram above 344 bytes of IP"); ok = False
+# v2v.interfaces: A's V2V domain stays off its in-vehicle network.
+leaked = [f for f in in_vehicle if lo <= f[2] < hi and f[4] == "10.78.0.1"]
+print(f"A's in-vehicle network: {len(leaked)} V2V-domain datagrams from A "
+      f"({sum(1 for f in leaked if f[3] == 'user')} samples)")
+if leaked:
+    print("FAIL: A's V2V domain went out on its in-vehicle interface too"); ok = False
+# The rate rule: 10 samples a second from faster maps, within 5 % (on the wire, first to last).
+if len(user) > 10:
+    wire_rate = (len(user) - 1) / max(user[-1][0] - user[0][0], 1e-9)
+    print(f"A's samples on the radio: {wire_rate:.2f} a second")
+    if abs(wire_rate - 10.0) > 0.5:
+        print("FAIL: the V2V rate is not 10 +- 0.5 samples a second"); ok = False
 # Steady state: from 2 s after the first sample (discovery of three participants starting up is
 # over) to the last one.
 if user:
@@ -175,8 +207,11 @@ if user:
     rate = sum(f[1] for f in steady) / max(t1 - t0, 1e-9)
     disc = sum(f[1] for f in steady if f[3] != 'user') / max(t1 - t0, 1e-9)
     print(f"steady state: {rate:.0f} B/s of IP on the link, {disc:.0f} B/s of it discovery")
-    if rate > 3500:
-        print("FAIL: the V2V domain used more than 3.5 kB/s of the link in steady state"); ok = False
+    # 10 samples a second of at most 344 B of IP, plus discovery under 1 kB/s: within the
+    # paper's 5.1 kB/s.
+    if rate > 4500 or disc > 1000:
+        print("FAIL: the V2V domain used more than 4.5 kB/s of the link (or discovery more than "
+              "1 kB/s) in steady state"); ok = False
 sys.exit(0 if ok else 1)
 EOF
 then :; else

@@ -1,6 +1,7 @@
 #include "pfsd/config/daemon_config.hpp"
 
 #include "pfsd/dds/dds.hpp"
+#include "pfsd/dds/interfaces.hpp"
 
 #include <cmath>
 #include <sstream>
@@ -89,6 +90,10 @@ const OptionTable<V2vOptions>& v2v_table() {
         .integer("domain_id", &V2vOptions::domain_id, 0, 232, "", "DDS domain of the V2V network")
         .text("participant_profile", &V2vOptions::participant_profile,
               "participant profile of the V2V participant (UDP only)")
+        .text("interfaces", &V2vOptions::interfaces,
+              "network interfaces (names or IPv4 addresses, comma-separated) the V2V participant "
+              "sends on and receives from: the radio; \"\" = every interface. One that this host "
+              "does not have is an error at start, with the list of those it has")
         .integer("bandwidth_bytes_per_s", &V2vOptions::bandwidth_bytes_per_s, 100, 10000000,
                  "B/s", "flow-controller limit of the V2V writer (CAN: 50 kB/s)")
         .integer("max_message_size", &V2vOptions::max_message_size, 400, 65500, "B",
@@ -378,6 +383,10 @@ DaemonConfig load_daemon_config(const std::string& path) {
     section.finish();
   }
   root.finish();
+  check(root, "v2v", [&] {
+    c.v2v.interface_addresses =
+        dds::resolve_interfaces(dds::split_list(c.v2v.interfaces), dds::host_interfaces());
+  });
   check(root, "grid", [&] { c.mapping.validate(); });
   check(root, "extractor", [&] { pfs::validate(c.extractor); });
   if (c.extractor.vehicle_radius_m < c.mapping.grid.resolution_m) {

@@ -12,7 +12,7 @@ namespace pfsd {
 
 V2vSender::V2vSender(const DaemonConfig& config)
     : vehicle_id_(static_cast<std::uint32_t>(config.service.vehicle_id)),
-      max_rate_hz_(config.v2v.max_rate_hz),
+      rate_rule_(config.v2v.max_rate_hz, tuning::kV2vRateSlackNs),
       position_step_m_(config.v2v.position_step_m) {
   bytes_.reserve(tuning::kV2vPayloadReserve);
   configure(config);
@@ -22,13 +22,6 @@ void V2vSender::configure(const DaemonConfig& config) {
   rate_control_.configure(config.v2v.fit_to_sample, config.extractor.control_points,
                           config.v2v.min_control_points,
                           std::max(4, config.extractor.degree + 1));
-}
-
-bool V2vSender::due(pfs::StampNs stamp_ns) const {
-  if (max_rate_hz_ <= 0.0 || last_stamp_ns_ == 0) return true;
-  const auto min_interval_ns = static_cast<pfs::StampNs>(1e9 / max_rate_hz_);
-  return stamp_ns < last_stamp_ns_ ||
-         stamp_ns - last_stamp_ns_ >= min_interval_ns - tuning::kV2vRateSlackNs;
 }
 
 const pfs_msgs::msg::PfsMapV2V& V2vSender::encode(const pfs::PfsMap& map) {
@@ -42,7 +35,7 @@ const pfs_msgs::msg::PfsMapV2V& V2vSender::encode(const pfs::PfsMap& map) {
 
 std::optional<int> V2vSender::sent(pfs::StampNs stamp_ns, bool written) {
   if (written) {
-    last_stamp_ns_ = stamp_ns;
+    rate_rule_.sent(stamp_ns);
     ++published_;
     last_bytes_ = bytes_.size();
     last_error_m_ = std::max(report_.max_curve_error_m, report_.max_primitive_error_m);

@@ -50,6 +50,8 @@ Participant::Participant(const ParticipantOptions& options) {
     }
     if (options.transport == Transport::kLoopbackOnly) {
       udp->interfaceWhiteList.emplace_back("127.0.0.1");
+    } else {
+      udp->interfaceWhiteList = options.interface_addresses;
     }
     qos.transport().use_builtin_transports = false;
     qos.transport().user_transports.clear();

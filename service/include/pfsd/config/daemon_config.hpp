@@ -45,6 +45,10 @@ struct V2vOptions {
   bool enabled = true;
   int domain_id = 0;                        ///< DDS domain of the V2V network
   std::string participant_profile = "pfsd.v2v_participant";
+  /// Network interfaces (names or IPv4 addresses) the V2V participant sends on and receives
+  /// from, comma-separated; "" = every interface. Checked against this host at load.
+  std::string interfaces = "";
+  std::vector<std::string> interface_addresses;  ///< `interfaces` resolved (filled at load)
   int bandwidth_bytes_per_s = 10000;        ///< flow controller limit of the V2V writer
   int max_message_size = 1400;              ///< must be equal on every vehicle
   double position_step_m = 0.033;           ///< hexagonal lattice step of the codec (error step/sqrt 3)

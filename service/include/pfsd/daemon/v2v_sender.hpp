@@ -12,6 +12,7 @@
 #include "pfs_msgs/msg/PfsMapV2V.h"
 #include "pfsd/config/daemon_config.hpp"
 #include "pfsd/daemon/v2v_rate_control.hpp"
+#include "pfsd/daemon/v2v_rate_rule.hpp"
 
 namespace pfsd {
 
@@ -19,10 +20,9 @@ class V2vSender {
  public:
   explicit V2vSender(const DaemonConfig& config);
 
-  /// The rate rule: a V2V link is thinner than the vehicle's network, so maps (at the radar
-  /// rate) go out at most at v2v.max_rate_hz, judged by map stamp so the choice does not depend
-  /// on processing time. A stamp before the last one (a restarted source) sends at once.
-  bool due(pfs::StampNs stamp_ns) const;
+  /// The rate rule (v2v_rate_rule.hpp): a V2V link is thinner than the vehicle's network, so
+  /// maps (at the radar rate) go out at v2v.max_rate_hz on average and never faster, by map stamp.
+  bool due(pfs::StampNs stamp_ns) const { return rate_rule_.due(stamp_ns); }
 
   /// Encodes the map into `msg` (throws std::logic_error when it cannot be encoded).
   const pfs_msgs::msg::PfsMapV2V& encode(const pfs::PfsMap& map_in_map_frame);
@@ -44,13 +44,12 @@ class V2vSender {
 
  private:
   std::uint32_t vehicle_id_;
-  double max_rate_hz_;
+  V2vRateRule rate_rule_;
   double position_step_m_;
   V2vRateControl rate_control_;
   std::vector<std::uint8_t> bytes_;
   pfs_msgs::msg::PfsMapV2V msg_;
   pfs::V2vEncodeReport report_;
-  pfs::StampNs last_stamp_ns_ = 0;  // stamp of the last sample sent, 0 = none yet
   std::uint64_t published_ = 0;
   std::uint64_t above_target_ = 0;
   std::uint64_t bytes_total_ = 0;

@@ -66,6 +66,9 @@ struct ParticipantOptions {
   std::string profile;  ///< participant profile name from the loaded XML; "" = Fast DDS default
   Transport transport = Transport::kProfile;
   std::uint32_t max_message_size = 0;  ///< UDP transports built here; 0 = Fast DDS default
+  /// UDP transports built here: the IPv4 addresses of the interfaces it may use (Fast DDS's
+  /// interface allow-list); empty = all. Loopback-only keeps 127.0.0.1 whatever this says.
+  std::vector<std::string> interface_addresses;
   /// Flow controller for asynchronous writers of this participant: bytes per period. 0 = none.
   std::int32_t flow_max_bytes_per_period = 0;
   std::uint64_t flow_period_ms = 100;
