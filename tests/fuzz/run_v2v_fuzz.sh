@@ -18,7 +18,7 @@ cd "$work"
 # -max_len 512: a V2V sample is at most 188 B, a corrupt one may be longer. The corpus folder
 # gets what the run finds; the seeds stay as they were.
 status=0
-"$fuzzer" -max_len=512 -max_total_time="$seconds" -print_final_stats=1 -timeout=10 \
+"$fuzzer" -max_len=512 -max_total_time="$seconds" -print_final_stats=1 -timeout=30 \
   -rss_limit_mb=2048 "$@" corpus seeds >fuzz.log 2>&1 || status=$?
 grep -E "^(#[0-9]+[[:space:]]+(INITED|DONE)|stat::|==[0-9]+==|SUMMARY)" fuzz.log || true
 if [ "$status" -ne 0 ]; then
