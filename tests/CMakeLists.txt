@@ -26,6 +26,7 @@ if(PFS_BUILD_SERVICE)
   pfs_add_tests(service pfs_service)
   pfs_add_tests(integration pfs_service)
   add_subdirectory(interop)  # a Cyclone DDS subscriber of pfsd's topics
+  add_subdirectory(soak)  # pfsd at twice the input rates with hostile samples mixed in
   # Two vehicles in network namespaces joined by a veth link, with a packet capture on the link
   # (needs root; skipped without).
   add_test(NAME network.V2vLinkBetweenTwoVehicles

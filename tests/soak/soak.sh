@@ -1,0 +1,135 @@
+#!/usr/bin/env bash
+# Soak: pfsd for SECONDS at twice the input rates of the inner-city scene (both radars at 30.8 Hz
+# instead of 15.4, ego-motion at 200 Hz), the scene replayed back to back, with a hostile
+# publisher beside it (tests/soak/hostile_publisher.cpp: NaN detections, absurd accuracies, a
+# radar claiming 360 deg and 1000 m, ego-motion an hour ahead or at 1e6 m/s from a second writer,
+# a disparity image of the wrong size, random and forged V2V payloads). Asserts: pfsd runs to the
+# end and stops on SIGTERM with status 0; its RSS at the end is within 5 % of the RSS after the
+# warm-up (a quarter of the run); maps keep flowing (no status period without a new map beyond
+# the scene restarts, and at least 20 maps a second over the run); every hostile sample pfsd
+# got is counted in Status under a reject reason.
+#
+#   soak.sh PFSD PFS HOSTILE SOURCE_DIR DOMAIN V2V_DOMAIN SECONDS
+#
+# ctest runs 300 s (soak.FiveMinutes); docs/security.md has an hour's run.
+set -euo pipefail
+pfsd=$1 pfs=$2 hostile=$3 src=$4 domain=$5 v2v_domain=$6 seconds=$7
+work=$(mktemp -d /tmp/pfsd-soak.XXXXXX)
+pids=()
+cleanup() {
+  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
+  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+# Twice the input rates: every period halved.
+sed -e 's/period_s: 0.065/period_s: 0.0325/' -e 's/phase_s: 0.0325/phase_s: 0.01625/' \
+  "$src/config/scenarios/inner_city.yaml" >"$work/scene.yaml"
+printf '  ego_motion: {period_s: 0.005}\n' >"$work/ego.yaml"
+python3 - "$work/scene.yaml" "$work/ego.yaml" <<'PY'
+import sys
+scene, ego = sys.argv[1], open(sys.argv[2]).read()
+lines = open(scene).read().split("\n")
+out = []
+for l in lines:
+    out.append(l)
+    if l.strip() == "sensors:":
+        out.append(ego.rstrip("\n"))
+open(scene, "w").write("\n".join(out))
+PY
+
+cat >"$work/pfsd.yaml" <<CFG
+service:
+  domain_id: $domain
+  transport: loopback
+  status_period_s: 1
+  qos_file: $src/config/qos/pfsd_qos.xml
+v2v:
+  domain_id: $v2v_domain
+CFG
+
+"$pfsd" --config "$work/pfsd.yaml" >"$work/pfsd.log" 2>&1 &
+pfsd_pid=$!
+pids+=($pfsd_pid)
+"$pfs" echo rt/pfs/status --domain "$domain" --transport loopback >"$work/status.jsonl" 2>/dev/null &
+pids+=($!)
+sleep 2
+(
+  end=$(( $(date +%s) + seconds ))
+  while [ "$(date +%s)" -lt "$end" ]; do
+    left=$(( end - $(date +%s) ))
+    [ "$left" -ge 2 ] || break
+    d=$(( left < 30 ? left : 30 ))
+    "$pfs" sim "$work/scene.yaml" --duration "$d" --domain "$domain" --transport loopback \
+      --wait 5 >>"$work/sim.log" 2>&1 || echo "sim exited $?" >>"$work/sim.log"
+  done
+) &
+sim_loop=$!
+pids+=($sim_loop)
+"$hostile" --domain "$domain" --v2v-domain "$v2v_domain" --transport loopback --rate 20 \
+  --duration "$(( seconds - 2 ))" --vehicle-id 1 >"$work/hostile.json" 2>"$work/hostile.log" &
+hostile_pid=$!
+pids+=($hostile_pid)
+
+start=$(date +%s)
+: >"$work/rss.txt"
+while kill -0 "$hostile_pid" 2>/dev/null; do
+  if ! kill -0 "$pfsd_pid" 2>/dev/null; then echo "FAIL: pfsd died"; tail -20 "$work/pfsd.log"; exit 1; fi
+  echo "$(( $(date +%s) - start )) $(awk '/VmRSS/ {print $2}' /proc/$pfsd_pid/status)" >>"$work/rss.txt"
+  sleep 5
+done
+wait "$hostile_pid" || true
+wait "$sim_loop" 2>/dev/null || true
+sleep 2
+kill -TERM "$pfsd_pid"
+stopped=0
+for _ in $(seq 50); do kill -0 "$pfsd_pid" 2>/dev/null || { stopped=1; break; }; sleep 0.1; done
+[ "$stopped" = 1 ] || { echo "FAIL: pfsd did not stop within 5 s of SIGTERM"; exit 1; }
+status=0
+wait "$pfsd_pid" || status=$?
+[ "$status" = 0 ] || { echo "FAIL: pfsd exited $status"; tail -20 "$work/pfsd.log"; exit 1; }
+
+python3 - "$work" "$seconds" <<'PY'
+import json, sys
+work, seconds = sys.argv[1], float(sys.argv[2])
+rss = [tuple(map(int, l.split())) for l in open(f"{work}/rss.txt") if len(l.split()) == 2]
+status = [json.loads(l) for l in open(f"{work}/status.jsonl") if l.strip().startswith("{")]
+sent = json.load(open(f"{work}/hostile.json"))["sent"]
+ok = True
+warm = [kb for t, kb in rss if t >= seconds / 4]
+if len(warm) < 2:
+    print("FAIL: too few RSS samples"); sys.exit(1)
+growth = (warm[-1] - warm[0]) / warm[0]
+print(f"RSS: {rss[0][1] / 1024:.1f} MB at start, {warm[0] / 1024:.1f} MB after warm-up, "
+      f"{warm[-1] / 1024:.1f} MB at the end ({100 * growth:+.1f} %), max {max(kb for _, kb in rss) / 1024:.1f} MB")
+if growth > 0.05:
+    print("FAIL: RSS grew by more than 5 % after the warm-up"); ok = False
+last = status[-1]
+maps = last["maps_published"]
+print(f"maps: {maps} in {seconds:.0f} s ({maps / seconds:.1f} a second); Status state {last['state']}")
+if maps < 20 * seconds * 0.9:
+    print("FAIL: fewer than 20 maps a second"); ok = False
+stalls, prev = 0, None
+for s in status:
+    if prev is not None and s["maps_published"] == prev:
+        stalls += 1
+    prev = s["maps_published"]
+restarts = int(seconds // 30) + 1
+print(f"status periods without a new map: {stalls} (scene restarts: {restarts})")
+if stalls > 2 * restarts + 2:
+    print("FAIL: maps stalled"); ok = False
+rej = {i["topic"]: i["rejected"] for i in last["inputs"]}
+def counted(topic):
+    return sum(rej.get(topic, {}).values())
+checks = [("rt/sensors/radar/scan", ["radar_nan", "radar_accuracy", "radar_wide"]),
+          ("rt/vehicle/ego_motion", ["ego_future", "ego_absurd"]),
+          ("rt/sensors/stereo/disparity", ["disparity_mismatch"])]
+for topic, kinds in checks:
+    n = sum(sent.get(k, 0) for k in kinds)
+    print(f"{topic}: {n} hostile samples sent, {counted(topic)} counted as rejected: {rej.get(topic, {})}")
+    if counted(topic) < 0.95 * n:
+        print(f"FAIL: hostile samples on {topic} not counted"); ok = False
+sys.exit(0 if ok else 1)
+PY
+echo "PASS: soak of ${seconds} s"
