@@ -7,21 +7,13 @@
 #include <vector>
 
 #include "pfs/extract/extractor.hpp"
+#include "pfsd/config/option_table.hpp"  // OptionDescriptor
 #include "pfsd/config/yaml_reader.hpp"
 
 namespace pfsd {
 
-/// One option of the extractor as the configuration reference shows it.
-struct OptionDescriptor {
-  std::string key;            ///< YAML key (carries the unit when there is one)
-  std::string type;           ///< "int", "double" or "bool"
-  std::string unit;           ///< "m", "rad", "m^2", "cells", "" (dimensionless / count)
-  std::string range;          ///< e.g. "(0.5, 1]", "one of 1, 3, 5", "true or false"
-  std::string default_value;  ///< from pfs::ExtractorOptions{} (the paper's Table II)
-  std::string description;
-};
-
-/// Every option of pfs::ExtractorOptions, in declaration order.
+/// Every option of pfs::ExtractorOptions, in declaration order (defaults from
+/// pfs::ExtractorOptions{}: the paper's Table II).
 std::vector<OptionDescriptor> extractor_option_descriptors();
 
 /// Builds the options from the keys of `section` (the `extractor:` mapping). Absent keys keep

@@ -3,6 +3,7 @@
 // docs are generated from the same table the reader uses and cannot drift.
 #pragma once
 
+#include <charconv>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -10,10 +11,36 @@
 #include <string>
 #include <vector>
 
-#include "pfsd/config/extractor_config.hpp"  // OptionDescriptor
 #include "pfsd/config/yaml_reader.hpp"
 
 namespace pfsd {
+
+/// One option as the configuration reference shows it.
+struct OptionDescriptor {
+  std::string key;            ///< YAML key (carries the unit when there is one)
+  std::string type;           ///< "int", "double", "bool" or "string"
+  std::string unit;           ///< "m", "rad", "m^2", "cells", "" (dimensionless / count)
+  std::string range;          ///< e.g. "(0.5, 1]", "one of 1, 3, 5", "true or false"
+  std::string default_value;  ///< from the options struct's default member initialisers
+  std::string description;
+};
+
+/// The valid values of a real option: an interval whose ends may each be open. `text`, when
+/// set, is shown instead of the interval, in the docs and in errors (e.g. "[0, 2 pi]").
+struct OptionRange {
+  double min = -std::numeric_limits<double>::infinity();
+  double max = std::numeric_limits<double>::infinity();
+  bool min_open = false;
+  bool max_open = false;
+  const char* text = nullptr;
+};
+
+/// The shortest text that reads back as `v` (errors quote the value exactly as it was read).
+inline std::string exact_number(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
 
 template <class T>
 class OptionTable {
@@ -40,6 +67,30 @@ class OptionTable {
     return *this;
   }
 
+  /// A real option in `range`; a value outside it is "value V is out of range R" (R: its text).
+  OptionTable& real(const char* key, double T::*member, OptionRange range, const char* unit,
+                    const char* doc) {
+    const std::string range_text = range.text != nullptr ? std::string(range.text)
+                                                         : std::string(range.min_open ? "(" : "[") +
+                                                               num(range.min) + ", " +
+                                                               num(range.max) +
+                                                               (range.max_open ? ")" : "]");
+    entries_.push_back(
+        {[=](YamlMap& m, T& t) {
+           const double v = m.get_double(key, t.*member);
+           const bool above = range.min_open ? v > range.min : v >= range.min;
+           const bool below = range.max_open ? v < range.max : v <= range.max;
+           if (!above || !below) {
+             throw m.error(key, "value " + exact_number(v) + " is out of range " + range_text);
+           }
+           t.*member = v;
+         },
+         [=](const T& t) {
+           return OptionDescriptor{key, "double", unit, range_text, num(t.*member), doc};
+         }});
+    return *this;
+  }
+
   template <class I>
   OptionTable& integer(const char* key, I T::*member, long long min, long long max,
                        const char* unit, const char* doc) {
@@ -53,6 +104,30 @@ class OptionTable {
                                                       std::to_string(max) + "]",
                                                   std::to_string(t.*member), doc};
                         }});
+    return *this;
+  }
+
+  /// An integer option restricted to a set of values (e.g. odd filter sizes).
+  template <class I>
+  OptionTable& one_of(const char* key, I T::*member, std::vector<long long> allowed,
+                      const char* unit, const char* doc) {
+    std::string range_text = "one of ";
+    for (std::size_t i = 0; i < allowed.size(); ++i) {
+      range_text += (i == 0 ? "" : ", ") + std::to_string(allowed[i]);
+    }
+    entries_.push_back(
+        {[=](YamlMap& m, T& t) {
+           const long long v = m.get_int(key, static_cast<long long>(t.*member));
+           bool found = false;
+           for (const long long a : allowed) found = found || a == v;
+           if (!found) {
+             throw m.error(key, "value " + std::to_string(v) + " is out of range " + range_text);
+           }
+           t.*member = static_cast<I>(v);
+         },
+         [=](const T& t) {
+           return OptionDescriptor{key, "int", unit, range_text, std::to_string(t.*member), doc};
+         }});
     return *this;
   }
 
@@ -86,10 +161,21 @@ class OptionTable {
     return *this;
   }
 
-  /// Reads every key of the table from `map` into `out`; absent keys keep out's values.
-  /// Does not finish() the map: the caller may read more keys first.
+  /// A rule between options, checked by read() once every key is read: `broken` returns why
+  /// the options break it ("" when they keep it), reported as an error of `key`.
+  OptionTable& rule(const char* key, std::function<std::string(const T&)> broken) {
+    rules_.push_back({key, std::move(broken)});
+    return *this;
+  }
+
+  /// Reads every key of the table from `map` into `out`; absent keys keep out's values. Then
+  /// checks the rules. Does not finish() the map: the caller may read more keys first.
   void read(YamlMap& map, T& out) const {
     for (const auto& e : entries_) e.read(map, out);
+    for (const auto& r : rules_) {
+      const std::string why = r.broken(out);
+      if (!why.empty()) throw map.error(r.key, why);
+    }
   }
 
   std::vector<OptionDescriptor> describe(const T& defaults = T{}) const {
@@ -109,7 +195,12 @@ class OptionTable {
     std::function<void(YamlMap&, T&)> read;
     std::function<OptionDescriptor(const T&)> describe;
   };
+  struct Rule {
+    const char* key;
+    std::function<std::string(const T&)> broken;
+  };
   std::vector<Entry> entries_;
+  std::vector<Rule> rules_;
 };
 
 }  // namespace pfsd
