@@ -12,6 +12,8 @@ function(pfs_add_tests glob_dir)
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
     target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main GTest::gmock)
+    # Helpers shared by tests of every folder: #include "support/....hpp".
+    target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_compile_definitions(${name} PRIVATE PFS_FIXTURE_DIR="${PFS_FIXTURE_DIR}"
                                                PFS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                PFS_BINARY_DIR="${PROJECT_BINARY_DIR}")

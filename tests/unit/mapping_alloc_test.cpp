@@ -3,36 +3,11 @@
 // scroll, both exports, decay).
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
-#include <new>
 #include <vector>
 
 #include "pfs/mapping/grid_mapper.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}
-
-// The replacements pair malloc with free; GCC's heuristic cannot see that and warns.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return ::operator new(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(n == 0 ? 1 : n);
-}
-void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return ::operator new(n, t); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "support/alloc_counter.hpp"
 
 namespace pfs {
 namespace {
@@ -124,9 +99,9 @@ TEST(MappingAllocationTest, SteadyStateCyclesAllocateNothing) {
     m.grid().to_occupancy_int8(occupancy);
   };
   for (int i = 0; i < 5; ++i) cycle();  // warm-up
-  const long before = g_allocations.load();
+  const long long before = pfs_test::allocation_count();
   for (int i = 0; i < 50; ++i) cycle();
-  const long after = g_allocations.load();
+  const long long after = pfs_test::allocation_count();
   EXPECT_EQ(after - before, 0) << "allocations in 50 steady-state cycles";
   // The cycles did map something and did scroll (50 cycles at 10 m/s ~ 23 m).
   EXPECT_GT(m.grid().center_in_world_m().norm(), 20.0);
@@ -137,10 +112,10 @@ TEST(MappingAllocationTest, SteadyStateCyclesAllocateNothing) {
 }
 
 TEST(MappingAllocationTest, CounterWorks) {
-  const long before = g_allocations.load();
+  const long long before = pfs_test::allocation_count();
   auto* v = new std::vector<int>(100);
   delete v;
-  EXPECT_GE(g_allocations.load() - before, 2);
+  EXPECT_GE(pfs_test::allocation_count() - before, 2);
 }
 
 }  // namespace

@@ -2,26 +2,8 @@
 // global operator new of this test executable counts every allocation.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
 #include "pfs/sim/simulator.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-// GCC cannot see that this file's operator new uses malloc.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "support/alloc_counter.hpp"
 
 namespace pfs::sim {
 namespace {
@@ -62,11 +44,11 @@ void expect_no_allocation_after_warm_up(bool track_coverage) {
   SimEvent e;
   while (sim.time_s() < 0.5 && sim.next(e)) {
   }
-  const long before = g_allocations.load();
+  const long long before = pfs_test::allocation_count();
   long events = 0;
   while (sim.next(e)) ++events;
   EXPECT_GT(events, 300);
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(pfs_test::allocation_count() - before, 0);
 }
 
 TEST(SimAllocation, SteppingAllocatesNothingAfterWarmUp) { expect_no_allocation_after_warm_up(false); }

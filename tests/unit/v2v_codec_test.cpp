@@ -6,18 +6,18 @@
 #include "v2v_test_maps.hpp"
 
 #include "pfs/bspline.hpp"
+#include "support/alloc_counter.hpp"
+#include "support/v2v_deviation.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
 #include <limits>
-#include <new>
 #include <numeric>
 #include <random>
 #include <stdexcept>
@@ -25,28 +25,11 @@
 #include <utility>
 #include <vector>
 
-// Counts heap allocations while armed, to show encode/decode allocate nothing once warmed up.
-namespace {
-std::atomic<bool> g_count_allocations{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-// GCC pairs the inlined malloc/free with new/delete at call sites and warns; the pairing is
-// right here (both sides of the replacement use malloc/free).
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t size) {
-  if (g_count_allocations.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
-
 namespace pfs {
 namespace {
 
+using pfs_test::curve_deviation;
+using pfs_test::outline_deviation;
 using v2v_test::random_attributes;
 using v2v_test::random_header;
 using v2v_test::random_primitives;
@@ -67,29 +50,6 @@ struct Errors {
   double point_m = 0, center_m = 0, size_m = 0, yaw_rad = 0, world_m = 0;
   double outline_m = 0;  // primitives: circles |dc| + |dr|, rectangles the largest corner shift
 };
-
-std::array<Vec2, 4> corners(const Primitive& p) {
-  const double c = std::cos(p.yaw_rad), s = std::sin(p.yaw_rad);
-  std::array<Vec2, 4> out;
-  std::size_t k = 0;
-  for (const double sx : {-0.5, 0.5})
-    for (const double sy : {-0.5, 0.5}) {
-      const Vec2 u(sx * p.length_m, sy * p.width_m);
-      out[k++] = p.center_m + Vec2(c * u.x() - s * u.y(), s * u.x() + c * u.y());
-    }
-  return out;
-}
-
-// Largest distance between the two closed curves at equal parameters, sampled `per_segment`
-// times per segment.
-double curve_deviation(const PfsMap& a, const PfsMap& b, int per_segment = 64) {
-  std::vector<Vec2> sa, sb;
-  sample_closed_bspline(a.control_points, a.degree, per_segment, sa);
-  sample_closed_bspline(b.control_points, b.degree, per_segment, sb);
-  double worst = 0.0;
-  for (std::size_t i = 0; i < sa.size(); ++i) worst = std::max(worst, (sa[i] - sb[i]).norm());
-  return worst;
-}
 
 // Decodes and checks everything against the original; returns the worst errors.
 Errors check_round_trip(const PfsMap& map, std::uint32_t id, const std::vector<std::uint8_t>& bytes) {
@@ -124,14 +84,12 @@ Errors check_round_trip(const PfsMap& map, std::uint32_t id, const std::vector<s
     const Primitive& b = out.primitives[j];
     EXPECT_EQ(a.kind, b.kind);
     e.center_m = std::max(e.center_m, (a.center_m - b.center_m).norm());
+    e.outline_m = std::max(e.outline_m, outline_deviation(a, b));
     if (a.kind == Primitive::Kind::kCircle) {
       e.size_m = std::max(e.size_m, std::abs(a.radius_m - b.radius_m));
-      e.outline_m = std::max(e.outline_m, (a.center_m - b.center_m).norm() + std::abs(a.radius_m - b.radius_m));
     } else {
       e.size_m = std::max({e.size_m, std::abs(a.length_m - b.length_m), std::abs(a.width_m - b.width_m)});
       e.yaw_rad = std::max(e.yaw_rad, angle_diff(a.yaw_rad, b.yaw_rad));
-      const auto ca = corners(a), cb = corners(b);
-      for (std::size_t k = 0; k < 4; ++k) e.outline_m = std::max(e.outline_m, (ca[k] - cb[k]).norm());
     }
   }
   return e;
@@ -940,14 +898,12 @@ TEST(V2vCodec, RandomAndMutatedInputsNeverCrash) {
 long allocations_of_round_trips(const PfsMap& map, int rounds, std::vector<std::uint8_t>& b,
                                 PfsMap& out) {
   std::uint32_t id = 0;
-  g_allocations = 0;
-  g_count_allocations = true;
+  const long long before = pfs_test::allocation_count();
   for (int i = 0; i < rounds; ++i) {
     encode_v2v(map, 1, {}, b);
     (void)decode_v2v(b, out, id);
   }
-  g_count_allocations = false;
-  return g_allocations.load();
+  return static_cast<long>(pfs_test::allocation_count() - before);
 }
 
 TEST(V2vCodec, NoAllocationOnceWarmedUp) {

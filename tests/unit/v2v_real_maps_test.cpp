@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "pfs/bspline.hpp"
+#include "support/v2v_deviation.hpp"
 
 namespace pfs {
 namespace {
@@ -25,32 +26,15 @@ constexpr std::size_t kPayloadBudget = 188;  // 200-byte CDR sample minus 12 byt
 constexpr double kTargetError_m = 0.0191;    // map frame; 2 cm in the world frame
 constexpr double kTol_m = 1e-9;
 
-struct Measured {
-  double curve_m = 0.0;      // max over dense t of |C_decoded(t) - C(t)|
-  double point_m = 0.0;      // max control-point error
-  double primitive_m = 0.0;  // circles |dc| + |dr|, rectangles max corner displacement
-};
-
-std::array<Vec2, 4> corners(const Primitive& p) {
-  const double c = std::cos(p.yaw_rad), s = std::sin(p.yaw_rad);
-  std::array<Vec2, 4> out;
-  int k = 0;
-  for (const double sx : {-0.5, 0.5})
-    for (const double sy : {-0.5, 0.5}) {
-      const Vec2 u(sx * p.length_m, sy * p.width_m);
-      out[static_cast<std::size_t>(k++)] = p.center_m + Vec2(c * u.x() - s * u.y(), s * u.x() + c * u.y());
-    }
-  return out;
-}
+using Measured = pfs_test::V2vDeviation;
 
 // Decodes `bytes` and measures it against `map` without using anything of the encoder.
 Measured decode_and_measure(const PfsMap& map, const std::vector<std::uint8_t>& bytes,
                             V2vHeader& header) {
   PfsMap out;
-  Measured w;
   const V2vDecodeResult r = decode_v2v(bytes, out, header);
   EXPECT_TRUE(r.ok()) << r.message;
-  if (!r.ok()) return w;
+  if (!r.ok()) return {};
   EXPECT_EQ(out.attributes, map.attributes);
   EXPECT_EQ(out.stamp_ns, map.stamp_ns);
   EXPECT_EQ(out.degree, map.degree);
@@ -58,25 +42,10 @@ Measured decode_and_measure(const PfsMap& map, const std::vector<std::uint8_t>& 
   EXPECT_EQ(out.primitives.size(), map.primitives.size());
   if (out.control_points.size() != map.control_points.size() ||
       out.primitives.size() != map.primitives.size())
-    return w;
-  for (std::size_t i = 0; i < out.control_points.size(); ++i)
-    w.point_m = std::max(w.point_m, (out.control_points[i] - map.control_points[i]).norm());
-  std::vector<Vec2> a, b;
-  sample_closed_bspline(map.control_points, map.degree, 64, a);
-  sample_closed_bspline(out.control_points, out.degree, 64, b);
-  for (std::size_t i = 0; i < a.size(); ++i) w.curve_m = std::max(w.curve_m, (a[i] - b[i]).norm());
-  for (std::size_t i = 0; i < out.primitives.size(); ++i) {
-    const Primitive& p = map.primitives[i];
-    const Primitive& q = out.primitives[i];
-    EXPECT_EQ(p.kind, q.kind);
-    if (p.kind == Primitive::Kind::kCircle) {
-      w.primitive_m = std::max(w.primitive_m, (p.center_m - q.center_m).norm() + std::abs(p.radius_m - q.radius_m));
-    } else {
-      const auto cp = corners(p), cq = corners(q);
-      for (std::size_t k = 0; k < 4; ++k) w.primitive_m = std::max(w.primitive_m, (cp[k] - cq[k]).norm());
-    }
-  }
-  return w;
+    return {};
+  for (std::size_t i = 0; i < out.primitives.size(); ++i)
+    EXPECT_EQ(map.primitives[i].kind, out.primitives[i].kind);
+  return pfs_test::measure_v2v(map, out, 64);
 }
 
 template <class T>
