@@ -16,7 +16,6 @@
 #include <optional>
 #include <thread>
 
-#include "pfs/bspline.hpp"
 #include "pfs/pfs_map.hpp"
 #include "pfs/sim/fidelity.hpp"
 #include "pfs/sim/simulator.hpp"
@@ -32,6 +31,8 @@
 #include "pfsd/dds/dds.hpp"
 #include "pfsd/formats/scenario_loader.hpp"
 #include "pfsd/dds/topics.hpp"
+#include "support/daemon_thread.hpp"
+#include "support/v2v_deviation.hpp"
 
 namespace pfsd {
 namespace {
@@ -59,24 +60,7 @@ std::string write_config(const std::string& name, int domain, const std::string&
   return path.string();
 }
 
-/// pfsd on a thread of its own.
-class DaemonThread {
- public:
-  explicit DaemonThread(const std::string& config_path)
-      : daemon_(load_daemon_config(config_path), flags_), thread_([this] { daemon_.run(); }) {}
-  ~DaemonThread() { stop(); }
-  void stop() {
-    flags_.stop.store(true);
-    if (thread_.joinable()) thread_.join();
-  }
-  void reload() { flags_.reload.store(true); }
-  const DaemonStats& stats() const { return daemon_.stats(); }
-
- private:
-  SignalFlags flags_;
-  Daemon daemon_;
-  std::thread thread_;
-};
+using pfs_test::DaemonThread;
 
 /// The test's side of DDS: input writers, output readers.
 class Peer {
@@ -293,39 +277,13 @@ SceneScore run_scene(const std::string& scene, int domain, double duration_s, do
     EXPECT_EQ(again, bytes);
     score.v2v_bound_m = std::max(report.max_curve_error_m, report.max_primitive_error_m) + 1e-6;
     score.v2v_within_target = report.error_within_target;
-    double curve_m = 0.0, point_m = 0.0, primitive_m = 0.0;
-    if (decoded.control_points.size() == map.control_points.size() && !map.control_points.empty()) {
-      std::vector<pfs::Vec2> a, b;
-      pfs::sample_closed_bspline(map.control_points, map.degree, 32, a);
-      pfs::sample_closed_bspline(decoded.control_points, decoded.degree, 32, b);
-      for (std::size_t i = 0; i < a.size(); ++i) curve_m = std::max(curve_m, (a[i] - b[i]).norm());
-      for (std::size_t i = 0; i < map.control_points.size(); ++i)
-        point_m = std::max(point_m, (decoded.control_points[i] - map.control_points[i]).norm());
-    }
     EXPECT_EQ(decoded.primitives.size(), map.primitives.size());
-    for (std::size_t i = 0; i < std::min(decoded.primitives.size(), map.primitives.size()); ++i) {
-      const pfs::Primitive& p = map.primitives[i];
-      const pfs::Primitive& d = decoded.primitives[i];
-      if (p.kind == pfs::Primitive::Kind::kCircle) {
-        primitive_m = std::max(primitive_m, (p.center_m - d.center_m).norm() + std::abs(p.radius_m - d.radius_m));
-        continue;
-      }
-      for (const double sx : {-0.5, 0.5}) {
-        for (const double sy : {-0.5, 0.5}) {
-          const auto corner = [&](const pfs::Primitive& r) {
-            const pfs::Vec2 u(sx * r.length_m, sy * r.width_m);
-            return pfs::Vec2(r.center_m.x() + std::cos(r.yaw_rad) * u.x() - std::sin(r.yaw_rad) * u.y(),
-                             r.center_m.y() + std::sin(r.yaw_rad) * u.x() + std::cos(r.yaw_rad) * u.y());
-          };
-          primitive_m = std::max(primitive_m, (corner(p) - corner(d)).norm());
-        }
-      }
-    }
-    score.v2v_max_error_m = std::max(curve_m, primitive_m);
+    const pfs_test::V2vDeviation dev = pfs_test::measure_v2v(map, decoded, 32);
+    score.v2v_max_error_m = std::max(dev.curve_m, dev.primitive_m);
     std::printf("[ v2v      ] %s: %zu B, step %.3f m, curve %.4f m, control points %.4f m, "
                 "primitives %.4f m (step %.3f m)%s\n",
-                scene.c_str(), score.v2v_bytes, header.position_step_m, curve_m, point_m,
-                primitive_m, header.primitive_step_m,
+                scene.c_str(), score.v2v_bytes, header.position_step_m, dev.curve_m, dev.point_m,
+                dev.primitive_m, header.primitive_step_m,
                 report.error_within_target ? "" : ", above the 1.91 cm target");
   }
   return score;

@@ -22,6 +22,7 @@
 #include "pfsd/dds/dds.hpp"
 #include "pfsd/dds/msg_bounds.hpp"
 #include "pfsd/dds/topics.hpp"
+#include "support/daemon_thread.hpp"
 
 namespace pfsd {
 namespace {
@@ -48,21 +49,7 @@ std::string write_config(const Domains& d, const std::string& extra) {
   return path.string();
 }
 
-class DaemonThread {
- public:
-  explicit DaemonThread(const std::string& config_path)
-      : daemon_(load_daemon_config(config_path), flags_), thread_([this] { daemon_.run(); }) {}
-  ~DaemonThread() {
-    flags_.stop.store(true);
-    if (thread_.joinable()) thread_.join();
-  }
-  const DaemonStats& stats() const { return daemon_.stats(); }
-
- private:
-  SignalFlags flags_;
-  Daemon daemon_;
-  std::thread thread_;
-};
+using pfs_test::DaemonThread;
 
 /// `vehicles` other vehicles on one V2V participant, a writer each (one instance each, as real
 /// vehicles have), publishing a valid encoded map under their own id.
