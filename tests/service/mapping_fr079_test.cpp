@@ -2,76 +2,30 @@
 // tests/fixtures/fr079/ATTRIBUTION.md), replayed through the mapper with ego-motion, once as
 // 180-degree detection lists through the radar model and once as LaserScans through the laser
 // model. The grid it builds must be consistent with the scans: walls stay where they were seen,
-// corridors stay free, the robot's own path is free.
+// corridors stay free, the robot's own path is free. The log is read by pfsd's CARMEN reader
+// (service/src/formats/carmen.cpp), so this test of core's mapper lives with the service tests.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "pfs/mapping/grid_mapper.hpp"
+#include "pfsd/formats/carmen.hpp"
 
 namespace pfs {
 namespace {
 
-struct OdomLine {
-  StampNs stamp_ns = 0;
-  Pose2 pose;
-};
-struct LaserLine {
-  StampNs stamp_ns = 0;
-  std::vector<double> ranges_m;
-  Pose2 odom_pose;  ///< the odometry pose logged with the scan
-};
-struct Log {
-  std::vector<OdomLine> odom;
-  std::vector<LaserLine> scans;
-};
+using pfsd::carmen::LaserLine;
+using pfsd::carmen::Log;
 
-StampNs to_ns(double seconds) { return static_cast<StampNs>(std::llround(seconds * 1e9)); }
-
-// Tiny CARMEN parser for the two message types the test needs.
-Log read_log(const std::string& path) {
-  Log log;
-  const std::string cmd = "bzip2 -dc '" + path + "'";
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
-  if (!pipe) return log;
-  std::string line;
-  char buf[8192];
-  while (std::fgets(buf, sizeof buf, pipe.get()) != nullptr) {
-    line += buf;
-    if (line.back() != '\n') continue;  // a long line: keep reading
-    std::istringstream in(line);
-    line.clear();
-    std::string type;
-    in >> type;
-    if (type == "ODOM") {
-      OdomLine o;
-      double tv, rv, accel, t;
-      in >> o.pose.x_m >> o.pose.y_m >> o.pose.yaw_rad >> tv >> rv >> accel >> t;
-      o.stamp_ns = to_ns(t);
-      if (in) log.odom.push_back(o);
-    } else if (type == "FLASER") {
-      LaserLine s;
-      int n = 0;
-      in >> n;
-      s.ranges_m.resize(static_cast<std::size_t>(std::clamp(n, 0, 10000)));
-      for (double& r : s.ranges_m) in >> r;
-      double x, y, th, t;
-      in >> x >> y >> th >> s.odom_pose.x_m >> s.odom_pose.y_m >> s.odom_pose.yaw_rad >> t;
-      s.stamp_ns = to_ns(t);
-      if (in) log.scans.push_back(std::move(s));
-    }
-  }
-  return log;
-}
-
+// The log as pfsd's CARMEN reader reads it (pfs convert, pfs replay).
 const Log& fixture() {
-  static const Log log = read_log(std::string(PFS_FIXTURE_DIR) + "/fr079/fr079_excerpt.clf.bz2");
+  static const Log log =
+      pfsd::carmen::read_log(std::string(PFS_FIXTURE_DIR) + "/fr079/fr079_excerpt.clf.bz2");
   return log;
 }
 
