@@ -73,6 +73,15 @@ struct Log : PipelineSink {
     map_stamps.push_back(out.map.stamp_ns);
   }
   void done(const Measurement& m) override { events.push_back("done " + name(m)); }
+  void inserted(const Measurement& m, const MapperUpdate&) override {
+    events.push_back("insert " + name(m));
+  }
+  void extraction_failed(const Measurement& m, const char*) override {
+    events.push_back("failed " + name(m));
+  }
+  void map_skipped(const Measurement& m, MapSkip why) override {
+    events.push_back("skip " + name(m) + " " + to_string(why));
+  }
   std::vector<std::string> only(const std::string& prefix) const {
     std::vector<std::string> r;
     for (const auto& e : events)
@@ -201,12 +210,108 @@ TEST(MapPipeline, FlushProcessesWhatCanNeverBeCovered) {
             (std::vector<std::string>{"reject radar@900 stamp_after_ego_motion"}));
 }
 
+// Issue #18, defect 8: a repeated or late stamp made a map stamped at or before the last one.
+TEST(MapPipeline, MapsNeverGoOutWithARepeatedOrBackwardsStamp) {
+  MapPipeline p(MapPipelineOptions{});
+  drive(p, 0, 1000 * kMs);
+  const RadarScan first = scan_at(300 * kMs), repeated = scan_at(300 * kMs);
+  const RadarScan late = scan_at(200 * kMs), next = scan_at(400 * kMs);
+  Log log;
+  p.push(Measurement::of(first, 0));
+  p.process(0, log);
+  p.push(Measurement::of(repeated, 0));
+  p.push(Measurement::of(late, 0));
+  p.process(0, log);
+  p.push(Measurement::of(next, 0));
+  p.process(0, log);
+  // Both are in the grid (the next map has them); neither makes a map of its own.
+  EXPECT_EQ(log.only("insert"), (std::vector<std::string>{"insert radar@300", "insert radar@200",
+                                                          "insert radar@300", "insert radar@400"}));
+  EXPECT_EQ(log.only("map"), (std::vector<std::string>{"map radar@300", "map radar@400"}));
+  EXPECT_EQ(log.only("skip"),
+            (std::vector<std::string>{"skip radar@200 stamp_not_after_last_map",
+                                      "skip radar@300 stamp_not_after_last_map"}));
+  EXPECT_EQ(p.maps_skipped(MapSkip::kStampNotAfterLastMap), 2u);
+  EXPECT_EQ(p.maps_skipped(MapSkip::kRateLimit), 0u);
+}
+
+// Issue #18, defect 8: scans stamped 9 s back (in the ego-motion history, the ego pose then
+// 85 m away, outside the 80 m grid) each made an extraction that failed, and a log line.
+TEST(MapPipeline, StaleScansAreInsertedWithoutAnExtractionThatMustFail) {
+  MapPipeline p(MapPipelineOptions{});
+  drive(p, 0, 10000 * kMs);
+  std::deque<RadarScan> scans;
+  Log log;
+  scans.push_back(scan_at(9990 * kMs));
+  p.push(Measurement::of(scans.back(), 0));
+  p.process(0, log);
+  for (int i = 0; i < 50; ++i) {
+    scans.push_back(scan_at((1000 + i) * kMs));
+    ASSERT_TRUE(p.push(Measurement::of(scans.back(), 0)));
+    p.process(0, log);
+  }
+  EXPECT_EQ(log.only("map").size(), 1u);
+  EXPECT_EQ(log.only("insert").size(), 51u);
+  EXPECT_TRUE(log.only("failed").empty());
+  EXPECT_EQ(p.maps_skipped(MapSkip::kStampNotAfterLastMap), 50u);
+}
+
+// Issue #18, defect 7: every accepted scan made a map, so any writer set the map rate.
+TEST(MapPipeline, TheMapRateIsCappedByMeasurementStamp) {
+  for (const double rate_hz : {100.0, 0.0}) {
+    MapPipelineOptions o;
+    o.max_map_rate_hz = rate_hz;
+    MapPipeline p(o);
+    drive(p, 0, 1000 * kMs);
+    std::deque<RadarScan> scans;
+    Log log;
+    for (int i = 0; i < 20; ++i) {  // 1 ms apart: 1000 scans per second
+      scans.push_back(scan_at((500 + i) * kMs));
+      p.push(Measurement::of(scans.back(), 0));
+    }
+    p.process(0, log);
+    EXPECT_EQ(log.only("insert").size(), 20u);
+    if (rate_hz > 0.0) {
+      // 1 ms of slack: a map 9 ms or more after the last one.
+      EXPECT_EQ(log.only("map"), (std::vector<std::string>{"map radar@500", "map radar@509",
+                                                           "map radar@518"}));
+      EXPECT_EQ(p.maps_skipped(MapSkip::kRateLimit), 17u);
+    } else {
+      EXPECT_EQ(log.only("map").size(), 20u);
+      EXPECT_EQ(p.maps_skipped(MapSkip::kRateLimit), 0u);
+    }
+  }
+}
+
+// A looped replay goes back in time: once ego-motion has restarted, maps come again.
+TEST(MapPipeline, ARestartedEgoMotionHistoryRestartsTheStampOrder) {
+  MapPipeline p(MapPipelineOptions{});
+  drive(p, 0, 1000 * kMs);
+  const RadarScan before = scan_at(900 * kMs), after = scan_at(100 * kMs);
+  Log log;
+  p.push(Measurement::of(before, 0));
+  p.process(0, log);
+  for (StampNs t = 0; t <= 200 * kMs; t += 10 * kMs) {  // confirmed after a few samples
+    EgoMotion e;
+    e.stamp_ns = t;
+    e.speed_mps = 10.0;
+    p.add_ego_motion(e);
+  }
+  ASSERT_TRUE(p.mapper().ego_motion().covers(100 * kMs));
+  p.push(Measurement::of(after, 0));
+  p.process(0, log);
+  EXPECT_EQ(log.only("map"), (std::vector<std::string>{"map radar@900", "map radar@100"}));
+}
+
 TEST(MapPipeline, RejectsBadOptions) {
   MapPipelineOptions o;
   o.max_ego_wait_s = -1.0;
   EXPECT_THROW(MapPipeline{o}, std::invalid_argument);
   o = {};
   o.max_pending = 0;
+  EXPECT_THROW(MapPipeline{o}, std::invalid_argument);
+  o = {};
+  o.max_map_rate_hz = -1.0;
   EXPECT_THROW(MapPipeline{o}, std::invalid_argument);
 }
 

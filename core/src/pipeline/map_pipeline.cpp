@@ -16,6 +16,15 @@ const char* to_string(Sensor sensor) {
   return "unknown";
 }
 
+const char* to_string(MapSkip skip) {
+  switch (skip) {
+    case MapSkip::kStampNotAfterLastMap: return "stamp_not_after_last_map";
+    case MapSkip::kRateLimit: return "map_rate_limit";
+    case MapSkip::kCount: break;
+  }
+  return "unknown";
+}
+
 Sensor Measurement::sensor() const {
   if (radar != nullptr) return Sensor::kRadar;
   if (laser != nullptr) return Sensor::kLaser;
@@ -36,6 +45,8 @@ void MapPipelineOptions::validate() const {
     throw std::invalid_argument("scan_timeout_s must be finite and >= 0");
   if (max_pending == 0 || max_pending > 100000)
     throw std::invalid_argument("max_pending must be within 1..100000");
+  if (!(max_map_rate_hz >= 0.0) || !std::isfinite(max_map_rate_hz))
+    throw std::invalid_argument("max_map_rate_hz must be finite and >= 0");
 }
 
 namespace {
@@ -48,6 +59,12 @@ const MapPipelineOptions& validated(const MapPipelineOptions& o) {
 MapPipeline::MapPipeline(const MapPipelineOptions& options)
     : options_(validated(options)), mapper_(options_.mapping), extractor_(options_.extractor) {
   pending_.reserve(options_.max_pending);
+  // 1 ms of slack, so that a 100 Hz limit does not skip a map stamped 9.999 ms after the last.
+  constexpr std::int64_t kRateSlackNs = 1'000'000;
+  if (options_.max_map_rate_hz > 0.0) {
+    min_map_interval_ns_ = std::max<std::int64_t>(
+        0, static_cast<std::int64_t>(std::llround(1e9 / options_.max_map_rate_hz)) - kRateSlackNs);
+  }
   map_out_.control_points.reserve(static_cast<std::size_t>(options_.extractor.control_points));
   map_out_.attributes.reserve(static_cast<std::size_t>(options_.extractor.control_points));
   map_out_.primitives.reserve(16);
@@ -75,6 +92,28 @@ bool MapPipeline::map_due(Sensor sensor, std::int64_t now_ns) const {
   // An image makes a map only while the scans that normally do are silent.
   return !last_scan_inserted_ns_ ||
          seconds_between(*last_scan_inserted_ns_, now_ns) > options_.scan_timeout_s;
+}
+
+bool MapPipeline::extraction_due(const Measurement& m, PipelineSink& sink) {
+  const StampNs stamp = m.stamp_ns();
+  std::optional<StampNs>& last = last_extraction_stamp_ns_;
+  // A last stamp newer than anything the ego-motion history can place belongs to a history that
+  // has since restarted (a looped replay went back in time): the order starts again, as the
+  // mapper's recentring does (GridMapper::prepare).
+  const EgoMotionBuffer& ego = mapper_.ego_motion();
+  if (last && *last > ego.latest_stamp_ns() && !ego.covers(*last)) last.reset();
+  if (!last) return true;
+  MapSkip why = MapSkip::kCount;
+  if (stamp <= *last) {
+    why = MapSkip::kStampNotAfterLastMap;
+  } else if (min_map_interval_ns_ > 0 && stamp - *last < min_map_interval_ns_) {
+    why = MapSkip::kRateLimit;
+  } else {
+    return true;
+  }
+  ++skipped_[static_cast<std::size_t>(why)];
+  sink.map_skipped(m, why);
+  return false;
 }
 
 int MapPipeline::process(std::int64_t now_ns, PipelineSink& sink) {
@@ -116,12 +155,14 @@ void MapPipeline::handle(const Measurement& m, std::int64_t now_ns, PipelineSink
     return;
   }
   sink.inserted(m, u);
-  const bool due = map_due(sensor, now_ns);
+  bool due = map_due(sensor, now_ns);
   if (sensor != Sensor::kStereo) last_scan_inserted_ns_ = now_ns;
+  if (due) due = extraction_due(m, sink);
   if (due) {
     const StampNs stamp = m.stamp_ns();
     const EgoPoseResult pose = mapper_.ego_motion().pose_at(stamp);
     if (pose.ok()) {  // always after a successful insertion; stay safe
+      last_extraction_stamp_ns_ = stamp;
       const GridView view = mapper_.grid().to_free_probability(free_probability_);
       const ExtractionResult* result = nullptr;
       try {

@@ -90,6 +90,7 @@ FidelityResult evaluate_scene(const Scenario& scenario, const FidelityOptions& o
   po.extractor = options.extractor;
   po.max_ego_wait_s = options.max_ego_wait_s;
   po.scan_timeout_s = options.scan_timeout_s;
+  po.max_map_rate_hz = options.max_map_rate_hz;
   MapPipeline pipeline(po);
   FidelityResult result;
 

@@ -14,7 +14,11 @@
 //   caller's clock (then the mapper rejects it if the pose is still missing). Otherwise nothing
 //   newer is processed either.
 // - A map follows every inserted radar or laser scan, and every inserted image while no scan
-//   was inserted within scan_timeout_s (a camera-only vehicle, or its radar down).
+//   was inserted within scan_timeout_s (a camera-only vehicle, or its radar down), unless
+//   (a) its stamp is not after the last extraction's stamp (a late measurement: it is in the
+//   grid, and the next map has it; maps never go out with a repeated or backwards stamp), or
+//   (b) it is within 1 / max_map_rate_hz of the last extraction's stamp (the map rate is the
+//   configuration's, not the writers'). Either is reported as map_skipped and counted.
 // - The map is extracted in the odometry (world) frame with the ego pose at the measurement's
 //   stamp and moved into the map frame (that pose), which is returned with it.
 //
@@ -22,6 +26,7 @@
 // daemon, log time in a replay, scene time in the evaluator. Thread-compatible: one thread owns it.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <type_traits>
@@ -78,6 +83,11 @@ struct MapPipelineOptions {
   double scan_timeout_s = 0.5;
   /// Pending measurements at most (push() refuses more).
   std::size_t max_pending = 64;
+  /// At most this many extractions per second of measurement time (by stamp): a measurement
+  /// stamped less than 1 / rate after the last extraction is inserted into the grid but makes no
+  /// map. Bounds the extraction work any writer can cause. 0 = no limit. 100 Hz keeps every map
+  /// of the simulator's scenes (up to four radars and a camera) and of the recordings.
+  double max_map_rate_hz = 100.0;
 
   /// Throws std::invalid_argument naming the field.
   void validate() const;
@@ -91,8 +101,16 @@ struct PipelineMap {
   const GridView& grid;                  ///< the free probability the extractor saw
 };
 
+/// Why an inserted measurement that would have made a map did not.
+enum class MapSkip : std::uint8_t {
+  kStampNotAfterLastMap = 0,  ///< stamp <= the last extraction's stamp (late or repeated)
+  kRateLimit,                 ///< within 1 / max_map_rate_hz of the last extraction's stamp
+  kCount
+};
+const char* to_string(MapSkip skip);
+
 /// What happens to each measurement, in order: started, then rejected or inserted, then (after
-/// an insertion) map or extraction_failed when a map was due, then done.
+/// an insertion) map, extraction_failed or map_skipped when a map was due, then done.
 class PipelineSink {
  public:
   virtual ~PipelineSink() = default;
@@ -102,6 +120,8 @@ class PipelineSink {
   virtual void map(const Measurement&, const PipelineMap&) {}
   /// The extractor refused the grid (std::invalid_argument, e.g. the ego pose outside it).
   virtual void extraction_failed(const Measurement&, const char* /*what*/) {}
+  /// A map was due but not made (MapSkip says why); the measurement is in the grid.
+  virtual void map_skipped(const Measurement&, MapSkip) {}
   /// The pipeline no longer refers to the measurement.
   virtual void done(const Measurement&) {}
 };
@@ -133,18 +153,25 @@ class MapPipeline {
   Extractor& extractor() { return extractor_; }
   const MapPipelineOptions& options() const { return options_; }
   void set_max_ego_wait_s(double s) { options_.max_ego_wait_s = s; }
+  /// Maps not made, by reason (MapSkip), since construction.
+  std::uint64_t maps_skipped(MapSkip why) const { return skipped_[static_cast<std::size_t>(why)]; }
 
  private:
   bool ready(const Measurement& m, std::int64_t now_ns) const;
   int run(std::int64_t now_ns, bool all, PipelineSink& sink);
   void handle(const Measurement& m, std::int64_t now_ns, PipelineSink& sink);
   bool map_due(Sensor sensor, std::int64_t now_ns) const;
+  /// The stamp order and the rate limit; false after reporting map_skipped.
+  bool extraction_due(const Measurement& m, PipelineSink& sink);
 
   MapPipelineOptions options_;
   GridMapper mapper_;
   Extractor extractor_;
   std::vector<Measurement> pending_;
   std::optional<std::int64_t> last_scan_inserted_ns_;  ///< caller's clock
+  std::optional<StampNs> last_extraction_stamp_ns_;    ///< measurement stamp of the last one
+  std::int64_t min_map_interval_ns_ = 0;               ///< from max_map_rate_hz
+  std::array<std::uint64_t, static_cast<std::size_t>(MapSkip::kCount)> skipped_{};
   cv::Mat free_probability_;
   PfsMap map_out_;
 };

@@ -25,6 +25,7 @@ struct FidelityOptions {
   std::uint64_t seed = 1;         ///< the simulator's seed
   double max_ego_wait_s = 0.05;   ///< pfsd's pipeline.max_ego_wait_s (MapPipelineOptions)
   double scan_timeout_s = 0.5;    ///< pfsd's pipeline.radar_timeout_s (MapPipelineOptions)
+  double max_map_rate_hz = 100.0; ///< pfsd's pipeline.max_map_rate_hz (MapPipelineOptions)
   double duration_s = 10.0;       ///< simulated time (capped at the scene's duration)
   /// Score the map of the last radar scan at or before each of these times [s]; the map of the
   /// last scan within duration_s is always scored (that is what the end-to-end test scores).
@@ -58,7 +59,7 @@ struct FidelityFrame {
 struct FidelityResult {
   int radar_scans = 0;        ///< inserted
   int disparity_images = 0;   ///< inserted
-  int maps = 0;               ///< extracted (one per radar scan)
+  int maps = 0;               ///< extracted (one per radar scan, within max_map_rate_hz)
   int rejected = 0;           ///< measurements the mapper refused
   std::vector<FidelityScore> scores;  ///< in time order; the last one is the final map
   const FidelityScore& last() const { return scores.back(); }
