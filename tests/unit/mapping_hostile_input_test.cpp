@@ -54,6 +54,83 @@ bool grid_untouched(const GridMapper& m) {
   return lo == 0.5 && hi == 0.5;
 }
 
+// pfs sim's front radar (RadarSimOptions): 17 deg, 4 deg, 0.5..150 m at the front bumper.
+RadarGeometry front_radar() {
+  return {{3.7, 0.0, 0.5, 0.0, 0.0, 0.0}, 17.0 * M_PI / 180.0, 4.0 * M_PI / 180.0, 0.5, 150.0};
+}
+RadarScan empty_scan_of(const RadarGeometry& g) {
+  RadarScan s;
+  s.stamp_ns = 500 * kMs;
+  s.mounting = g.mounting;
+  s.fov_azimuth_rad = g.fov_azimuth_rad;
+  s.fov_elevation_rad = g.fov_elevation_rad;
+  s.range_min_m = g.range_min_m;
+  s.range_max_m = g.range_max_m;
+  s.range_accuracy_m = 0.25;
+  s.azimuth_accuracy_rad = 0.002;
+  return s;
+}
+std::int64_t free_cells(const GridMapper& m) {
+  cv::Mat out;
+  m.grid().to_free_probability(out);
+  return cv::countNonZero(out > 0.5f);
+}
+
+// Issue #18, defect 7: an empty scan claiming 360 deg and 1000 m from the front radar's
+// mounting. Accepted, it clears every cell of the grid around the vehicle, 31 times what the
+// front radar's own empty scan clears: the geometry a scan may claim must be its sensor's.
+TEST(HostileRadarGeometryTest, AnEmptyAllAroundScanClearsTheGridUnlessItsSensorDisagrees) {
+  const RadarGeometry front = front_radar();
+  RadarScan attack = empty_scan_of(front);
+  attack.fov_azimuth_rad = 2.0 * M_PI;
+  attack.range_max_m = 1000.0;
+  ASSERT_EQ(validate_radar_scan(attack, SampleLimits{}), SampleError::kNone);  // plausible alone
+
+  GridMapper honest = standing_mapper(), hostile = standing_mapper();
+  ASSERT_TRUE(honest.insert_radar(empty_scan_of(front)).ok());
+  ASSERT_TRUE(hostile.insert_radar(attack).ok());
+  const std::int64_t cells = honest.grid().width() * honest.grid().height();
+  EXPECT_GT(free_cells(hostile), 30 * free_cells(honest));  // 249 980 cells against 7 882
+  EXPECT_GT(free_cells(hostile), cells * 99 / 100);
+
+  const GeometryTolerance tol;
+  EXPECT_EQ(check_radar_geometry(attack, front, tol), SampleError::kGeometryMismatch);
+  EXPECT_EQ(check_radar_geometry(empty_scan_of(front), front, tol), SampleError::kNone);
+}
+
+TEST(HostileRadarGeometryTest, AScanMayClaimLessThanItsSensorButNeverMoreNorElsewhere) {
+  const RadarGeometry g = front_radar();
+  const GeometryTolerance tol;  // 0.05 m, 0.01 rad, 0.5 m
+  const auto check = [&](auto change) {
+    RadarScan s = empty_scan_of(g);
+    change(s);
+    return check_radar_geometry(s, g, tol);
+  };
+  constexpr SampleError kOk = SampleError::kNone, kBad = SampleError::kGeometryMismatch;
+  EXPECT_EQ(check([](RadarScan& s) { s.fov_azimuth_rad *= 0.5; s.range_max_m = 60.0; }), kOk);
+  EXPECT_EQ(check([](RadarScan& s) { s.range_min_m = 2.0; }), kOk);
+  EXPECT_EQ(check([](RadarScan& s) { s.mounting.x_m += 0.04; s.mounting.yaw_rad += 0.009; }), kOk);
+  EXPECT_EQ(check([](RadarScan& s) { s.mounting.yaw_rad += 2.0 * M_PI; }), kOk);  // one turn
+  EXPECT_EQ(check([](RadarScan& s) { s.range_max_m += 0.4; }), kOk);  // float rounding and more
+  EXPECT_EQ(check([](RadarScan& s) { s.fov_azimuth_rad += 0.02; }), kBad);
+  EXPECT_EQ(check([](RadarScan& s) { s.fov_elevation_rad += 0.02; }), kBad);
+  EXPECT_EQ(check([](RadarScan& s) { s.range_max_m += 0.6; }), kBad);
+  EXPECT_EQ(check([](RadarScan& s) { s.range_min_m = -0.1; }), kBad);
+  EXPECT_EQ(check([](RadarScan& s) { s.mounting.x_m -= 0.06; }), kBad);
+  EXPECT_EQ(check([](RadarScan& s) { s.mounting.y_m = 0.8; }), kBad);
+  EXPECT_EQ(check([](RadarScan& s) { s.mounting.z_m = 2.0; }), kBad);
+  EXPECT_EQ(check([](RadarScan& s) { s.mounting.yaw_rad = M_PI; }), kBad);  // facing back
+  EXPECT_EQ(check([](RadarScan& s) { s.mounting.roll_rad = M_PI; }), kBad);  // upside down
+  EXPECT_EQ(check([](RadarScan& s) { s.mounting.pitch_rad = 0.1; }), kBad);
+  EXPECT_EQ(check([](RadarScan& s) { s.mounting.x_m = std::nan(""); }), kBad);
+  EXPECT_EQ(check([](RadarScan& s) { s.range_max_m = std::nan(""); }), kBad);
+  EXPECT_STREQ(to_string(SampleError::kGeometryMismatch), "geometry_mismatch");
+  EXPECT_STREQ(to_string(SampleError::kUnknownSensor), "unknown_sensor");
+  GeometryTolerance negative;
+  negative.angle_rad = -1.0;
+  EXPECT_THROW(negative.validate(), std::invalid_argument);
+}
+
 TEST(HostileRadarTest, AccuraciesAboveTheLimitsAreRejectedByName) {
   struct Case {
     const char* name;

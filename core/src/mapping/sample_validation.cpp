@@ -37,6 +37,8 @@ const char* to_string(SampleError error) {
     case SampleError::kInvalidAngleIncrement: return "invalid_angle_increment";
     case SampleError::kAccuracyOutOfLimits: return "accuracy_out_of_limits";
     case SampleError::kStampJump: return "stamp_jump";
+    case SampleError::kGeometryMismatch: return "geometry_mismatch";
+    case SampleError::kUnknownSensor: return "unknown_sensor";
     case SampleError::kCount: break;
   }
   return "unknown";
@@ -62,6 +64,32 @@ void SampleLimits::validate() const {
   require(std::isfinite(max_azimuth_accuracy_rad) && max_azimuth_accuracy_rad > 0.0 &&
               max_azimuth_accuracy_rad <= M_PI,
           "max_azimuth_accuracy_rad", "must be in (0, pi]");
+}
+
+void GeometryTolerance::validate() const {
+  require(std::isfinite(position_m) && position_m >= 0.0, "position_m", "must be >= 0");
+  require(std::isfinite(angle_rad) && angle_rad >= 0.0, "angle_rad", "must be >= 0");
+  require(std::isfinite(range_m) && range_m >= 0.0, "range_m", "must be >= 0");
+}
+
+SampleError check_radar_geometry(const RadarScan& scan, const RadarGeometry& geometry,
+                                 const GeometryTolerance& tolerance) {
+  const MountingPose& a = scan.mounting;
+  const MountingPose& b = geometry.mounting;
+  const auto near_m = [&](double x, double y) { return std::abs(x - y) <= tolerance.position_m; };
+  const auto near_rad = [&](double x, double y) {
+    return std::abs(Pose2::wrap_angle(x - y)) <= tolerance.angle_rad;
+  };
+  // Written so that NaN fails every comparison: a non-finite scan never agrees.
+  const bool agrees =
+      near_m(a.x_m, b.x_m) && near_m(a.y_m, b.y_m) && near_m(a.z_m, b.z_m) &&
+      near_rad(a.roll_rad, b.roll_rad) && near_rad(a.pitch_rad, b.pitch_rad) &&
+      near_rad(a.yaw_rad, b.yaw_rad) &&
+      scan.fov_azimuth_rad <= geometry.fov_azimuth_rad + tolerance.angle_rad &&
+      scan.fov_elevation_rad <= geometry.fov_elevation_rad + tolerance.angle_rad &&
+      scan.range_max_m <= geometry.range_max_m + tolerance.range_m &&
+      scan.range_min_m >= geometry.range_min_m - tolerance.range_m;
+  return agrees ? SampleError::kNone : SampleError::kGeometryMismatch;
 }
 
 SampleError validate_radar_scan(const RadarScan& scan, const SampleLimits& limits) {

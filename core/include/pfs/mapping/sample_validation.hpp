@@ -42,6 +42,8 @@ enum class SampleError : std::uint8_t {
   kInvalidAngleIncrement,   ///< a laser scan's angle increment is 0
   kAccuracyOutOfLimits,     ///< range or azimuth accuracy above SampleLimits::max_*_accuracy
   kStampJump,               ///< ego-motion jump above EgoMotionOptions::max_jump_s, unconfirmed
+  kGeometryMismatch,        ///< a scan's mounting, FOV or range limits disagree with its sensor's
+  kUnknownSensor,           ///< a scan from a sensor (frame_id) the configuration does not list
   kCount
 };
 
@@ -77,6 +79,34 @@ struct SampleLimits {
   /// Throws std::invalid_argument naming the field.
   void validate() const;
 };
+
+/// What the configuration says about one radar: the geometry its scans must agree with.
+struct RadarGeometry {
+  MountingPose mounting;          ///< sensor pose in the vehicle frame
+  double fov_azimuth_rad = 0.0;   ///< full horizontal opening angle
+  double fov_elevation_rad = 0.0; ///< full vertical opening angle
+  double range_min_m = 0.0;
+  double range_max_m = 0.0;
+};
+
+/// How far a scan may be from its configured geometry. Float rounding on the wire is about
+/// 1e-7 relative (1e-5 m at 150 m); the defaults leave room for a sensor's own rounding.
+struct GeometryTolerance {
+  double position_m = 0.05;  ///< mounting x, y, z
+  double angle_rad = 0.01;   ///< mounting roll, pitch, yaw; FOV angles
+  double range_m = 0.5;      ///< range limits
+
+  /// Throws std::invalid_argument naming the field.
+  void validate() const;
+};
+
+/// A radar scan against its sensor's configured geometry: the mounting within the tolerance,
+/// the FOV at most the configured one and the range limits within the configured ones (plus the
+/// tolerance). A scan may claim less than its sensor (a narrower mode, a shorter range costs less
+/// and clears less); it may never claim more, nor another mounting, since the geometry decides
+/// where and how much free space it clears. kGeometryMismatch or kNone; O(1).
+SampleError check_radar_geometry(const RadarScan& scan, const RadarGeometry& geometry,
+                                 const GeometryTolerance& tolerance);
 
 /// Value checks of a radar scan: finiteness, FOV, range limits, each detection inside the FOV
 /// and the range limits. Stamps are checked against the ego-motion history by the mapper.
