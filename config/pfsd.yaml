@@ -26,6 +26,7 @@ pipeline:
   stereo_required: false  # when false, a vehicle without a stereo camera is not degraded
   input_queue_slots: 8  # preallocated slots per sensor topic (ego-motion gets 16 times as many)
   check_future_stamps: true  # reject ego-motion stamped ahead of the wall clock (turn off for replays faster than real time)
+  max_map_rate_hz: 100  # [Hz] at most this many maps per second of measurement time (by stamp): a scan within 1 / rate of the last map is inserted into the grid but makes no map; 0 = one map per scan
 
 v2v:
   enabled: true  # publish rt/pfs/v2v
@@ -51,6 +52,49 @@ laser:
     roll_rad: 0  # [rad] about x; pi = mounted upside down (mirrors the bearings)
     pitch_rad: 0  # [rad] about y; beams are projected onto the ground plane
     yaw_rad: 0  # [rad] about z, counter-clockwise; 0 = looking forward
+
+radar:
+  unknown_frame_ids: reject  # a scan whose header.frame_id is not in `sensors`: reject (unknown_sensor), or accept the geometry it claims (bounded by `limits` only)
+  position_tolerance_m: 0.05  # [m] a scan's mounting x, y, z may differ this much from its sensor's
+  angle_tolerance_rad: 0.01  # [rad] its mounting angles likewise; its FOV may exceed the sensor's by this much
+  range_tolerance_m: 0.5  # [m] its range limits may lie this much outside the sensor's
+  sensors:  # the radars of pfs sim's scenes; a vehicle lists its own
+    - frame_id: "radar"
+      fov_azimuth_rad: 0.296706
+      fov_elevation_rad: 0.0698132
+      range_min_m: 0.5
+      range_max_m: 150
+      mounting: {x_m: 3.7, y_m: 0, z_m: 0.5, roll_rad: 0, pitch_rad: 0, yaw_rad: 0}
+    - frame_id: "front_far"
+      fov_azimuth_rad: 0.296706
+      fov_elevation_rad: 0.0698132
+      range_min_m: 0.5
+      range_max_m: 150
+      mounting: {x_m: 3.7, y_m: 0, z_m: 0.5, roll_rad: 0, pitch_rad: 0, yaw_rad: 0}
+    - frame_id: "front_long_range"
+      fov_azimuth_rad: 0.296706
+      fov_elevation_rad: 0.0698132
+      range_min_m: 0.5
+      range_max_m: 150
+      mounting: {x_m: 3.7, y_m: 0, z_m: 0.5, roll_rad: 0, pitch_rad: 0, yaw_rad: 0}
+    - frame_id: "front_near"
+      fov_azimuth_rad: 0.977384
+      fov_elevation_rad: 0.0698132
+      range_min_m: 0.5
+      range_max_m: 60
+      mounting: {x_m: 3.7, y_m: 0, z_m: 0.5, roll_rad: 0, pitch_rad: 0, yaw_rad: 0}
+    - frame_id: "front_left_corner"
+      fov_azimuth_rad: 2.61799
+      fov_elevation_rad: 0.0698132
+      range_min_m: 0.5
+      range_max_m: 60
+      mounting: {x_m: 3.6, y_m: 0.8, z_m: 0.5, roll_rad: 0, pitch_rad: 0, yaw_rad: 0.785398}
+    - frame_id: "front_right_corner"
+      fov_azimuth_rad: 2.61799
+      fov_elevation_rad: 0.0698132
+      range_min_m: 0.5
+      range_max_m: 60
+      mounting: {x_m: 3.6, y_m: -0.8, z_m: 0.5, roll_rad: 0, pitch_rad: 0, yaw_rad: -0.785398}
 
 grid:
   size_x_m: 80  # [m] grid extent along world x

@@ -3,3 +3,13 @@
 # nothing about free space.
 radar_model:
   free_when_no_detection: false
+# The converter's radar (Comma2k19Options: the ACC radar behind the front bumper), under the
+# converters' frame_id "radar": it replaces pfs sim's radars, which pfsd lists by default.
+radar:
+  sensors:
+    - frame_id: radar
+      mounting: {x_m: 3.6, y_m: 0.0, z_m: 0.5}
+      fov_azimuth_rad: 0.6981317   # 40 deg
+      fov_elevation_rad: 0.1745329  # 10 deg
+      range_min_m: 0.5
+      range_max_m: 250

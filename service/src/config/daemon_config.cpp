@@ -76,7 +76,11 @@ const OptionTable<PipelineOptions>& pipeline_table() {
                  "preallocated slots per sensor topic (ego-motion gets 16 times as many)")
         .boolean("check_future_stamps", &PipelineOptions::check_future_stamps,
                  "reject ego-motion stamped ahead of the wall clock (turn off for replays "
-                 "faster than real time)");
+                 "faster than real time)")
+        .real("max_map_rate_hz", &PipelineOptions::max_map_rate_hz, 0, 1000, "Hz",
+              "at most this many maps per second of measurement time (by stamp): a scan within "
+              "1 / rate of the last map is inserted into the grid but makes no map; 0 = one map "
+              "per scan");
     return t;
   }();
   return table;
@@ -350,6 +354,8 @@ void append_yaml(std::ostringstream& s, const std::string& section,
 
 }  // namespace
 
+const OptionTable<pfs::MountingPose>& mounting_option_table() { return mounting_table(); }
+
 DaemonConfig load_daemon_config(const std::string& path) {
   DaemonConfig c;
   c.path = path;
@@ -364,6 +370,11 @@ DaemonConfig load_daemon_config(const std::string& path) {
     YamlMap mounting = section.get_map("mounting");
     mounting_table().read(mounting, c.laser.mounting);
     mounting.finish();
+    section.finish();
+  }
+  {
+    YamlMap section = root.get_map("radar");
+    read_radar_options(section, c.radar);
     section.finish();
   }
   read_section(root, "grid", grid_table(), c.mapping.grid);
@@ -403,6 +414,13 @@ std::string config_reference_markdown() {
   append_table(s, "v2v", v2v_table().describe());
   append_table(s, "laser", laser_table().describe());
   append_table(s, "laser.mounting", mounting_table().describe());
+  append_table(s, "radar", radar_input_table().describe());
+  append_table(s, "radar.sensors[]", radar_sensor_table().describe());
+  s << "\nEach entry also has a `mounting` (the keys of `laser.mounting`). A `sensors` list in "
+       "the file replaces the default one, which lists the radars of pfs sim's scenes "
+       "(`pfsd --print-default-config` shows them). A scan agrees with its sensor when its "
+       "mounting is within the tolerances, its FOV at most the sensor's and its range limits "
+       "within the sensor's; else it is rejected (geometry_mismatch).\n";
   append_table(s, "grid", grid_table().describe());
   append_table(s, "ego_motion", ego_table().describe());
   append_table(s, "radar_model", radar_table().describe());
@@ -423,6 +441,8 @@ std::string default_config_yaml() {
   append_yaml(s, "v2v", v2v_table().describe());
   append_yaml(s, "laser", laser_table().describe());
   append_yaml(s, "mounting", mounting_table().describe(), 1);
+  append_yaml(s, "radar", radar_input_table().describe());
+  s << radar_sensors_yaml(RadarInputOptions{}.sensors);
   append_yaml(s, "grid", grid_table().describe());
   append_yaml(s, "ego_motion", ego_table().describe());
   append_yaml(s, "radar_model", radar_table().describe());
@@ -441,6 +461,7 @@ pfs::MapPipelineOptions pipeline_options(const DaemonConfig& c) {
   o.scan_timeout_s = c.pipeline.radar_timeout_s;
   // Every slot of every sensor may be waiting at once.
   o.max_pending = static_cast<std::size_t>(c.pipeline.input_queue_slots) * 4;
+  o.max_map_rate_hz = c.pipeline.max_map_rate_hz;
   return o;
 }
 

@@ -287,6 +287,14 @@ struct Daemon::Impl : pfs::PipelineSink {
   void extraction_failed(const pfs::Measurement&, const char* what) override {
     extraction_log.warn(std::string("extraction failed: ") + what);
   }
+  void map_skipped(const pfs::Measurement&, pfs::MapSkip why) override {
+    // Counted (Status summary), not logged: a late scan among several sensors is normal.
+    if (why == pfs::MapSkip::kRateLimit) {
+      ++stats.maps_rate_limited;
+    } else {
+      ++stats.maps_skipped_stamp_order;
+    }
+  }
   void done(const pfs::Measurement& m) override {
     per_input(m, [&](auto& input, auto* slot) { input.queue().release(slot); });
   }
@@ -422,8 +430,10 @@ struct Daemon::Impl : pfs::PipelineSink {
     }
     notifier.stopping();
     status.log_latency_parts();
-    spdlog::info("stopping: {} maps, {} V2V samples, {} overruns", stats.maps_published.load(),
-                 stats.v2v_published.load(), stats.overruns.load());
+    spdlog::info("stopping: {} maps, {} V2V samples, {} overruns, maps skipped: {} late stamps, "
+                 "{} rate limit",
+                 stats.maps_published.load(), stats.v2v_published.load(), stats.overruns.load(),
+                 stats.maps_skipped_stamp_order.load(), stats.maps_rate_limited.load());
     return 0;
   }
 };

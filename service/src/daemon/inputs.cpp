@@ -78,6 +78,11 @@ Inputs::Inputs(const DaemonConfig& config)
   // A LaserScan message carries no mounting: pfsd's one laser is mounted by configuration.
   const pfs::MountingPose mounting = config.laser.mounting;
   laser.set_complete([mounting](pfs::LaserScan& s) { s.mounting = mounting; });
+  // A radar scan's geometry must agree with its configured sensor's (docs/pfsd.md).
+  radar.set_check([check = RadarGeometryCheck(config.radar)](std::string_view frame_id,
+                                                             const pfs::RadarScan& s) {
+    return check.check(frame_id, s);
+  });
 }
 
 void Inputs::set_notify(const std::function<void()>& notify) {

@@ -80,15 +80,19 @@ std::string StatusReport::summary(std::int64_t now, const Snapshot& s) {
   char points_note[48] = "";
   if (s.control_points != configured_points_)
     std::snprintf(points_note, sizeof points_note, " (%d control points)", s.control_points);
+  char late_note[48] = "";
+  if (const auto late = s.stats.maps_skipped_stamp_order.load(); late > 0)
+    std::snprintf(late_note, sizeof late_note, ", late scans %llu",
+                  static_cast<unsigned long long>(late));
   char buf[256];
   std::snprintf(buf, sizeof buf,
                 "%s: map %.1f Hz, pipeline p50 %.2f ms p99 %.2f ms, latency p50 %.2f ms, "
-                "V2V %zu B%s, rejected %llu, overruns %llu%s",
+                "V2V %zu B%s, rejected %llu, overruns %llu%s%s",
                 s.inputs.stale(now) ? "degraded" : "ok", last_map_rate_hz_,
                 pipeline_ms_.percentile(0.5), pipeline_ms_.percentile(0.99),
                 latency_ms_.percentile(0.5), s.v2v ? s.v2v->last_bytes() : std::size_t{0},
                 points_note, static_cast<unsigned long long>(s.inputs.rejected_total()),
-                static_cast<unsigned long long>(s.stats.overruns.load()),
+                static_cast<unsigned long long>(s.stats.overruns.load()), late_note,
                 s.inputs.radar.health().stale(now) ? " [radar stale]" : "");
   return buf;
 }

@@ -42,9 +42,10 @@ struct Driver : pfs::PipelineSink {
   std::unordered_map<const void*, std::unique_ptr<pfs::LaserScan>> lasers;
   std::uint64_t now_ns = 0;
   pfs_msgs::msg::PfsMap map_msg;
+  RadarGeometryCheck radar_check;  ///< as pfsd's radar input
 
   Driver(const DaemonConfig& c, const std::string& out_path, OfflineReplayStats& s)
-      : config(c), pipeline(pipeline_options(c)), v2v(c), stats(s) {
+      : config(c), pipeline(pipeline_options(c)), v2v(c), stats(s), radar_check(c.radar) {
     if (!out_path.empty()) out = std::make_unique<RecordingWriter>(out_path);
   }
 
@@ -145,7 +146,10 @@ OfflineReplayStats replay_offline(const std::string& in, const std::string& out,
             auto scan = std::make_unique<pfs::RadarScan>();
             if (d.decode<pfs_msgs::msg::RadarScan, pfs_msgs::msg::RadarScanPubSubType>(m, radar_msg, *scan)) {
               ++stats.inputs;
-              if (d.pipeline.push(pfs::Measurement::of(*scan, now))) {
+              const pfs::SampleError e = d.radar_check.check(radar_msg.header().frame_id(), *scan);
+              if (e != pfs::SampleError::kNone) {
+                ++stats.rejected[pfs::to_string(e)];
+              } else if (d.pipeline.push(pfs::Measurement::of(*scan, now))) {
                 const void* key = scan.get();
                 d.radars.emplace(key, std::move(scan));
               } else {

@@ -14,6 +14,7 @@
 #include "pfs/extract/extractor.hpp"
 #include "pfs/mapping/grid_mapper.hpp"
 #include "pfsd/config/extractor_config.hpp"
+#include "pfsd/config/radar_config.hpp"
 #include "pfsd/daemon/lifecycle.hpp"
 
 namespace pfsd {
@@ -39,6 +40,7 @@ struct PipelineOptions {
   bool stereo_required = false;       ///< when false, a missing stereo camera is not "stale"
   int input_queue_slots = 8;          ///< preallocated slots per sensor topic
   bool check_future_stamps = true;    ///< reject ego-motion stamped ahead of the wall clock
+  double max_map_rate_hz = 100.0;     ///< MapPipelineOptions::max_map_rate_hz
 };
 
 struct V2vOptions {
@@ -78,6 +80,7 @@ struct DaemonConfig {
   PipelineOptions pipeline;
   V2vOptions v2v;
   LaserInputOptions laser;
+  RadarInputOptions radar;  ///< the radars and the geometry their scans must agree with
   /// Sections grid, ego_motion, radar_model, stereo_model, laser_model (mapping.laser), limits.
   pfs::GridMapperOptions mapping;
   pfs::ExtractorOptions extractor;

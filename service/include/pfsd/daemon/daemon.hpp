@@ -20,6 +20,10 @@ struct DaemonStats {
   std::atomic<std::uint64_t> overruns{0};
   std::atomic<std::uint64_t> reloads{0};
   std::atomic<std::uint64_t> reloads_rejected{0};
+  /// Maps due but not made (pfs::MapSkip): a scan stamped at or before the last map (late: it is
+  /// in the grid, the next map has it), or within 1 / pipeline.max_map_rate_hz of it.
+  std::atomic<std::uint64_t> maps_skipped_stamp_order{0};
+  std::atomic<std::uint64_t> maps_rate_limited{0};
   /// Other vehicles' V2V samples received and decoded (v2v.subscribe), and those that did not
   /// decode. Updated on a DDS thread.
   std::atomic<std::uint64_t> v2v_received{0};

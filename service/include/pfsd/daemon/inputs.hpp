@@ -67,6 +67,10 @@ class Input {
 
   /// What the configuration adds to every sample after its checks (a laser's mounting).
   void set_complete(std::function<void(T&)> complete) { complete_ = std::move(complete); }
+  /// What the configuration requires of every sample after its checks, by the header's
+  /// frame_id (a radar's geometry): anything but kNone rejects it.
+  using Check = std::function<pfs::SampleError(std::string_view frame_id, const T&)>;
+  void set_check(Check check) { check_ = std::move(check); }
 
   /// DDS thread: check, then copy into a slot (by swapping buffers: no allocation), return.
   template <class Msg>
@@ -76,6 +80,14 @@ class Input {
       reject(RejectCatalogue::index(rejection->reason), reason_name(rejection->reason),
              rejection->detail);
       return;
+    }
+    if (check_) {
+      const pfs::SampleError e = check_(msg.header().frame_id(), scratch_);
+      if (e != pfs::SampleError::kNone) {
+        reject(RejectCatalogue::index(e), pfs::to_string(e),
+               "frame_id \"" + msg.header().frame_id() + "\" disagrees with the configuration");
+        return;
+      }
     }
     if (complete_) complete_(scratch_);
     const Admission a = queue_.admit([&](SlotT& slot) {
@@ -113,6 +125,7 @@ class Input {
   SlotQueue<SlotT> queue_;
   T scratch_;
   std::function<void(T&)> complete_;
+  Check check_;
 };
 
 /// The daemon's inputs. Construction prepares every slot (capacities from the configuration);
