@@ -168,7 +168,8 @@ void BM_EndToEndLatency(benchmark::State& state) {
           case pfs::sim::SimEventKind::kRadarScan: {
             pfs::RadarScan scan = *e.radar_scan;
             scan.stamp_ns = wall_ns();  // stamped at publication: latency = reception - stamp
-            pfsd::to_msg(scan, "radar", rmsg);
+            // By the radar's name, as pfs sim: pfsd checks its geometry by frame_id.
+            pfsd::to_msg(scan, sim.scenario().radars[e.sensor_index].name, rmsg);
             radar.write(rmsg);
             break;
           }

@@ -116,14 +116,16 @@ class Peer {
     return o;
   }
 
-  void publish(const pfs::sim::SimEvent& e) {
+  /// `sim` names the radars, as pfs sim does: pfsd checks each scan against its radar's
+  /// configured geometry by frame_id (radar.sensors).
+  void publish(const pfs::sim::SimEvent& e, const pfs::sim::Simulator& sim) {
     switch (e.kind) {
       case pfs::sim::SimEventKind::kEgoMotion:
         to_msg(*e.ego_motion, "base_link", ego_msg_);
         ego_.write(ego_msg_);
         break;
       case pfs::sim::SimEventKind::kRadarScan:
-        to_msg(*e.radar_scan, "radar", radar_msg_);
+        to_msg(*e.radar_scan, sim.scenario().radars[e.sensor_index].name, radar_msg_);
         radar_.write(radar_msg_);
         break;
       case pfs::sim::SimEventKind::kDisparityImage:
@@ -198,7 +200,7 @@ int play(pfs::sim::Simulator& sim, Peer& peer, double rate, double duration_s,
                                  std::chrono::duration<double>(t_s / rate));
     std::this_thread::sleep_until(due);
     if (on_tick) on_tick(t_s);
-    peer.publish(e);
+    peer.publish(e, sim);
     if (e.kind == pfs::sim::SimEventKind::kRadarScan) ++scans;
   }
   return scans;
@@ -507,7 +509,7 @@ TEST(Faults, SilentRadarIsStaleAndRecoversAndALateJoinerGetsTheLatestMap) {
                                               std::chrono::duration<double>(sim.time_s())));
     const double t = sim.time_s();
     const bool radar_silent = t > 1.0 && t < 3.0;
-    if (!(radar_silent && e.kind == pfs::sim::SimEventKind::kRadarScan)) peer.publish(e);
+    if (!(radar_silent && e.kind == pfs::sim::SimEventKind::kRadarScan)) peer.publish(e, sim);
     const auto st = peer.last_status();
     if (st && t > 2.0 && t < 3.0 && st->inputs().size() >= 1 && st->inputs()[0].stale() &&
         st->state() == 2) {
