@@ -142,15 +142,18 @@ TEST(RadarConfig, ASensorsListReplacesTheDefaultsAndIsChecked) {
   sensors:
     - {frame_id: a, fov_azimuth_rad: 1, range_max_m: 10}
     - {frame_id: a, fov_azimuth_rad: 1, range_max_m: 10}
-)", "frame_id");
+)",
+        "frame_id");
   fails("nameless.yaml", "radar:\n  sensors:\n    - {fov_azimuth_rad: 1, range_max_m: 10}\n",
         "frame_id");
   fails("typo.yaml", "radar:\n  sensors:\n    - {frame_id: a, fov_az: 1, range_max_m: 10}\n",
         "fov_az");
-  fails("wide.yaml", "radar:\n  sensors:\n    - {frame_id: a, fov_azimuth_rad: 7, range_max_m: 10}\n",
+  fails("wide.yaml",
+        "radar:\n  sensors:\n    - {frame_id: a, fov_azimuth_rad: 7, range_max_m: 10}\n",
         "fov_azimuth_rad");
   fails("inverted.yaml",
-        "radar:\n  sensors:\n    - {frame_id: a, fov_azimuth_rad: 1, range_min_m: 20, range_max_m: 10}\n",
+        "radar:\n  sensors:\n    - {frame_id: a, fov_azimuth_rad: 1, range_min_m: 20, range_max_m: "
+        "10}\n",
         "range_max_m");
   fails("policy.yaml", "radar:\n  unknown_frame_ids: maybe\n", "unknown_frame_ids");
 }
