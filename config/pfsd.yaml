@@ -4,7 +4,7 @@
 service:
   vehicle_id: 1  # this vehicle's id in V2V samples and Status
   domain_id: 0  # DDS domain of the in-vehicle topics
-  world_frame_id: "odom"  # frame_id of the world (odometry) frame in headers
+  world_frame_id: "odom"  # frame_id of the world (odometry) frame in headers (subscribers reject a longer header frame_id)
   qos_file: ""  # Fast DDS XML profiles; "" = the shipped pfsd_qos.xml (installed data dir, or config/qos/ of the source tree)
   transport: default  # in-vehicle transport: default = UDP + shared memory, udp = UDP only (containers), loopback = UDP on 127.0.0.1 only (tests)
   status_period_s: 1  # [s] period of rt/pfs/status

@@ -21,8 +21,9 @@ const OptionTable<ServiceOptions>& service_table() {
               "this vehicle's id in V2V samples and Status")
         .integer("domain_id", &ServiceOptions::domain_id, 0, 232, "",
                  "DDS domain of the in-vehicle topics")
-        .text("world_frame_id", &ServiceOptions::world_frame_id,
-              "frame_id of the world (odometry) frame in headers")
+        .bounded_text("world_frame_id", &ServiceOptions::world_frame_id, bounds::kFrameIdChars,
+                      "frame_id of the world (odometry) frame in headers (subscribers reject "
+                      "a longer header frame_id)")
         .text("qos_file", &ServiceOptions::qos_file,
               "Fast DDS XML profiles; \"\" = the shipped pfsd_qos.xml (installed data dir, or "
               "config/qos/ of the source tree)")
@@ -351,9 +352,19 @@ void append_yaml(std::ostringstream& s, const std::string& section,
 }  // namespace
 
 DaemonConfig load_daemon_config(const std::string& path) {
+  return daemon_config_from_text(read_config_text(path), path);
+}
+
+DaemonConfig daemon_config_from_text(const std::string& text, const std::string& path) {
   DaemonConfig c;
   c.path = path;
-  YamlMap root(load_yaml_file(path), path);
+  const YAML::Node node = parse_yaml_text(text, path);
+  // An empty file (or one of comments only) is more likely a truncated copy than a wish for
+  // every default; on SIGHUP it would silently reset every reloadable section.
+  if (node.IsNull()) {
+    throw ConfigError(path, 0, "", "the file is empty: write `{}` for all defaults");
+  }
+  YamlMap root(node, path);
   read_section(root, "service", service_table(), c.service);
   read_section(root, "realtime", realtime_table(), c.realtime);
   read_section(root, "pipeline", pipeline_table(), c.pipeline);
@@ -392,9 +403,11 @@ std::string config_reference_markdown() {
        "Generated from the option tables in `service/src/config/daemon_config.cpp` and "
        "`service/src/config/extractor_config.cpp` by `pfsd --print-config-reference`; a test fails "
        "when this file differs from the generated text. Every key is optional: an absent key "
-       "keeps its default. An unknown key, a wrong type or a value out of range is an error "
-       "naming file, line and key (exit status 2). `pfsd --check-config FILE` checks a file "
-       "without starting. SIGHUP reloads the `extractor` section, "
+       "keeps its default. An unknown key, a key given twice, a wrong type or a value out of "
+       "range is an error naming file, line and key (exit status 2), and so is a file that is "
+       "empty (write `{}` for all defaults), a directory or larger than 1 MiB. `pfsd "
+       "--check-config FILE` checks a file, and the QoS profiles file it names, without "
+       "starting. SIGHUP reloads the `extractor` section, "
        "`pipeline.cycle_budget_ms`, `v2v.fit_to_sample` and `v2v.min_control_points`; other "
        "sections need a restart.\n";
   append_table(s, "service", service_table().describe());

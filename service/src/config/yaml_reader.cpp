@@ -1,7 +1,14 @@
 #include "pfsd/config/yaml_reader.hpp"
 
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
-#include <fstream>
+#include <cstring>
+#include <map>
 #include <sstream>
 
 namespace pfsd {
@@ -32,15 +39,95 @@ ConfigError::ConfigError(std::string file, int line, std::string key, const std:
       line_(line),
       key_(std::move(key)) {}
 
-YAML::Node load_yaml_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path, 0, "", "cannot open file");
+namespace {
+
+/// Closes a descriptor on every way out.
+struct Fd {
+  int fd;
+  ~Fd() {
+    if (fd >= 0) ::close(fd);
+  }
+};
+
+/// Throws for a key given twice in a mapping, anywhere below `n`. Nodes shared through aliases
+/// are walked once (by the position of their anchor), so a "billion laughs" file costs its size.
+void check_duplicate_keys(const YAML::Node& n, const std::string& file, const std::string& path,
+                          std::set<std::size_t>& walked) {
+  if (!n.IsMap() && !n.IsSequence()) return;
+  if (!n.Mark().is_null() && !walked.insert(static_cast<std::size_t>(n.Mark().pos)).second) return;
+  const auto line_of = [](const YAML::Node& k) { return k.Mark().is_null() ? 0 : k.Mark().line + 1; };
+  if (n.IsSequence()) {
+    std::size_t i = 0;
+    for (const auto& e : n) {
+      check_duplicate_keys(e, file, path + "[" + std::to_string(i++) + "]", walked);
+    }
+    return;
+  }
+  std::map<std::string, int> first_line;
+  for (const auto& kv : n) {
+    if (!kv.first.IsScalar()) continue;  // a complex key is never one of ours: finish() names it
+    const std::string& key = kv.first.Scalar();
+    const std::string full = path.empty() ? key : path + "." + key;
+    const auto [it, fresh] = first_line.emplace(key, line_of(kv.first));
+    if (!fresh) {
+      throw ConfigError(file, line_of(kv.first), full,
+                        "duplicate key (first at line " + std::to_string(it->second) +
+                            "): give each key once");
+    }
+    check_duplicate_keys(kv.second, file, full, walked);
+  }
+}
+
+}  // namespace
+
+std::string read_config_text(const std::string& path, std::size_t max_bytes,
+                             const std::atomic<bool>* cancel) {
+  const auto fail = [&](const std::string& what) { return ConfigError(path, 0, "", what); };
+  // Non-blocking open: a FIFO without a writer reads as empty instead of blocking here.
+  Fd f{::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC)};
+  if (f.fd < 0) throw fail(std::string("cannot open file: ") + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(f.fd, &st) != 0) throw fail(std::string("cannot read file: ") + std::strerror(errno));
+  if (S_ISDIR(st.st_mode)) throw fail("is a directory, not a configuration file");
+  const std::string too_big = "larger than " + std::to_string(max_bytes) +
+                              " bytes, the limit of a configuration file";
+  if (S_ISREG(st.st_mode) && static_cast<std::size_t>(st.st_size) > max_bytes) throw fail(too_big);
+  std::string text;
+  char buf[65536];
+  while (true) {
+    if (cancel != nullptr && cancel->load()) throw fail("reading was cancelled");
+    const ssize_t n = ::read(f.fd, buf, sizeof buf);
+    if (n > 0) {
+      text.append(buf, static_cast<std::size_t>(n));
+      if (text.size() > max_bytes) throw fail(too_big);
+      continue;
+    }
+    if (n == 0) break;  // end of file (a pipe: every writer closed)
+    if (errno == EINTR) continue;
+    if (errno != EAGAIN && errno != EWOULDBLOCK) {
+      throw fail(std::string("cannot read file: ") + std::strerror(errno));
+    }
+    pollfd p{f.fd, POLLIN, 0};
+    ::poll(&p, 1, 100);  // a pipe with a writer and no data yet: wait, looking at `cancel`
+  }
+  return text;
+}
+
+YAML::Node parse_yaml_text(const std::string& text, const std::string& path) {
+  YAML::Node root;
   try {
-    return YAML::Load(in);
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw ConfigError(path, e.mark.is_null() ? 0 : e.mark.line + 1, "",
                       "not valid YAML: " + e.msg);
   }
+  std::set<std::size_t> walked;
+  check_duplicate_keys(root, path, "", walked);
+  return root;
+}
+
+YAML::Node load_yaml_file(const std::string& path) {
+  return parse_yaml_text(read_config_text(path), path);
 }
 
 YamlMap::YamlMap(const YAML::Node& node, std::string file, std::string path)

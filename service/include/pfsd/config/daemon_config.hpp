@@ -88,10 +88,14 @@ pfs::MapPipelineOptions pipeline_options(const DaemonConfig& config);
 /// What a PfsMap sample says about how it was made.
 pfs::PfsMapParameters map_parameters(const DaemonConfig& config);
 
-/// Reads and checks the whole file: unknown keys, wrong types, out-of-range values and
-/// inconsistent options are ConfigErrors naming file, line and key. Absent keys and sections
-/// keep their defaults.
+/// Reads and checks the whole file: unknown keys, duplicate keys, wrong types, out-of-range
+/// values and inconsistent options are ConfigErrors naming file, line and key. Absent keys and
+/// sections keep their defaults; an empty file is an error (`{}` means all defaults). A file
+/// that is a directory, unreadable or larger than kMaxConfigFileBytes is an error too.
 DaemonConfig load_daemon_config(const std::string& path);
+/// The same from text already read from `path` (read_config_text), e.g. on a thread that may
+/// cancel the read.
+DaemonConfig daemon_config_from_text(const std::string& text, const std::string& path);
 
 /// The configuration reference (Markdown), generated from the tables the reader uses.
 std::string config_reference_markdown();

@@ -74,6 +74,28 @@ class OptionTable {
     return *this;
   }
 
+  /// A string of at most `max_chars` characters: for a value that ends up in a bounded message
+  /// field (msg_bounds.hpp), so a long one is a start-up error, not a message readers reject.
+  OptionTable& bounded_text(const char* key, std::string T::*member, std::size_t max_chars,
+                            const char* doc) {
+    entries_.push_back({[=](YamlMap& m, T& t) {
+                          std::string v = m.get_string(key, t.*member);
+                          if (v.size() > max_chars) {
+                            throw m.error(key, "is " + std::to_string(v.size()) +
+                                                   " characters long, at most " +
+                                                   std::to_string(max_chars) + " are allowed");
+                          }
+                          t.*member = std::move(v);
+                        },
+                        [=](const T& t) {
+                          return OptionDescriptor{key, "string", "",
+                                                  "at most " + std::to_string(max_chars) +
+                                                      " characters",
+                                                  "\"" + t.*member + "\"", doc};
+                        }});
+    return *this;
+  }
+
   /// A string restricted to a set of values.
   OptionTable& choice(const char* key, std::string T::*member, std::vector<std::string> allowed,
                       const char* doc) {

@@ -4,6 +4,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <atomic>
+#include <cstddef>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -28,7 +30,23 @@ class ConfigError : public std::runtime_error {
   std::string key_;
 };
 
-/// Loads a YAML file; throws ConfigError for a missing, unreadable or unparsable file.
+/// The largest configuration file read (1 MiB; the shipped pfsd.yaml is about 20 kB). yaml-cpp
+/// takes about 0.17 s per MB, so a 50 MB file would hold whoever reads it for seconds.
+inline constexpr std::size_t kMaxConfigFileBytes = std::size_t{1} << 20;
+
+/// The text of a configuration file. ConfigError for a missing or unreadable file, a directory,
+/// and a file larger than `max_bytes` (read no further than that, so /dev/zero is an error too).
+/// Pipes and FIFOs are read to their end; while `cancel` (when given) is true the read stops
+/// with a ConfigError, so a writer that never finishes cannot hold the reading thread forever.
+std::string read_config_text(const std::string& path, std::size_t max_bytes = kMaxConfigFileBytes,
+                             const std::atomic<bool>* cancel = nullptr);
+
+/// Parses YAML text read from `path` (errors name it). A key given twice in one mapping is an
+/// error naming the key path and both lines: yaml-cpp would silently keep the first.
+YAML::Node parse_yaml_text(const std::string& text, const std::string& path);
+
+/// read_config_text + parse_yaml_text: ConfigError for a missing, unreadable, oversized or
+/// unparsable file or a duplicate key. An empty file is a null node.
 YAML::Node load_yaml_file(const std::string& path);
 
 /// A YAML mapping being read. Each get_* marks its key as read; finish() throws for every key
