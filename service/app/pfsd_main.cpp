@@ -1,5 +1,5 @@
-// pfsd: the PFS map daemon. Thin: read and check the configuration (exit 2 before any DDS entity
-// exists when it is wrong), build the daemon, run its pipeline until SIGTERM/SIGINT.
+// pfsd: the PFS map daemon. Thin: read and check the configuration and its QoS file (exit 2 before
+// any DDS entity exists when either is wrong), build the daemon, run its pipeline until SIGTERM/SIGINT.
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
@@ -7,7 +7,7 @@
 
 #include "pfsd/daemon/daemon.hpp"
 #include "pfsd/config/daemon_config.hpp"
-#include "pfsd/formats/data_files.hpp"
+#include "pfsd/config/qos_check.hpp"
 #include "pfsd/config/yaml_reader.hpp"
 
 int main(int argc, char** argv) {
@@ -41,12 +41,21 @@ int main(int argc, char** argv) {
     std::cout << pfsd::default_config_yaml();
     return 0;
   }
+  // Everything that can be checked without DDS is checked before any entity exists: the file
+  // (readable, not a directory, not too large, not empty, no duplicate keys), every key, and the
+  // QoS profiles file with the profiles this configuration needs. Anything else thrown while
+  // reading is a broken configuration too: exit status 2, never an abort.
+  const auto load = [](const std::string& path) {
+    pfsd::DaemonConfig c = pfsd::load_daemon_config(path);
+    pfsd::resolve_and_check_qos(c, pfsd::QosCheck::kLoad);
+    return c;
+  };
   if (!check_path.empty()) {
     try {
-      pfsd::load_daemon_config(check_path);
+      load(check_path);
       std::cout << check_path << ": ok\n";
       return 0;
-    } catch (const pfsd::ConfigError& e) {
+    } catch (const std::exception& e) {
       std::cerr << "pfsd: " << e.what() << '\n';
       return 2;
     }
@@ -58,16 +67,8 @@ int main(int argc, char** argv) {
 
   pfsd::DaemonConfig config;
   try {
-    config = pfsd::load_daemon_config(config_path);
-    if (config.service.qos_file.empty()) {
-      const auto shipped = pfsd::find_data_file("qos/pfsd_qos.xml");
-      if (!shipped) throw pfsd::ConfigError(config_path, 0, "service.qos_file",
-                                            "no qos_file given and the shipped one is not found");
-      config.service.qos_file = *shipped;
-    } else {
-      config.service.qos_file = pfsd::resolve_relative_to(config.service.qos_file, config_path);
-    }
-  } catch (const pfsd::ConfigError& e) {
+    config = load(config_path);
+  } catch (const std::exception& e) {
     std::cerr << "pfsd: " << e.what() << '\n';
     return 2;
   }

@@ -3,10 +3,15 @@
 #include <fastdds/rtps/flowcontrol/FlowControllerDescriptor.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/attributes/LibrarySettingsAttributes.h>
+#include <fastrtps/xmlparser/XMLParser.h>
+#include <fastrtps/xmlparser/XMLTree.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
 #include <algorithm>
 #include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
 #include <thread>
 
 namespace pfsd::dds {
@@ -25,11 +30,107 @@ void disable_intraprocess_delivery() {
   eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);
 }
 
+namespace {
+
+namespace xmlp = eprosima::fastrtps::xmlparser;
+
+void collect_profile_names(xmlp::BaseNode& node, ProfileNames& out) {
+  const auto name_of = [](auto* data_node) {
+    const auto& a = data_node->getAttributes();
+    const auto it = a.find(xmlp::PROFILE_NAME);
+    return it == a.end() ? std::string() : it->second;
+  };
+  switch (node.getType()) {
+    case xmlp::NodeType::PARTICIPANT:
+      out.participants.insert(name_of(static_cast<xmlp::node_participant_t*>(&node)));
+      break;
+    case xmlp::NodeType::PUBLISHER:
+    case xmlp::NodeType::DATA_WRITER:
+      out.writers.insert(name_of(static_cast<xmlp::node_publisher_t*>(&node)));
+      break;
+    case xmlp::NodeType::SUBSCRIBER:
+    case xmlp::NodeType::DATA_READER:
+      out.readers.insert(name_of(static_cast<xmlp::node_subscriber_t*>(&node)));
+      break;
+    default:
+      for (auto& child : node.getChildren()) collect_profile_names(*child, out);
+  }
+}
+
+/// The files load_profiles loaded into the participant factory, with the text they had then
+/// (the factory parses a file name once per process).
+std::mutex g_loaded_mutex;
+std::map<std::string, std::string> g_loaded;
+
+std::string file_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+std::vector<std::string> missing_profiles(const std::string& path, const std::string& xml,
+                                          const ProfileNames& wanted) {
+  bool loaded = false;
+  {
+    std::lock_guard<std::mutex> lock(g_loaded_mutex);
+    const auto it = g_loaded.find(path);
+    loaded = it != g_loaded.end() && it->second == xml;
+  }
+  std::vector<std::string> missing;
+  if (loaded) {
+    // Parsing it again would register its transport descriptors a second time, which Fast DDS
+    // logs as an error: look the names up where they already are.
+    for (const auto& p : wanted.participants) {
+      eprosima::fastrtps::ParticipantAttributes a;
+      if (xmlp::XMLProfileManager::fillParticipantAttributes(p, a, false) != xmlp::XMLP_ret::XML_OK)
+        missing.push_back("participant profile '" + p + "'");
+    }
+    for (const auto& p : wanted.writers) {
+      eprosima::fastrtps::PublisherAttributes a;
+      if (xmlp::XMLProfileManager::fillPublisherAttributes(p, a, false) != xmlp::XMLP_ret::XML_OK)
+        missing.push_back("data_writer profile '" + p + "'");
+    }
+    for (const auto& p : wanted.readers) {
+      eprosima::fastrtps::SubscriberAttributes a;
+      if (xmlp::XMLProfileManager::fillSubscriberAttributes(p, a, false) != xmlp::XMLP_ret::XML_OK)
+        missing.push_back("data_reader profile '" + p + "'");
+    }
+    return missing;
+  }
+  // XMLParser only builds a tree (transport descriptors aside, which it registers by id, first
+  // wins); the factory's profiles stay as they are.
+  xmlp::up_base_node_t root;
+  if (xmlp::XMLParser::loadXML(xml.data(), xml.size(), root) != xmlp::XMLP_ret::XML_OK ||
+      root == nullptr) {
+    throw DdsError(path + " is not a Fast DDS XML profiles file (Fast DDS's XMLPARSER error says "
+                          "where)");
+  }
+  ProfileNames have;
+  collect_profile_names(*root, have);
+  const auto check = [&](const std::set<std::string>& want, const std::set<std::string>& got,
+                         const char* kind) {
+    for (const auto& p : want) {
+      if (got.count(p) == 0) missing.push_back(std::string(kind) + " profile '" + p + "'");
+    }
+  };
+  check(wanted.participants, have.participants, "participant");
+  check(wanted.writers, have.writers, "data_writer");
+  check(wanted.readers, have.readers, "data_reader");
+  return missing;
+}
+
 void load_profiles(const std::string& xml_path) {
   if (!std::ifstream(xml_path)) throw DdsError("cannot open QoS profiles file " + xml_path);
   if (fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(xml_path) !=
       ReturnCode_t::RETCODE_OK) {
     throw DdsError("cannot load QoS profiles file " + xml_path + " (invalid Fast DDS XML)");
+  }
+  {
+    std::lock_guard<std::mutex> lock(g_loaded_mutex);
+    g_loaded.emplace(xml_path, file_text(xml_path));  // the first load is the one that counts
   }
   // The profiles file may carry <library_settings>; pfsd's rule wins regardless.
   disable_intraprocess_delivery();

@@ -16,6 +16,7 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include <atomic>
+#include <set>
 #include <chrono>
 #include <cstdint>
 #include <functional>
@@ -38,6 +39,21 @@ class DdsError : public std::runtime_error {
 /// Loads a Fast DDS XML profiles file (throws DdsError naming the file when it cannot). Also
 /// turns intra-process delivery off for the whole process (see disable_intraprocess_delivery).
 void load_profiles(const std::string& xml_path);
+
+/// Profile names, by kind.
+struct ProfileNames {
+  std::set<std::string> participants;
+  std::set<std::string> writers;  ///< <data_writer> and <publisher>
+  std::set<std::string> readers;  ///< <data_reader> and <subscriber>
+};
+/// Which of `wanted` the profiles file `path`, whose text is `xml`, lacks ("participant
+/// profile 'x'", ...). No participant is needed. A file that load_profiles loaded with these
+/// very bytes is looked up in the participant factory; any other (a file changed for a reload)
+/// is parsed with Fast DDS's own XML parser without loading it, so the profiles a running
+/// process uses stay as they are. Throws DdsError naming `path` when the text is not Fast DDS
+/// XML profiles.
+std::vector<std::string> missing_profiles(const std::string& path, const std::string& xml,
+                                          const ProfileNames& wanted);
 
 /// Intra-process delivery bypasses transports, QoS throughput limits and packet sizes; pfsd
 /// turns it off so that what is tested is what goes on the wire. Must be called before the
