@@ -20,6 +20,7 @@
 #include "pfs_msgs/msg/RadarScanPubSubTypes.h"
 #include "pfs_msgs/msg/StatusPubSubTypes.h"
 #include "sensor_msgs/msg/LaserScanPubSubTypes.h"
+#include "pfsd/daemon/config_reloader.hpp"
 #include "pfsd/daemon/inputs.hpp"
 #include "pfsd/daemon/status_report.hpp"
 #include "pfsd/daemon/tuning.hpp"
@@ -80,6 +81,8 @@ struct Daemon::Impl : pfs::PipelineSink {
   std::mutex wake_mutex;
   std::condition_variable wake;
   bool woken = false;
+  // Reads and checks the file on SIGHUP on a thread of its own; the pipeline only swaps it in.
+  ConfigReloader reloader{config.path};
 
   // Pipeline thread.
   pfs::MapPipeline pipeline;
@@ -361,11 +364,15 @@ struct Daemon::Impl : pfs::PipelineSink {
     grid_writer->write(grid_msg);
   }
 
-  void reload() {
-    ++stats.reloads;
-    notifier.reloading();
-    try {
-      DaemonConfig fresh = load_daemon_config(config.path);
+  /// Swaps in a configuration the reloader has read and checked (the pipeline thread never
+  /// reads or parses a file), or counts and logs why it was rejected; the old options stay.
+  void reload(ConfigReloader::Result& result) {
+    if (!result.config) {
+      ++stats.reloads_rejected;
+      ++stats.reloads;  // after reloads_rejected: a reader that sees the reload sees its outcome
+      spdlog::error("reload rejected, the old options stay: {}", result.error);
+    } else {
+      const DaemonConfig& fresh = *result.config;
       pipeline.extractor().set_options(fresh.extractor);
       config.extractor = fresh.extractor;
       config.v2v.fit_to_sample = fresh.v2v.fit_to_sample;  // rate control restarts from the file
@@ -373,10 +380,8 @@ struct Daemon::Impl : pfs::PipelineSink {
       v2v.configure(config);
       stats.control_points = v2v.control_points();
       config.pipeline.cycle_budget_ms = fresh.pipeline.cycle_budget_ms;
+      ++stats.reloads;
       spdlog::info("reloaded the algorithm options from {}", config.path);
-    } catch (const std::exception& e) {
-      ++stats.reloads_rejected;
-      spdlog::error("reload rejected, the old options stay: {}", e.what());
     }
     notifier.status(status.summary(wall_ns(), snapshot()));
     notifier.ready(status.summary(wall_ns(), snapshot()));
@@ -401,7 +406,11 @@ struct Daemon::Impl : pfs::PipelineSink {
         wake.wait_for(lock, tuning::kLoopPeriod, [this] { return woken; });
         woken = false;
       }
-      if (flags.reload.exchange(false)) reload();
+      if (flags.reload.exchange(false)) {
+        notifier.reloading();
+        reloader.request();
+      }
+      if (auto done = reloader.take()) reload(*done);
       run_cycle();
       const std::int64_t mono = mono_ns();
       const std::int64_t now = wall_ns();

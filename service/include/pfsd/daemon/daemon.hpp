@@ -18,6 +18,8 @@ struct DaemonStats {
   std::atomic<std::uint64_t> maps_published{0};
   std::atomic<std::uint64_t> v2v_published{0};
   std::atomic<std::uint64_t> overruns{0};
+  /// SIGHUP reloads finished (applied or rejected), and those rejected. The file is read and
+  /// checked off the pipeline thread, so a reload finishes some cycles after its signal.
   std::atomic<std::uint64_t> reloads{0};
   std::atomic<std::uint64_t> reloads_rejected{0};
   /// Other vehicles' V2V samples received and decoded (v2v.subscribe), and those that did not
