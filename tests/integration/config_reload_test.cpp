@@ -208,11 +208,16 @@ TEST(Reload, ASlowFileStopsNeitherMapsNorWatchdogAndKeepsTheEgoHistory) {
   struct Stop {
     SignalFlags& flags;
     std::thread& t;
+    fs::path fifo;
     ~Stop() {
       flags.stop.store(true);
+      // Should a regression block a thread opening the FIFO, a writer that comes and goes
+      // releases it (an EOF), so the test fails instead of hanging.
+      const int w = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK | O_CLOEXEC);
+      if (w >= 0) ::close(w);
       if (t.joinable()) t.join();
     }
-  } stop_daemon{flags, pipeline};
+  } stop_daemon{flags, pipeline, fifo};
 
   Peer peer;
   ASSERT_TRUE(peer.wait_matched());
@@ -272,15 +277,17 @@ TEST(Reload, ASlowFileStopsNeitherMapsNorWatchdogAndKeepsTheEgoHistory) {
   EXPECT_EQ(stats.reloads_rejected, 1u);
   EXPECT_EQ(stats.control_points, 60);
 
-  // The ego-motion history never restarted: no sample was dropped for a full queue, none came
-  // after a gap.
+  // The ego-motion history never restarted: no sample was dropped for a full queue (refused or
+  // evicting the oldest), none came after a gap. Before, the held read filled the queue within
+  // a second and the history restarted after it.
   const std::uint64_t maps_before = stats.maps_published;
   ASSERT_TRUE(wait_until([&] { return stats.maps_published >= maps_before + 10; }, 5s));
   std::this_thread::sleep_for(500ms);  // a Status after the last reload
   ASSERT_TRUE(peer.has_status());
   const auto ego = peer.rejected(topics::kEgoMotion);
-  EXPECT_EQ(ego.count("queue_overflow") ? ego.at("queue_overflow") : 0u, 0u);
-  EXPECT_EQ(ego.count("stamp_gap") ? ego.at("stamp_gap") : 0u, 0u);
+  for (const char* reason : {"queue_overflow", "queue_evicted", "stamp_gap"}) {
+    EXPECT_EQ(ego.count(reason) ? ego.at(reason) : 0u, 0u) << reason;
+  }
   std::printf("[ reload   ] %llu maps, %d watchdog kicks, %llu reloads (%llu rejected)\n",
               static_cast<unsigned long long>(stats.maps_published.load()), notify.watchdogs(),
               static_cast<unsigned long long>(stats.reloads.load()),
