@@ -3,8 +3,7 @@
 // open, standing in for a 50 MB file that took 8 s) stops neither the maps nor the watchdog, and
 // the ego-motion history does not restart. A file that is then rejected keeps the old options.
 //
-// Domain id of this file: 196. (This task was given 240..249, but DDS domain ids end at 232, as
-// service.domain_id does; 196 is used by no other test file.)
+// Domain id of this file: 196.
 #include <fcntl.h>
 #include <poll.h>
 #include <sys/socket.h>

@@ -3,8 +3,7 @@
 // not XML or lacks a profile. Each is a ConfigError naming file, key and reason, pfsd exits with
 // status 2 before any DDS entity exists, and the reloader reports it without blocking anyone.
 //
-// Domain id of this file: 197, should a participant be created after all (none should be). This
-// task was given 240..249, but DDS domain ids end at 232, as service.domain_id does.
+// Domain id of this file: 201, should a participant be created after all (none should be).
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -248,11 +247,11 @@ TEST(HostileConfig, CheckConfigAndStartRejectABadQosFileWithTwo) {
   const Scratch s;
   const std::string not_xml = s.write("not.xml", "{ \"json\": true }\n");
   // Loopback on this file's domain, should a participant be created after all.
-  const std::string svc = "service:\n  domain_id: 197\n  transport: loopback\n  qos_file: ";
+  const std::string svc = "service:\n  domain_id: 201\n  transport: loopback\n  qos_file: ";
   const std::string bad_files[] = {
       s.write("a.yaml", svc + s.path("missing.xml").string() + "\n"),
       s.write("b.yaml", svc + not_xml + "\n"),
-      s.write("c.yaml", svc + kQos + "\nv2v:\n  domain_id: 197\n  participant_profile: nope\n"),
+      s.write("c.yaml", svc + kQos + "\nv2v:\n  domain_id: 201\n  participant_profile: nope\n"),
   };
   for (const auto& f : bad_files) {
     SCOPED_TRACE(f);

@@ -6,5 +6,5 @@ pfs_project_target(hostile_publisher)
 set(PFS_SOAK_SECONDS 300 CACHE STRING "seconds of the soak test")
 add_test(NAME soak.HostileAndTwiceTheRates
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/soak.sh $<TARGET_FILE:pfsd> $<TARGET_FILE:pfs>
-                 $<TARGET_FILE:hostile_publisher> ${PROJECT_SOURCE_DIR} 196 198 ${PFS_SOAK_SECONDS})
+                 $<TARGET_FILE:hostile_publisher> ${PROJECT_SOURCE_DIR} 198 199 ${PFS_SOAK_SECONDS})
 set_tests_properties(soak.HostileAndTwiceTheRates PROPERTIES LABELS soak TIMEOUT 900)

@@ -40,7 +40,7 @@ pfs::RadarScan plausible_scan(std::int64_t stamp) {
   s.stamp_ns = stamp;
   s.mounting.x_m = 3.7;
   s.mounting.z_m = 0.5;
-  s.fov_azimuth_rad = 0.3;
+  s.fov_azimuth_rad = 0.25;  // within front_far's 17 deg: only the attack of each kind is wrong
   s.fov_elevation_rad = 0.1;
   s.range_min_m = 0.5;
   s.range_max_m = 150.0;
