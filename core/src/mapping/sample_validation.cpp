@@ -51,6 +51,8 @@ void require(bool ok, const char* field, const char* what) {
 void SampleLimits::validate() const {
   require(max_detections > 0, "max_detections", "must be > 0");
   require(max_image_pixels > 0, "max_image_pixels", "must be > 0");
+  require(max_image_width > 0, "max_image_width", "must be > 0");
+  require(max_image_height > 0, "max_image_height", "must be > 0");
   require(std::isfinite(max_range_m) && max_range_m > 0.0, "max_range_m", "must be > 0");
   require(std::isfinite(fov_tolerance_rad) && fov_tolerance_rad >= 0.0, "fov_tolerance_rad",
           "must be >= 0");
@@ -134,11 +136,24 @@ SampleError validate_laser_scan(const LaserScan& scan, const SampleLimits& limit
   return SampleError::kNone;
 }
 
+SampleError validate_image_size(std::uint32_t width, std::uint32_t height,
+                                const SampleLimits& limits) {
+  if (width == 0 || height == 0) return SampleError::kEmptyImage;
+  if (width > limits.max_image_width || height > limits.max_image_height) {
+    return SampleError::kImageTooLarge;
+  }
+  const std::uint64_t pixels = static_cast<std::uint64_t>(width) * height;
+  if (pixels > limits.max_image_pixels) return SampleError::kImageTooLarge;
+  return SampleError::kNone;
+}
+
 SampleError validate_disparity_image(const DisparityImage& image, const SampleLimits& limits) {
-  if (image.width == 0 || image.height == 0) return SampleError::kEmptyImage;
+  if (const SampleError e = validate_image_size(image.width, image.height, limits);
+      e != SampleError::kNone) {
+    return e;
+  }
   const std::uint64_t pixels =
       static_cast<std::uint64_t>(image.width) * static_cast<std::uint64_t>(image.height);
-  if (pixels > limits.max_image_pixels) return SampleError::kImageTooLarge;
   if (image.data.size() != pixels) return SampleError::kBufferSizeMismatch;
   if (!std::isfinite(image.fx_px) || !std::isfinite(image.fy_px) || !std::isfinite(image.cx_px) ||
       !std::isfinite(image.cy_px) || !std::isfinite(image.baseline_m) ||

@@ -64,7 +64,8 @@ StereoUpdateStats StereoInverseModel::insert(const DisparityImage& image,
                                              OccupancyGrid& grid) {
   StereoUpdateStats stats;
   const int w = static_cast<int>(image.width), h = static_cast<int>(image.height);
-  // Grow-only buffers: allocation happens on the first image of a new, larger size only.
+  // Grow-only buffers: allocation happens on the first image of a new, larger size only. Their
+  // size is bounded by SampleLimits::max_image_width / max_image_height (GridMapper checks).
   if (row_dir_.size() < 3u * h) row_dir_.resize(3u * h);
   if (col_dir_.size() < 3u * w) col_dir_.resize(3u * w);
   if (columns_.size() < static_cast<std::size_t>(w)) columns_.resize(w);

@@ -24,7 +24,8 @@ enum class SampleError : std::uint8_t {
   kInvalidAccuracy,         ///< negative range or azimuth accuracy
   kTooManyDetections,       ///< more detections than SampleLimits::max_detections
   kEmptyImage,              ///< width or height is 0
-  kImageTooLarge,           ///< width * height above SampleLimits::max_image_pixels
+  kImageTooLarge,           ///< width * height above max_image_pixels, or width / height above
+                            ///< max_image_width / max_image_height
   kBufferSizeMismatch,      ///< data.size() != width * height
   kZeroBaseline,            ///< stereo baseline <= 0
   kInvalidIntrinsics,       ///< fx or fy <= 0
@@ -57,6 +58,12 @@ using SampleErrorCounts = std::array<std::uint64_t, kSampleErrorCount>;
 struct SampleLimits {
   std::size_t max_detections = 4096;          ///< detections per radar scan
   std::size_t max_image_pixels = 4'000'000;   ///< width * height of a disparity image
+  /// Width and height of a disparity image. The stereo model keeps per-column and per-row
+  /// buffers (52 bytes a column, 12 a row), so without these a 4 000 000 x 1 image
+  /// within max_image_pixels grew them to 250 MB for good. 8192 is beyond any automotive
+  /// stereo camera (2-8 Mpx sensors are 1920-3840 wide) and bounds them to 0.5 MB.
+  std::uint32_t max_image_width = 8192;
+  std::uint32_t max_image_height = 8192;
   double max_range_m = 1000.0;                ///< upper bound for a scan's range_max_m
   double fov_tolerance_rad = 1e-6;            ///< slack at the FOV edge (float rounding)
   /// Beams per laser scan. ROS drivers publish up to ~3600 (0.1 deg over a full turn); fr079's
@@ -89,7 +96,13 @@ SampleError validate_radar_scan(const RadarScan& scan, const SampleLimits& limit
 /// discarded beams (REP 117 and the message's own rule). O(1): no loop over the beams.
 SampleError validate_laser_scan(const LaserScan& scan, const SampleLimits& limits);
 
-/// Value checks of a disparity image: size, buffer size, intrinsics, baseline, scale, mounting.
+/// The size checks of a disparity image alone (kEmptyImage, kImageTooLarge), for callers that
+/// must refuse an image before they copy it (the daemon's admission on the DDS thread).
+SampleError validate_image_size(std::uint32_t width, std::uint32_t height,
+                                const SampleLimits& limits);
+
+/// Value checks of a disparity image: size (validate_image_size), buffer size, intrinsics,
+/// baseline, scale, mounting.
 SampleError validate_disparity_image(const DisparityImage& image, const SampleLimits& limits);
 
 /// Value checks of an ego-motion sample: finiteness and |values| <= the limits. Stamps are the
