@@ -288,6 +288,10 @@ const OptionTable<pfs::SampleLimits>& limits_table() {
     t.integer("max_detections", &L::max_detections, 1, 4096, "", "detections per radar scan")
         .integer("max_image_pixels", &L::max_image_pixels, 1, 4194304, "px",
                  "width x height of a disparity image (also the preallocated slot size)")
+        .integer("max_image_width", &L::max_image_width, 1, 16384, "px",
+                 "columns of a disparity image (bounds the stereo model's per-column buffers)")
+        .integer("max_image_height", &L::max_image_height, 1, 16384, "px",
+                 "rows of a disparity image (bounds the stereo model's per-row buffers)")
         .real("max_range_m", &L::max_range_m, 0, 10000, "m",
               "upper bound for a scan's range_max_m", true)
         .real("fov_tolerance_rad", &L::fov_tolerance_rad, 0, 0.1, "rad",
