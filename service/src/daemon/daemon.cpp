@@ -36,6 +36,13 @@ std::int64_t to_ns(const eprosima::fastrtps::rtps::Time_t& t) {
   return static_cast<std::int64_t>(t.seconds()) * 1'000'000'000 + t.nanosec();
 }
 
+WriterId writer_id(const eprosima::fastrtps::rtps::InstanceHandle_t& handle) {
+  WriterId id{};
+  const eprosima::fastrtps::rtps::octet* bytes = handle.value;
+  std::copy_n(bytes, id.size(), id.begin());
+  return id;
+}
+
 /// While alive, the calling thread runs SCHED_FIFO at `priority` (when allowed; else nothing
 /// changes): Fast DDS 2.9 has no thread settings, but its threads inherit the scheduling of the
 /// thread that creates them, so entities created meanwhile get receive and event threads that a
@@ -213,7 +220,7 @@ struct Daemon::Impl : pfs::PipelineSink {
     ego_reader = std::make_unique<std::decay_t<decltype(*ego_reader)>>(
         *participant, topics::kEgoMotion, profiles::kEgoMotionReader,
         [this](const pfs_msgs::msg::EgoMotion& msg, const dds::fdds::SampleInfo& info) {
-          inputs.ego.admit(msg, to_ns(info.source_timestamp));
+          inputs.ego.admit(msg, to_ns(info.source_timestamp), writer_id(info.publication_handle));
         });
     if (config.laser.enabled) {
       laser_reader = std::make_unique<std::decay_t<decltype(*laser_reader)>>(

@@ -10,7 +10,8 @@ std::string_view RejectCatalogue::name(std::size_t index) {
     return pfs::to_string(static_cast<pfs::SampleError>(index - kServiceReasons));
   }
   if (index == kQueueOverflow) return "queue_overflow";
-  return "queue_evicted";
+  if (index == kQueueEvicted) return "queue_evicted";
+  return "other_writer";
 }
 
 double InputHealth::age_s(std::int64_t now_ns) const {

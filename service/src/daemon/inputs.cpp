@@ -22,6 +22,11 @@ std::int64_t mono_ns() {
       .count();
 }
 
+bool source_clock_plausible(std::int64_t source_ns, std::int64_t arrival_ns) {
+  return source_ns <= arrival_ns + tuning::kSourceClockMaxAheadNs &&
+         arrival_ns - source_ns <= tuning::kSourceClockMaxAgeNs;
+}
+
 RateLimitedLog::RateLimitedLog(std::int64_t period_ns) : period_ns_(period_ns) {}
 
 void RateLimitedLog::warn(const std::string& what) {
@@ -78,6 +83,10 @@ Inputs::Inputs(const DaemonConfig& config)
   // A LaserScan message carries no mounting: pfsd's one laser is mounted by configuration.
   const pfs::MountingPose mounting = config.laser.mounting;
   laser.set_complete([mounting](pfs::LaserScan& s) { s.mounting = mounting; });
+  stereo.set_limits(config.mapping.limits);
+  // Ego-motion builds the pose history: one writer at a time (docs/pfsd.md, "Inputs").
+  ego.set_single_writer(config.pipeline.ego_timeout_s);
+  laser.set_limits(config.mapping.limits);
 }
 
 void Inputs::set_notify(const std::function<void()>& notify) {

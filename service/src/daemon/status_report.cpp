@@ -65,6 +65,8 @@ void StatusReport::fill_input(pfs_msgs::msg::InputStatus& in, const InputHealth&
   in.stale(h.stale(now));
   const double age = h.age_s(now);
   in.age_s(std::isfinite(age) ? static_cast<float>(age) : -1.0f);
+  in.source_clock_off(h.source_clock_off_count());
+  in.writer_changes(h.writer_changes());
   in.rejected().clear();
   for (std::size_t i = 0; i < RejectCatalogue::kSize; ++i) {
     const std::uint64_t n = h.rejected_count(i);

@@ -17,15 +17,17 @@
 namespace pfsd {
 
 /// Every reason a sample can be dropped for: the structural checks of service/ (RejectReason),
-/// core's value checks (pfs::SampleError), a full input queue (no slot at all), and a queued
-/// sample dropped for a newer one (the pipeline fell behind).
+/// core's value checks (pfs::SampleError), a full input queue (no slot at all), a queued
+/// sample dropped for a newer one (the pipeline fell behind), and a sample of a writer that
+/// does not own its single-writer input (WriterOwnership).
 class RejectCatalogue {
  public:
   static constexpr std::size_t kServiceReasons = static_cast<std::size_t>(RejectReason::kCount);
   static constexpr std::size_t kCoreReasons = pfs::kSampleErrorCount;
   static constexpr std::size_t kQueueOverflow = kServiceReasons + kCoreReasons;
   static constexpr std::size_t kQueueEvicted = kQueueOverflow + 1;
-  static constexpr std::size_t kSize = kQueueEvicted + 1;
+  static constexpr std::size_t kOtherWriter = kQueueEvicted + 1;
+  static constexpr std::size_t kSize = kOtherWriter + 1;
 
   static std::size_t index(RejectReason r) { return static_cast<std::size_t>(r); }
   static std::size_t index(pfs::SampleError e) {
@@ -47,6 +49,11 @@ class InputHealth {
     accepted_.fetch_add(1, std::memory_order_relaxed);
     last_accepted_ns_.store(now_ns, std::memory_order_relaxed);
   }
+  /// A sample whose DDS source timestamp is not plausible (ahead of its arrival or too old):
+  /// used, but not for latency.
+  void source_clock_off() { source_clock_off_.fetch_add(1, std::memory_order_relaxed); }
+  /// Another writer took a single-writer input over.
+  void writer_changed() { writer_changes_.fetch_add(1, std::memory_order_relaxed); }
   void rejected(std::size_t reason_index) {
     rejected_[std::min(reason_index, RejectCatalogue::kSize - 1)].fetch_add(
         1, std::memory_order_relaxed);
@@ -55,6 +62,8 @@ class InputHealth {
   const std::string& topic() const { return topic_; }
   std::uint64_t received_count() const { return received_.load(); }
   std::uint64_t accepted_count() const { return accepted_.load(); }
+  std::uint64_t source_clock_off_count() const { return source_clock_off_.load(); }
+  std::uint64_t writer_changes() const { return writer_changes_.load(); }
   std::uint64_t rejected_count(std::size_t reason_index) const {
     return rejected_[reason_index].load();
   }
@@ -78,6 +87,8 @@ class InputHealth {
   std::atomic<std::uint64_t> received_{0};
   std::atomic<std::uint64_t> accepted_{0};
   std::atomic<std::int64_t> last_accepted_ns_{kNever};
+  std::atomic<std::uint64_t> source_clock_off_{0};
+  std::atomic<std::uint64_t> writer_changes_{0};
   std::array<std::atomic<std::uint64_t>, RejectCatalogue::kSize> rejected_{};
 };
 

@@ -9,19 +9,28 @@
 #include <cstdint>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <string_view>
+#include <type_traits>
 
+#include "pfs/mapping/sample_validation.hpp"
 #include "pfs/sensor_data.hpp"
 #include "pfsd/config/daemon_config.hpp"
 #include "pfsd/daemon/health.hpp"
 #include "pfsd/daemon/slot_queue.hpp"
+#include "pfsd/daemon/writer_ownership.hpp"
 #include "pfsd/dds/conversions.hpp"
 
 namespace pfsd {
 
 std::int64_t wall_ns();
 std::int64_t mono_ns();
+
+/// Whether a DDS source timestamp may be used for latency: neither ahead of the sample's
+/// arrival (tuning::kSourceClockMaxAheadNs of clock offset allowed) nor older than
+/// tuning::kSourceClockMaxAgeNs. A forged or wrong clock must not set the latency percentiles.
+bool source_clock_plausible(std::int64_t source_ns, std::int64_t arrival_ns);
 
 /// One input sample in its slot.
 template <class T>
@@ -67,21 +76,40 @@ class Input {
 
   /// What the configuration adds to every sample after its checks (a laser's mounting).
   void set_complete(std::function<void(T&)> complete) { complete_ = std::move(complete); }
+  /// The limits a sample's size is checked against before it is copied (an image's width,
+  /// height and pixels, a laser scan's beams): the slots are prepared for them, so an admitted
+  /// sample never grows a slot's buffer on the DDS thread.
+  void set_limits(const pfs::SampleLimits& limits) { limits_ = limits; }
+
+  /// Samples of one writer at a time (WriterOwnership): another writer's are refused as
+  /// other_writer until the owner has been silent for `silence_s`.
+  void set_single_writer(double silence_s) {
+    ownership_.emplace(static_cast<std::int64_t>(silence_s * 1e9));
+  }
 
   /// DDS thread: check, then copy into a slot (by swapping buffers: no allocation), return.
+  /// `source_ns` is the writer's DDS source timestamp (0: none), `writer` its publication
+  /// handle (used by a single-writer input only).
   template <class Msg>
-  void admit(const Msg& msg, std::int64_t source_ns) {
+  void admit(const Msg& msg, std::int64_t source_ns, const WriterId& writer = {}) {
     health_.received();
-    if (const CheckResult rejection = from_msg(msg, scratch_)) {
+    if (!admit_size(msg)) return;
+    if (const CheckResult rejection = convert(msg)) {
       reject(RejectCatalogue::index(rejection->reason), reason_name(rejection->reason),
              rejection->detail);
       return;
     }
+    if (ownership_ && !admit_writer(writer)) return;
     if (complete_) complete_(scratch_);
+    const std::int64_t arrival_ns = wall_ns();
+    if (source_ns != 0 && !source_clock_plausible(source_ns, arrival_ns)) {
+      health_.source_clock_off();
+      source_ns = 0;  // as a writer without a source timestamp: no latency from this sample
+    }
     const Admission a = queue_.admit([&](SlotT& slot) {
       std::swap(slot.sample, scratch_);
       slot.source_ns = source_ns;
-      slot.arrival_ns = wall_ns();
+      slot.arrival_ns = arrival_ns;
       return true;
     });
     if (a == Admission::kNoSlot) {
@@ -103,6 +131,43 @@ class Input {
 
  private:
   static std::int64_t tuning_reject_period();
+  bool admit_writer(const WriterId& writer) {
+    switch (ownership_->admit(writer, mono_ns())) {
+      case WriterOwnership::Verdict::kOwner:
+      case WriterOwnership::Verdict::kFirst: return true;
+      case WriterOwnership::Verdict::kTakeover:
+        health_.writer_changed();
+        log_.warn(health_.topic() + ": another writer took over (the owner was silent)");
+        return true;
+      case WriterOwnership::Verdict::kOther: break;
+    }
+    reject(RejectCatalogue::kOtherWriter, "other_writer",
+           "a second writer while the owner is alive");
+    return false;
+  }
+  /// An image whose size core would refuse is refused before it is copied (same reason name:
+  /// image_too_large, empty_image).
+  template <class Msg>
+  bool admit_size(const Msg& msg) {
+    if constexpr (std::is_same_v<T, pfs::DisparityImage>) {
+      const pfs::SampleError e = pfs::validate_image_size(msg.width(), msg.height(), limits_);
+      if (e != pfs::SampleError::kNone) {
+        reject(RejectCatalogue::index(e), pfs::to_string(e),
+               std::to_string(msg.width()) + " x " + std::to_string(msg.height()) +
+                   " pixels exceed the limits");
+        return false;
+      }
+    }
+    return true;
+  }
+  template <class Msg>
+  CheckResult convert(const Msg& msg) {
+    if constexpr (std::is_same_v<T, pfs::LaserScan>) {
+      return from_msg(msg, scratch_, limits_.max_laser_beams);
+    } else {
+      return from_msg(msg, scratch_);
+    }
+  }
   void reject(std::size_t index, std::string_view reason, const std::string& detail) {
     health_.rejected(index);
     log_.warn(health_.topic() + ": rejected a sample (" + std::string(reason) + "): " + detail);
@@ -113,6 +178,8 @@ class Input {
   SlotQueue<SlotT> queue_;
   T scratch_;
   std::function<void(T&)> complete_;
+  pfs::SampleLimits limits_;
+  std::optional<WriterOwnership> ownership_;
 };
 
 /// The daemon's inputs. Construction prepares every slot (capacities from the configuration);

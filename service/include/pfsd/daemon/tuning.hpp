@@ -24,6 +24,14 @@ inline constexpr std::chrono::milliseconds kLoopPeriod{5};
 inline constexpr int kWatchdogFeedsPerInterval = 4;
 /// A 10 Hz V2V limit must not skip a map stamped 99.99 ms after the last sample.
 inline constexpr std::int64_t kV2vRateSlackNs = 1'000'000;
+/// A DDS source timestamp is the writer's clock, and anyone may forge it (one stamped 57 years
+/// back set Status' latency p99 to 1.8e12 ms). It is used for latency only when it is at most
+/// this far ahead of the sample's arrival (clock offset between hosts: PTP keeps a vehicle's
+/// within microseconds, NTP within about a millisecond) ...
+inline constexpr std::int64_t kSourceClockMaxAheadNs = 1'000'000;
+/// ... and at most this far behind it (no sample of a live sensor is 10 s old on arrival; an
+/// older stamp is a wrong clock, not latency).
+inline constexpr std::int64_t kSourceClockMaxAgeNs = 10'000'000'000;
 /// Bytes reserved for one encoded V2V payload (the sample's bound is 200).
 inline constexpr std::size_t kV2vPayloadReserve = 256;
 
