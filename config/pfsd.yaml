@@ -106,6 +106,8 @@ laser_model:
 limits:
   max_detections: 4096  # detections per radar scan
   max_image_pixels: 4000000  # [px] width x height of a disparity image (also the preallocated slot size)
+  max_image_width: 8192  # [px] columns of a disparity image (bounds the stereo model's per-column buffers)
+  max_image_height: 8192  # [px] rows of a disparity image (bounds the stereo model's per-row buffers)
   max_range_m: 1000  # [m] upper bound for a scan's range_max_m
   fov_tolerance_rad: 1e-06  # [rad] slack at the field-of-view edge
   max_laser_beams: 4096  # beams per laser scan (the message's ranges are unbounded; a longer scan is rejected)

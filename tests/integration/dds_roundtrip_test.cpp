@@ -248,6 +248,8 @@ TEST_F(DdsRoundTrip, Status) {
   in.rate_hz(15.4f);
   in.received(100);
   in.accepted(98);
+  in.source_clock_off(7);
+  in.writer_changes(1);
   pfs_msgs::msg::RejectCount rc;
   ASSERT_TRUE(assign_bounded(rc.reason(), reason_name(RejectReason::kNonFinite)));
   rc.count(2);
@@ -267,6 +269,8 @@ TEST_F(DdsRoundTrip, Status) {
   ASSERT_EQ(got.inputs()[0].rejected().size(), 1u);
   EXPECT_EQ(std::string(got.inputs()[0].rejected()[0].reason().c_str()), "non_finite");
   EXPECT_EQ(got.inputs()[0].rejected()[0].count(), 2u);
+  EXPECT_EQ(got.inputs()[0].source_clock_off(), 7u);
+  EXPECT_EQ(got.inputs()[0].writer_changes(), 1u);
   EXPECT_EQ(got.overruns(), 1u);
   EXPECT_FLOAT_EQ(got.latency_ms_p99(), 4.5f);
   EXPECT_FLOAT_EQ(got.v2v_error_m(), 0.0152f);
