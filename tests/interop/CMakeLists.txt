@@ -17,6 +17,10 @@ set(wire_idl ${CMAKE_CURRENT_BINARY_DIR}/wire-idl)
 set(gen ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(GLOB_RECURSE idl_files CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/idl
      ${PROJECT_SOURCE_DIR}/idl/*/msg/*.idl)
+# The wire IDL is written at configure time: an edited .idl must re-run it, and a type's C code
+# inlines the types it includes, so every generated file depends on every .idl.
+list(TRANSFORM idl_files PREPEND ${PROJECT_SOURCE_DIR}/idl/ OUTPUT_VARIABLE idl_paths)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${idl_paths})
 file(REMOVE_RECURSE ${wire_idl})
 execute_process(COMMAND ${CMAKE_COMMAND} -DIDL_DIR=${PROJECT_SOURCE_DIR}/idl -DOUT_DIR=${wire_idl}
                         -P ${PROJECT_SOURCE_DIR}/cmake/wire_idl.cmake
@@ -36,7 +40,7 @@ foreach(rel ${idl_files})
     OUTPUT ${gen}/${dir}/${name}.c ${gen}/${dir}/${name}.h
     COMMAND ${CYCLONE_IDLC} -x final -I ${wire_idl} ${wire_idl}/${rel}
     WORKING_DIRECTORY ${gen}/${dir}
-    DEPENDS ${PROJECT_SOURCE_DIR}/idl/${rel}
+    DEPENDS ${idl_paths}
     COMMENT "idlc ${rel}"
     VERBATIM)
   list(APPEND cyclone_sources ${gen}/${dir}/${name}.c)
