@@ -59,6 +59,8 @@ std::string_view reason_name(RejectReason r) {
     case RejectReason::kSizeMismatch: return "size_mismatch";
     case RejectReason::kOutOfRange: return "out_of_range";
     case RejectReason::kDecodeFailed: return "decode_failed";
+    case RejectReason::kMalformed: return "malformed";
+    case RejectReason::kOwnVehicleId: return "own_vehicle_id";
     case RejectReason::kCount: break;
   }
   return "unknown";

@@ -107,6 +107,19 @@ fdds::DataWriterQos Participant::writer_qos(const std::string& profile) const {
   return qos;
 }
 
+fdds::DataWriterQos apply_writer_tweaks(fdds::DataWriterQos qos, const WriterTweaks& tweaks,
+                                        const Participant& participant, const std::string& topic) {
+  if (tweaks.data_sharing_off) qos.data_sharing().off();
+  if (tweaks.use_flow_controller) {
+    if (!participant.has_flow_controller()) {
+      throw DdsError("writer on " + topic + " needs a flow controller the participant lacks");
+    }
+    qos.publish_mode().kind = fdds::ASYNCHRONOUS_PUBLISH_MODE;
+    qos.publish_mode().flow_controller_name = kFlowControllerName;
+  }
+  return qos;
+}
+
 fdds::DataReaderQos apply_reader_tweaks(fdds::DataReaderQos qos, const ReaderTweaks& tweaks) {
   if (tweaks.max_instances > 0) {
     // KEEP_ALL has no depth: one sample per instance is what a keep-last-1 reader holds.

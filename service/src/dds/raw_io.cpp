@@ -2,12 +2,15 @@
 
 namespace pfsd::dds {
 
-RawReader::RawReader(Participant& participant, const topics::TopicInfo& topic, Callback callback)
+RawReader::RawReader(Participant& participant, const topics::TopicInfo& topic, Callback callback,
+                     const RawOptions& options)
     : participant_(participant), callback_(std::move(callback)) {
-  fdds::Topic* t =
-      participant.topic(topic.topic, fdds::TypeSupport(new RawType(topic.make_type())));
+  fdds::Topic* t = participant.topic(
+      topic.topic, fdds::TypeSupport(new RawType(topic.make_type(), options.max_bytes)));
+  const std::string& profile = options.profile.empty() ? topic.reader_profile : options.profile;
   reader_ = participant.subscriber()->create_datareader(
-      t, participant.reader_qos(topic.reader_profile), this, fdds::StatusMask::all());
+      t, apply_reader_tweaks(participant.reader_qos(profile), options.reader), this,
+      fdds::StatusMask::all());
   if (reader_ == nullptr) throw DdsError(std::string("cannot create a reader on ") + topic.topic);
 }
 
@@ -23,12 +26,15 @@ void RawReader::on_data_available(fdds::DataReader* reader) {
   }
 }
 
-RawWriter::RawWriter(Participant& participant, const topics::TopicInfo& topic)
+RawWriter::RawWriter(Participant& participant, const topics::TopicInfo& topic,
+                     const RawOptions& options)
     : participant_(participant) {
-  fdds::Topic* t =
-      participant.topic(topic.topic, fdds::TypeSupport(new RawType(topic.make_type())));
+  fdds::Topic* t = participant.topic(
+      topic.topic, fdds::TypeSupport(new RawType(topic.make_type(), options.max_bytes)));
+  const std::string& profile = options.profile.empty() ? topic.writer_profile : options.profile;
   writer_ = participant.publisher()->create_datawriter(
-      t, participant.writer_qos(topic.writer_profile), &listener_, fdds::StatusMask::all());
+      t, apply_writer_tweaks(participant.writer_qos(profile), options.writer, participant, topic.topic),
+      &listener_, fdds::StatusMask::all());
   if (writer_ == nullptr) throw DdsError(std::string("cannot create a writer on ") + topic.topic);
 }
 

@@ -3,15 +3,17 @@
 #include <fastdds/rtps/common/SerializedPayload.h>
 
 #include <cstring>
+#include <stdexcept>
 
 namespace pfsd::dds {
 
 namespace rtps = eprosima::fastrtps::rtps;
 
-RawType::RawType(std::unique_ptr<eprosima::fastdds::dds::TopicDataType> real)
+RawType::RawType(std::unique_ptr<eprosima::fastdds::dds::TopicDataType> real,
+                 std::uint32_t max_bytes)
     : real_(std::move(real)) {
   setName(real_->getName());
-  m_typeSize = real_->m_typeSize;
+  m_typeSize = max_bytes > 0 ? max_bytes : real_->m_typeSize;
   m_isGetKeyDefined = real_->m_isGetKeyDefined;
 }
 
@@ -48,9 +50,23 @@ bool RawType::getKey(void* data, rtps::InstanceHandle_t* handle, bool force_md5)
   std::memcpy(payload.data, s->bytes.data(), s->bytes.size());
   payload.length = static_cast<std::uint32_t>(s->bytes.size());
   void* typed = real_->createData();
-  const bool ok = real_->deserialize(&payload, typed) && real_->getKey(typed, handle, force_md5);
+  bool ok = false;
+  try {
+    ok = real_->deserialize(&payload, typed) && real_->getKey(typed, handle, force_md5);
+  } catch (const std::exception&) {  // fastcdr throws BadParamException on a bad encapsulation
+    ok = false;
+  }
   real_->deleteData(typed);
-  return ok;
+  // Fast DDS drops a sample whose key cannot be computed before any reader sees it: give the
+  // unreadable ones an instance of their own, so the reader hands them out and they are counted.
+  if (!ok) *handle = unreadable_key();
+  return true;
+}
+
+rtps::InstanceHandle_t RawType::unreadable_key() {
+  rtps::InstanceHandle_t h;
+  for (std::size_t i = 0; i < 16; ++i) h.value[i] = 0xff;
+  return h;
 }
 
 }  // namespace pfsd::dds

@@ -26,5 +26,13 @@ inline constexpr int kWatchdogFeedsPerInterval = 4;
 inline constexpr std::int64_t kV2vRateSlackNs = 1'000'000;
 /// Bytes reserved for one encoded V2V payload (the sample's bound is 200).
 inline constexpr std::size_t kV2vPayloadReserve = 256;
+/// The largest V2V sample the V2V reader keeps (so one above the IDL's 200-byte bound is seen
+/// and counted, not dropped by Fast DDS unseen): one fragmented sample of a few datagrams. A
+/// longer one still vanishes inside Fast DDS, which reports it nowhere.
+inline constexpr std::uint32_t kV2vMaxReceivedBytes = 4096;
+/// Rt/pfs/v2v's InputStatus says stale after this long without an accepted sample: another
+/// vehicle in range sends every 0.1 s (v2v.max_rate_hz 10). Informational: V2V never makes
+/// pfsd degraded.
+inline constexpr double kV2vTimeoutS = 1.0;
 
 }  // namespace pfsd::tuning

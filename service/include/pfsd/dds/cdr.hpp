@@ -3,6 +3,8 @@
 // what an MCAP file with message encoding "cdr" holds (ROS 2 does the same).
 #pragma once
 
+#include <fastcdr/Cdr.h>
+#include <fastcdr/FastBuffer.h>
 #include <fastdds/rtps/common/SerializedPayload.h>
 
 #include <cstdint>
@@ -23,6 +25,19 @@ void serialize(const Msg& msg, std::vector<std::uint8_t>& out) {
   if (!type.serialize(const_cast<Msg*>(&msg), &payload))
     throw std::length_error("cannot serialize a " + std::string(type.getName()));
   out.assign(payload.data, payload.data + payload.length);
+}
+
+/// As serialize(), but into `out`'s own storage (the same bytes): no allocation once out's
+/// capacity suffices, for a writer that serializes on a real-time thread.
+template <class Msg>
+void serialize_reusing(const Msg& msg, std::vector<std::uint8_t>& out) {
+  out.resize(4 + Msg::getCdrSerializedSize(msg));
+  eprosima::fastcdr::FastBuffer buffer(reinterpret_cast<char*>(out.data()), out.size());
+  eprosima::fastcdr::Cdr cdr(buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
+                             eprosima::fastcdr::Cdr::DDS_CDR);
+  cdr.serialize_encapsulation();
+  msg.serialize(cdr);
+  out.resize(cdr.getSerializedDataLength());
 }
 
 /// Deserializes a payload (encapsulation + CDR) into `msg`. Returns false, leaving `msg` in an

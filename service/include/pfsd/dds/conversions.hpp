@@ -40,6 +40,8 @@ enum class RejectReason : std::uint8_t {
   kSizeMismatch,       ///< e.g. disparity buffer != width x height
   kOutOfRange,         ///< a value outside its physical domain (negative range, zero baseline)
   kDecodeFailed,       ///< V2V payload that does not decode
+  kMalformed,          ///< bytes that are not a sample of the type (truncated CDR, bad header)
+  kOwnVehicleId,       ///< a V2V sample under our own vehicle id from another writer
   kCount
 };
 std::string_view reason_name(RejectReason r);

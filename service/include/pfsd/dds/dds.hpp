@@ -135,6 +135,11 @@ struct WriterTweaks {
   bool use_flow_controller = false;   ///< asynchronous, behind the participant's controller
 };
 
+/// The writer QoS `qos` with `tweaks` applied (throws DdsError when the flow controller is asked
+/// for and `participant` has none).
+fdds::DataWriterQos apply_writer_tweaks(fdds::DataWriterQos qos, const WriterTweaks& tweaks,
+                                        const Participant& participant, const std::string& topic);
+
 /// A typed writer. `Msg` is a generated type, `PubSubType` its TopicDataType.
 template <class Msg, class PubSubType>
 class Writer {
@@ -142,15 +147,8 @@ class Writer {
   Writer(Participant& participant, const std::string& topic, const std::string& profile,
          WriterTweaks tweaks = {})
       : participant_(participant) {
-    fdds::DataWriterQos qos = participant.writer_qos(profile);
-    if (tweaks.data_sharing_off) qos.data_sharing().off();
-    if (tweaks.use_flow_controller) {
-      if (!participant.has_flow_controller()) {
-        throw DdsError("writer on " + topic + " needs a flow controller the participant lacks");
-      }
-      qos.publish_mode().kind = fdds::ASYNCHRONOUS_PUBLISH_MODE;
-      qos.publish_mode().flow_controller_name = kFlowControllerName;
-    }
+    const fdds::DataWriterQos qos =
+        apply_writer_tweaks(participant.writer_qos(profile), tweaks, participant, topic);
     fdds::Topic* t = participant.topic(topic, fdds::TypeSupport(new PubSubType()));
     writer_ = participant.publisher()->create_datawriter(t, qos, &listener_,
                                                          fdds::StatusMask::all());

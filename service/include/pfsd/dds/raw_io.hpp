@@ -5,6 +5,7 @@
 #include <atomic>
 #include <functional>
 #include <memory>
+#include <string>
 
 #include "pfsd/dds/dds.hpp"
 #include "pfsd/dds/raw_type.hpp"
@@ -12,16 +13,26 @@
 
 namespace pfsd::dds {
 
+/// What a raw reader or writer may change from the topic table's settings.
+struct RawOptions {
+  std::string profile;          ///< "" = the topic's profile for that direction
+  std::uint32_t max_bytes = 0;  ///< largest sample kept (RawType); 0 = the type's bound
+  ReaderTweaks reader;
+  WriterTweaks writer;
+};
+
 class RawReader : private fdds::DataReaderListener {
  public:
   using Callback = std::function<void(const RawSample&, const fdds::SampleInfo&)>;
   /// Uses the topic's reader profile; `callback` runs on a Fast DDS thread.
-  RawReader(Participant& participant, const topics::TopicInfo& topic, Callback callback);
+  RawReader(Participant& participant, const topics::TopicInfo& topic, Callback callback,
+            const RawOptions& options = {});
   ~RawReader() override;
   RawReader(const RawReader&) = delete;
   RawReader& operator=(const RawReader&) = delete;
   int matched() const { return matched_.load(); }
   std::uint64_t lost() const { return lost_.load(); }
+  fdds::DataReader* get() const { return reader_; }
 
  private:
   void on_data_available(fdds::DataReader* reader) override;
@@ -42,12 +53,17 @@ class RawReader : private fdds::DataReaderListener {
 class RawWriter {
  public:
   /// Uses the topic's writer profile (the QoS pfsd's own inputs and outputs are written with).
-  RawWriter(Participant& participant, const topics::TopicInfo& topic);
+  RawWriter(Participant& participant, const topics::TopicInfo& topic,
+            const RawOptions& options = {});
   ~RawWriter();
   RawWriter(const RawWriter&) = delete;
   RawWriter& operator=(const RawWriter&) = delete;
   bool write(const RawSample& sample);
   int matched() const { return listener_.matched.load(); }
+  fdds::DataWriter* get() const { return writer_; }
+  bool wait_for_readers(int n, std::chrono::milliseconds timeout) const {
+    return wait_until([&] { return matched() >= n; }, timeout);
+  }
 
  private:
   Participant& participant_;
