@@ -136,11 +136,16 @@
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_writer>
-    <!-- The V2V reader listens on a multicast group only (port 0 = the domain's well-known user
-         multicast port, 7401 + 250 x domain). A writer then sends each sample once to the
-         group, however many vehicles listen: with unicast locators it sent one copy per reader,
-         and the flow controller, which counts a sample once whatever its number of copies, let
-         the link carry several times its limit (docs/topics.md). Its resource limits
+    <!-- The V2V reader listens on a multicast group (port 0 = the domain's well-known user
+         multicast port, 7401 + 250 x domain) and on unicast (0.0.0.0 = every allowed interface,
+         port 0 = the participant's user unicast port). A Fast DDS writer sends to the group
+         once when two or more readers share it, however many vehicles listen (with unicast
+         locators only it sent one copy per reader, and the flow controller, which counts a
+         sample once whatever its number of copies, let the link carry several times its limit),
+         and to the one reader's unicast locator otherwise. The unicast locator is for peers
+         that do not send multicast (Cyclone DDS with AllowMulticast false, a network without
+         multicast): with the group alone they could read pfsd's V2V but not send to it, 0 of 50
+         samples (docs/topics.md). Its resource limits
          (max_instances = vehicles heard) are set in code from v2v.max_vehicles: Fast DDS's
          default of 10 instances locked the 11th vehicle out. -->
     <data_reader profile_name="pfsd.v2v.reader">
@@ -150,6 +155,9 @@
         <durability><kind>VOLATILE</kind></durability>
         <lifespan><duration><sec>0</sec><nanosec>130000000</nanosec></duration></lifespan>
       </qos>
+      <unicastLocatorList>
+        <locator><udpv4><address>0.0.0.0</address></udpv4></locator>
+      </unicastLocatorList>
       <multicastLocatorList>
         <locator><udpv4><address>239.255.0.1</address></udpv4></locator>
       </multicastLocatorList>

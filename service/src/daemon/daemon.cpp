@@ -23,10 +23,14 @@
 #include "pfsd/daemon/inputs.hpp"
 #include "pfsd/daemon/status_report.hpp"
 #include "pfsd/daemon/tuning.hpp"
+#include "pfsd/daemon/v2v_receiver.hpp"
 #include "pfsd/daemon/v2v_sender.hpp"
+#include "pfsd/dds/cdr.hpp"
 #include "pfsd/dds/conversions.hpp"
 #include "pfsd/dds/dds.hpp"
 #include "pfsd/dds/msg_bounds.hpp"
+#include "pfsd/dds/raw_io.hpp"
+#include "pfsd/dds/topic_table.hpp"
 #include "pfsd/dds/topics.hpp"
 
 namespace pfsd {
@@ -94,23 +98,23 @@ struct Daemon::Impl : pfs::PipelineSink {
   std::int64_t last_status_mono_ns = 0;
   std::int64_t last_grid_mono_ns = 0;
   std::int64_t last_watchdog_mono_ns = 0;
-  // Decoding target of other vehicles' samples, reused so the DDS thread allocates nothing once
-  // warmed up (the reader's listener calls come one at a time, like its own sample buffer).
-  pfs::PfsMap v2v_decoded;
-  pfs::V2vHeader v2v_header;
+  // Other vehicles' samples: read from their bytes, checked and counted (V2V DDS thread).
+  V2vReceiver v2v_in;
+  // Our V2V sample as bytes (pipeline thread), capacity reused.
+  dds::RawSample v2v_out;
 
   // DDS entities: declared last so they are destroyed first (no callback outlives the state).
   std::unique_ptr<dds::Participant> participant;
   std::unique_ptr<dds::Participant> v2v_participant;
   std::unique_ptr<dds::Writer<pfs_msgs::msg::PfsMap, pfs_msgs::msg::PfsMapPubSubType>> map_writer;
-  std::unique_ptr<dds::Writer<pfs_msgs::msg::PfsMapV2V, pfs_msgs::msg::PfsMapV2VPubSubType>>
-      v2v_writer;
+  // The V2V participant's writer and reader go by bytes (RawType): one type per participant,
+  // and the reader must see the samples that are not a PfsMapV2V to count them.
+  std::unique_ptr<dds::RawWriter> v2v_writer;
   std::unique_ptr<dds::Writer<pfs_msgs::msg::Status, pfs_msgs::msg::StatusPubSubType>>
       status_writer;
   std::unique_ptr<dds::Writer<nav_msgs::msg::OccupancyGrid, nav_msgs::msg::OccupancyGridPubSubType>>
       grid_writer;
-  std::unique_ptr<dds::Reader<pfs_msgs::msg::PfsMapV2V, pfs_msgs::msg::PfsMapV2VPubSubType>>
-      v2v_reader;
+  std::unique_ptr<dds::RawReader> v2v_reader;
   std::unique_ptr<dds::Reader<pfs_msgs::msg::RadarScan, pfs_msgs::msg::RadarScanPubSubType>>
       radar_reader;
   std::unique_ptr<
@@ -127,7 +131,9 @@ struct Daemon::Impl : pfs::PipelineSink {
         inputs(config),
         pipeline(pipeline_options(config)),
         v2v(config),
-        status(config) {
+        status(config),
+        v2v_in(static_cast<std::uint32_t>(config.service.vehicle_id), tuning::kV2vTimeoutS) {
+    v2v_out.bytes.reserve(tuning::kV2vPayloadReserve);
     stats.control_points = v2v.control_points();
     const auto w = static_cast<std::size_t>(config.mapping.grid.width_cells());
     const auto h = static_cast<std::size_t>(config.mapping.grid.height_cells());
@@ -181,22 +187,30 @@ struct Daemon::Impl : pfs::PipelineSink {
       vo.flow_max_bytes_per_period = std::max(1, config.v2v.bandwidth_bytes_per_s / 10);
       vo.flow_period_ms = 100;
       v2v_participant = std::make_unique<dds::Participant>(vo);
-      v2v_writer = std::make_unique<std::decay_t<decltype(*v2v_writer)>>(
-          *v2v_participant, topics::kPfsV2v, profiles::kV2vWriter, dds::WriterTweaks{true, true});
+      const topics::TopicInfo& v2v_topic = *topics::find(topics::kPfsV2v);
+      dds::RawOptions wo;
+      wo.profile = profiles::kV2vWriter;
+      wo.max_bytes = tuning::kV2vMaxReceivedBytes;  // the type's one size, reader's and writer's
+      wo.writer = dds::WriterTweaks{true, true};
+      v2v_writer = std::make_unique<dds::RawWriter>(*v2v_participant, v2v_topic, wo);
       if (config.v2v.subscribe) {
-        v2v_reader = std::make_unique<std::decay_t<decltype(*v2v_reader)>>(
-            *v2v_participant, topics::kPfsV2v, profiles::kV2vReader,
-            [this](const pfs_msgs::msg::PfsMapV2V& msg, const dds::fdds::SampleInfo&) {
-              // Other vehicles' samples: checked and counted (the map fusion of V2V maps is not
-              // part of pfsd; consumers subscribe to rt/pfs/v2v themselves).
-              if (decode_msg(msg, v2v_decoded, v2v_header).has_value()) {
-                ++stats.v2v_rejected;
-              } else if (v2v_header.vehicle_id !=
-                         static_cast<std::uint32_t>(config.service.vehicle_id)) {
-                ++stats.v2v_received;
-              }
+        dds::RawOptions ro;
+        ro.profile = profiles::kV2vReader;
+        ro.max_bytes = tuning::kV2vMaxReceivedBytes;
+        ro.reader = dds::ReaderTweaks{config.v2v.max_vehicles};
+        const eprosima::fastrtps::rtps::GUID_t own_writer = v2v_writer->get()->guid();
+        v2v_reader = std::make_unique<dds::RawReader>(
+            *v2v_participant, v2v_topic,
+            [this, own_writer](const dds::RawSample& sample, const dds::fdds::SampleInfo& info) {
+              // Checked and counted (the map fusion of V2V maps is not part of pfsd; consumers
+              // subscribe to rt/pfs/v2v themselves). Fast DDS hands our own writer's samples to
+              // our reader as well: those are told apart by the writer's GUID.
+              const bool own = info.sample_identity.writer_guid() == own_writer;
+              const V2vReceiver::Outcome o = v2v_in.admit(sample.bytes, own, wall_ns());
+              if (o == V2vReceiver::Outcome::kAccepted) ++stats.v2v_received;
+              if (o == V2vReceiver::Outcome::kRejected) ++stats.v2v_rejected;
             },
-            dds::ReaderTweaks{config.v2v.max_vehicles});
+            ro);
       }
     }
 
@@ -319,7 +333,8 @@ struct Daemon::Impl : pfs::PipelineSink {
 
   void send_v2v(const pfs::PfsMap& map) {
     try {
-      const bool written = v2v_writer->write(v2v.encode(map));
+      dds::serialize_reusing(v2v.encode(map), v2v_out.bytes);
+      const bool written = v2v_writer->write(v2v_out);
       const std::optional<int> points = v2v.sent(map.stamp_ns, written);
       if (written) {
         stats.v2v_published = v2v.published();
@@ -339,7 +354,7 @@ struct Daemon::Impl : pfs::PipelineSink {
 
   StatusReport::Snapshot snapshot() const {
     return {inputs, stats, v2v_writer ? &v2v : nullptr,
-            pipeline.extractor().options().control_points};
+            pipeline.extractor().options().control_points, v2v_reader ? &v2v_in : nullptr};
   }
 
   void publish_status(std::int64_t now) {
@@ -424,6 +439,7 @@ struct Daemon::Impl : pfs::PipelineSink {
     status.log_latency_parts();
     spdlog::info("stopping: {} maps, {} V2V samples, {} overruns", stats.maps_published.load(),
                  stats.v2v_published.load(), stats.overruns.load());
+    if (v2v_reader) spdlog::info("V2V heard: {}", v2v_in.describe());
     return 0;
   }
 };

@@ -80,14 +80,21 @@ std::string StatusReport::summary(std::int64_t now, const Snapshot& s) {
   char points_note[48] = "";
   if (s.control_points != configured_points_)
     std::snprintf(points_note, sizeof points_note, " (%d control points)", s.control_points);
-  char buf[256];
+  // Other vehicles' samples heard: accepted / rejected (all reasons are in inputs[]).
+  char heard_note[64] = "";
+  if (s.v2v_in != nullptr)
+    std::snprintf(heard_note, sizeof heard_note, ", V2V heard %llu rejected %llu",
+                  static_cast<unsigned long long>(s.v2v_in->health().accepted_count()),
+                  static_cast<unsigned long long>(s.v2v_in->health().rejected_total()));
+  char buf[320];
   std::snprintf(buf, sizeof buf,
                 "%s: map %.1f Hz, pipeline p50 %.2f ms p99 %.2f ms, latency p50 %.2f ms, "
-                "V2V %zu B%s, rejected %llu, overruns %llu%s",
+                "V2V %zu B%s%s, rejected %llu, overruns %llu%s",
                 s.inputs.stale(now) ? "degraded" : "ok", last_map_rate_hz_,
                 pipeline_ms_.percentile(0.5), pipeline_ms_.percentile(0.99),
                 latency_ms_.percentile(0.5), s.v2v ? s.v2v->last_bytes() : std::size_t{0},
-                points_note, static_cast<unsigned long long>(s.inputs.rejected_total()),
+                points_note, heard_note,
+                static_cast<unsigned long long>(s.inputs.rejected_total()),
                 static_cast<unsigned long long>(s.stats.overruns.load()),
                 s.inputs.radar.health().stale(now) ? " [radar stale]" : "");
   return buf;
@@ -104,7 +111,8 @@ const pfs_msgs::msg::Status& StatusReport::build(std::int64_t now, const Snapsho
   msg_.header().frame_id(world_frame_id_);
   msg_.vehicle_id(vehicle_id_);
   msg_.state(s.stats.cycles == 0 ? 0 : (s.inputs.stale(now) ? 2 : 1));
-  msg_.inputs().resize(s.inputs.laser_enabled ? 4 : 3);
+  const std::size_t sensors = s.inputs.laser_enabled ? 4 : 3;
+  msg_.inputs().resize(sensors + (s.v2v_in != nullptr ? 1 : 0));
   const Inputs& in = s.inputs;
   fill_input(msg_.inputs()[0], in.radar.health(),
              radar_rate_.update(in.radar.health().accepted_count(), now), now);
@@ -115,6 +123,9 @@ const pfs_msgs::msg::Status& StatusReport::build(std::int64_t now, const Snapsho
   if (in.laser_enabled)
     fill_input(msg_.inputs()[3], in.laser.health(),
                laser_rate_.update(in.laser.health().accepted_count(), now), now);
+  if (s.v2v_in != nullptr)
+    fill_input(msg_.inputs()[sensors], s.v2v_in->health(),
+               v2v_in_rate_.update(s.v2v_in->health().accepted_count(), now), now);
   msg_.cycles(s.stats.cycles);
   msg_.overruns(s.stats.overruns);
   msg_.pipeline_ms_p50(static_cast<float>(pipeline_ms_.percentile(0.5)));

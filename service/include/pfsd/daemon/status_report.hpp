@@ -11,6 +11,7 @@
 #include "pfsd/daemon/daemon.hpp"
 #include "pfsd/daemon/health.hpp"
 #include "pfsd/daemon/inputs.hpp"
+#include "pfsd/daemon/v2v_receiver.hpp"
 #include "pfsd/daemon/v2v_sender.hpp"
 
 namespace pfsd {
@@ -33,6 +34,7 @@ class StatusReport {
     const DaemonStats& stats;
     const V2vSender* v2v;  ///< null when V2V is off
     int control_points;    ///< the maps' control points now
+    const V2vReceiver* v2v_in = nullptr;  ///< null when pfsd does not listen (v2v.subscribe)
   };
   std::string summary(std::int64_t now_ns, const Snapshot& s);
   /// Builds the Status sample (the rates are since the previous call).
@@ -49,7 +51,7 @@ class StatusReport {
   PercentileWindow pipeline_ms_;
   PercentileWindow latency_ms_;
   PercentileWindow dds_in_ms_, queue_wait_ms_, processing_ms_, write_ms_;
-  RateMeter map_rate_, radar_rate_, stereo_rate_, ego_rate_, laser_rate_;
+  RateMeter map_rate_, radar_rate_, stereo_rate_, ego_rate_, laser_rate_, v2v_in_rate_;
   double last_map_rate_hz_ = 0.0;
   std::uint64_t v2v_bytes_at_last_ = 0;
   std::int64_t last_build_mono_ns_ = 0;
