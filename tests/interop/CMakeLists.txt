@@ -51,3 +51,12 @@ add_test(NAME interop.CycloneDdsSubscriber
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cyclone_subscriber_test.sh $<TARGET_FILE:pfsd>
                  $<TARGET_FILE:pfs> $<TARGET_FILE:cyclone_subscriber> ${PROJECT_SOURCE_DIR} 190)
 set_tests_properties(interop.CycloneDdsSubscriber PROPERTIES LABELS interop TIMEOUT 120)
+
+# A Cyclone DDS publisher of rt/pfs/v2v: pfsd must hear it, with and without multicast.
+add_executable(cyclone_v2v_publisher cyclone_v2v_publisher.c ${gen}/pfs_msgs/msg/PfsMapV2V.c)
+target_include_directories(cyclone_v2v_publisher SYSTEM PRIVATE ${gen})
+target_link_libraries(cyclone_v2v_publisher PRIVATE CycloneDDS::ddsc)
+add_test(NAME interop.CycloneDdsV2vPublisher
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cyclone_v2v_publisher_test.sh $<TARGET_FILE:pfsd>
+                 $<TARGET_FILE:cyclone_v2v_publisher> ${PROJECT_SOURCE_DIR} 224)
+set_tests_properties(interop.CycloneDdsV2vPublisher PROPERTIES LABELS interop TIMEOUT 120)
