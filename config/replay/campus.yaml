@@ -11,3 +11,7 @@ extractor:
 # A scan waits for the ego-motion sample that covers it (replays over DDS make the offline maps).
 ego_motion:
   max_extrapolation_s: 0
+# and waits long enough that a busy machine never makes it miss the sample (a replay is not
+# latency-critical; on a vehicle the default 0.05 s stays).
+pipeline:
+  max_ego_wait_s: 0.5

@@ -8,6 +8,10 @@ radar_model:
 # makes the maps an offline replay makes.
 ego_motion:
   max_extrapolation_s: 0
+# and waits long enough that a busy machine never makes it miss the sample (a replay is not
+# latency-critical; on a vehicle the default 0.05 s stays).
+pipeline:
+  max_ego_wait_s: 0.5
 # The converter's radar (Comma2k19Options: the ACC radar behind the front bumper), under the
 # converters' frame_id "radar": it replaces pfs sim's radars, which pfsd lists by default.
 radar:

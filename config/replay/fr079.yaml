@@ -13,3 +13,7 @@ extractor:
 # does, so extrapolation would make the two differ (one map at IoU 0.97 with 0.05 s).
 ego_motion:
   max_extrapolation_s: 0
+# and waits long enough that a busy machine never makes it miss the sample (a replay is not
+# latency-critical; on a vehicle the default 0.05 s stays).
+pipeline:
+  max_ego_wait_s: 0.5
