@@ -109,14 +109,16 @@ class Peer {
 
   /// The vehicle's own sample; radar scans with `radar_source` as their DDS source timestamp
   /// when set.
-  void publish(const pfs::sim::SimEvent& e, std::optional<eprosima::fastrtps::Time_t> radar_source) {
+  void publish(const pfs::sim::Simulator& sim, const pfs::sim::SimEvent& e,
+               std::optional<eprosima::fastrtps::Time_t> radar_source) {
     switch (e.kind) {
       case pfs::sim::SimEventKind::kEgoMotion:
         to_msg(*e.ego_motion, "base_link", ego_msg_);
         ego_.write(ego_msg_);
         break;
       case pfs::sim::SimEventKind::kRadarScan:
-        to_msg(*e.radar_scan, "radar", radar_msg_);
+        // By the radar's name, as pfs sim does: pfsd checks a scan against its radar's geometry.
+        to_msg(*e.radar_scan, sim.scenario().radars[e.sensor_index].name, radar_msg_);
         if (radar_source) {
           radar_.get()->write_w_timestamp(&radar_msg_, dds::fdds::HANDLE_NIL, *radar_source);
         } else {
@@ -209,7 +211,7 @@ void play(pfs::sim::Simulator& sim, Peer& peer, double duration_s,
     if (t_s > duration_s) break;
     std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(
                                               std::chrono::duration<double>(t_s)));
-    peer.publish(e, radar_source);
+    peer.publish(sim, e, radar_source);
     if (e.kind == pfs::sim::SimEventKind::kEgoMotion && on_ego) on_ego(e.ego_motion->stamp_ns);
   }
 }

@@ -124,6 +124,7 @@ TEST(SourceClock, AForgedStampIsCountedAndNotKeptForLatency) {
 
 TEST(SourceClock, StatusLatencyStaysSaneWhenEverySampleIsForged) {
   DaemonConfig config;
+  config.radar.unknown_frame_ids = "accept";  // bare scans of no configured radar
   Inputs inputs(config);
   StatusReport status(config);
   DaemonStats stats;
@@ -213,6 +214,7 @@ TEST(WriterOwnership, ANewWriterTakesOverASilentOwnerAndTheChangeIsCounted) {
 
 TEST(WriterOwnership, OtherInputsAcceptManyWriters) {
   DaemonConfig config;
+  config.radar.unknown_frame_ids = "accept";  // bare scans of no configured radar
   Inputs inputs(config);
   pfs_msgs::msg::RadarScan m;
   m.mounting_pose().orientation().w(1.0);

@@ -120,16 +120,24 @@ print(f"status periods without a new map: {stalls} (scene restarts: {restarts})"
 if stalls > 2 * restarts + 2:
     print("FAIL: maps stalled"); ok = False
 rej = {i["topic"]: i["rejected"] for i in last["inputs"]}
-def counted(topic):
-    return sum(rej.get(topic, {}).values())
-checks = [("rt/sensors/radar/scan", ["radar_nan", "radar_accuracy", "radar_wide"]),
-          ("rt/vehicle/ego_motion", ["ego_future", "ego_absurd"]),
-          ("rt/sensors/stereo/disparity", ["disparity_mismatch"])]
-for topic, kinds in checks:
+# Each kind under the reasons it must be counted as (a sample lost on loopback is not counted:
+# 90 %). The hostile ego-motion writer is a second writer: other_writer, or, while it owns the
+# input in a gap between two scene runs, the reason of its own fault.
+checks = [("rt/sensors/radar/scan", ["radar_nan"], ["non_finite"]),
+          ("rt/sensors/radar/scan", ["radar_accuracy"], ["accuracy_out_of_limits"]),
+          ("rt/sensors/radar/scan", ["radar_wide"], ["geometry_mismatch"]),
+          ("rt/vehicle/ego_motion", ["ego_future", "ego_absurd"],
+           ["other_writer", "stamp_in_future", "speed_out_of_limits"]),
+          ("rt/sensors/stereo/disparity", ["disparity_mismatch"], ["size_mismatch"]),
+          ("rt/pfs/v2v", ["v2v_garbage", "v2v_own_id"],
+           ["malformed", "bound_exceeded", "decode_failed", "out_of_range", "own_vehicle_id"])]
+for topic, kinds, reasons in checks:
     n = sum(sent.get(k, 0) for k in kinds)
-    print(f"{topic}: {n} hostile samples sent, {counted(topic)} counted as rejected: {rej.get(topic, {})}")
-    if counted(topic) < 0.95 * n:
+    got = sum(rej.get(topic, {}).get(r, 0) for r in reasons)
+    print(f"{topic}: {'+'.join(kinds)} {n} sent, {got} counted as {'/'.join(reasons)}")
+    if got < 0.9 * n:
         print(f"FAIL: hostile samples on {topic} not counted"); ok = False
+print("rejected by topic:", json.dumps(rej))
 sys.exit(0 if ok else 1)
 PY
 echo "PASS: soak of ${seconds} s"
