@@ -124,8 +124,10 @@ rej = {i["topic"]: i["rejected"] for i in last["inputs"]}
 # 90 %). The hostile ego-motion writer is a second writer: other_writer, or, while it owns the
 # input in a gap between two scene runs, the reason of its own fault.
 checks = [("rt/sensors/radar/scan", ["radar_nan"], ["non_finite"]),
-          ("rt/sensors/radar/scan", ["radar_accuracy"], ["accuracy_out_of_limits"]),
-          ("rt/sensors/radar/scan", ["radar_wide"], ["geometry_mismatch"]),
+          # The radar check against the configured sensor (geometry_mismatch) runs before core's
+          # accuracy limits, so coarse accuracies from a configured radar are refused there.
+          ("rt/sensors/radar/scan", ["radar_accuracy", "radar_wide"],
+           ["accuracy_out_of_limits", "geometry_mismatch"]),
           ("rt/vehicle/ego_motion", ["ego_future", "ego_absurd"],
            ["other_writer", "stamp_in_future", "speed_out_of_limits"]),
           ("rt/sensors/stereo/disparity", ["disparity_mismatch"], ["size_mismatch"]),
