@@ -24,6 +24,8 @@
 #include "pfsd/cli/cli_common.hpp"
 #include "pfsd/dds/conversions.hpp"
 #include "pfsd/dds/dds.hpp"
+#include "pfsd/dds/raw_io.hpp"
+#include "pfsd/dds/topic_table.hpp"
 #include "pfsd/dds/topics.hpp"
 
 namespace pfsd {
@@ -82,6 +84,10 @@ int run(int argc, char** argv) {
       participant, topics::kDisparity, profiles::kSensorDisparityWriter);
   dds::Writer<pfs_msgs::msg::PfsMapV2V, pfs_msgs::msg::PfsMapV2VPubSubType> v2v(
       v2v_participant, topics::kPfsV2v, profiles::kV2vWriter);
+  // Bytes that are no CDR sample at all, under the radar and ego-motion types (what the typed
+  // readers' generated deserialisation gets: a bad encapsulation, truncated data).
+  dds::RawWriter radar_raw(participant, *topics::find(topics::kRadarScan));
+  dds::RawWriter ego_raw(participant, *topics::find(topics::kEgoMotion));
 
   std::mt19937 rng(7);
   std::map<std::string, std::uint64_t> sent;
@@ -91,7 +97,7 @@ int run(int argc, char** argv) {
   pfs_msgs::msg::PfsMapV2V v2v_msg;
   const std::vector<std::string> kinds = {"radar_nan",  "radar_accuracy", "radar_wide",
                                           "ego_future", "ego_absurd",     "disparity_mismatch",
-                                          "v2v_garbage", "v2v_own_id"};
+                                          "v2v_garbage", "v2v_own_id",   "raw_junk"};
   const auto period = std::chrono::duration<double>(1.0 / std::max(rate, 0.1));
   const auto start = std::chrono::steady_clock::now();
   auto next = start;
@@ -132,6 +138,15 @@ int run(int argc, char** argv) {
       im.baseline_m = 0.5;
       to_msg(im, "stereo", image_msg);
       ok = disparity.write(image_msg);
+    } else if (kind == "raw_junk") {
+      dds::RawSample junk;
+      junk.bytes.resize(4 + rng() % 60);
+      for (auto& b : junk.bytes) b = static_cast<std::uint8_t>(rng());
+      if (rng() % 2 == 0) {  // a valid encapsulation (CDR little endian), truncated data
+        junk.bytes[0] = 0;
+        junk.bytes[1] = 1;
+      }
+      ok = (rng() % 2 == 0 ? radar_raw : ego_raw).write(junk);
     } else {
       std::vector<std::uint8_t> junk(20 + rng() % 160);
       for (auto& b : junk) b = static_cast<std::uint8_t>(rng());

@@ -3,7 +3,8 @@
 # instead of 15.4, ego-motion at 200 Hz), the scene replayed back to back, with a hostile
 # publisher beside it (tests/soak/hostile_publisher.cpp: NaN detections, absurd accuracies, a
 # radar claiming 360 deg and 1000 m, ego-motion an hour ahead or at 1e6 m/s from a second writer,
-# a disparity image of the wrong size, random and forged V2V payloads). Asserts: pfsd runs to the
+# a disparity image of the wrong size, random and forged V2V payloads, random bytes under the
+# radar and ego-motion types). Asserts: pfsd runs to the
 # end and stops on SIGTERM with status 0; its RSS at the end is within 5 % of the RSS after the
 # warm-up (a quarter of the run); maps keep flowing (no status period without a new map beyond
 # the scene restarts, and at least 20 maps a second over the run); every hostile sample pfsd
