@@ -38,4 +38,4 @@ add_test(NAME fuzz.V2vDecoder
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_v2v_fuzz.sh ${fuzzer_arg}
                  $<TARGET_FILE:v2v_seed_corpus> ${CMAKE_CURRENT_BINARY_DIR}/v2v_fuzz_run
                  ${PFS_FUZZ_SECONDS})
-set_tests_properties(fuzz.V2vDecoder PROPERTIES LABELS fuzz TIMEOUT 300 SKIP_RETURN_CODE 77)
+set_tests_properties(fuzz.V2vDecoder PROPERTIES LABELS fuzz TIMEOUT 300 SKIP_RETURN_CODE 77 COST 5000)

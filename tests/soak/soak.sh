@@ -50,7 +50,11 @@ v2v:
   domain_id: $v2v_domain
 CFG
 
-"$pfsd" --config "$work/pfsd.yaml" >"$work/pfsd.log" 2>&1 &
+# Under AddressSanitizer (the CI build) freed memory waits in ASan's quarantine (256 MB by
+# default) before it is reused, so RSS climbs for minutes without any leak: the soak measures
+# pfsd's own memory with the quarantine off (leaks are still reported at exit).
+ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}quarantine_size_mb=0:thread_local_quarantine_size_kb=0" \
+  "$pfsd" --config "$work/pfsd.yaml" >"$work/pfsd.log" 2>&1 &
 pfsd_pid=$!
 pids+=($pfsd_pid)
 "$pfs" echo rt/pfs/status --domain "$domain" --transport loopback >"$work/status.jsonl" 2>/dev/null &
@@ -111,14 +115,21 @@ maps = last["maps_published"]
 print(f"maps: {maps} in {seconds:.0f} s ({maps / seconds:.1f} a second); Status state {last['state']}")
 if maps < 20 * seconds * 0.9:
     print("FAIL: fewer than 20 maps a second"); ok = False
-stalls, prev = 0, None
+# A scene restart costs a few status periods without a map (pfs sim starts and is discovered
+# again: 1-3 s, longer under ASan); anything else is a stall.
+stalls, run, longest, prev = 0, 0, 0, None
 for s in status:
     if prev is not None and s["maps_published"] == prev:
         stalls += 1
+        run += 1
+        longest = max(longest, run)
+    else:
+        run = 0
     prev = s["maps_published"]
 restarts = int(seconds // 30) + 1
-print(f"status periods without a new map: {stalls} (scene restarts: {restarts})")
-if stalls > 2 * restarts + 2:
+print(f"status periods without a new map: {stalls}, at most {longest} in a row "
+      f"(scene restarts: {restarts})")
+if stalls > 4 * restarts + 2 or longest > 5:
     print("FAIL: maps stalled"); ok = False
 rej = {i["topic"]: i["rejected"] for i in last["inputs"]}
 # Each kind under the reasons it must be counted as (a sample lost on loopback is not counted:
