@@ -85,9 +85,12 @@ int run(int argc, char** argv) {
   dds::Writer<pfs_msgs::msg::PfsMapV2V, pfs_msgs::msg::PfsMapV2VPubSubType> v2v(
       v2v_participant, topics::kPfsV2v, profiles::kV2vWriter);
   // Bytes that are no CDR sample at all, under the radar and ego-motion types (what the typed
-  // readers' generated deserialisation gets: a bad encapsulation, truncated data).
-  dds::RawWriter radar_raw(participant, *topics::find(topics::kRadarScan));
-  dds::RawWriter ego_raw(participant, *topics::find(topics::kEgoMotion));
+  // readers' generated deserialisation gets: a bad encapsulation, truncated data). On a
+  // participant of their own: a participant keeps one type per topic, and the typed writers'
+  // topics above carry the generated type, not the raw one.
+  dds::Participant raw_participant(dds_opt.participant("hostile.raw"));
+  dds::RawWriter radar_raw(raw_participant, *topics::find(topics::kRadarScan));
+  dds::RawWriter ego_raw(raw_participant, *topics::find(topics::kEgoMotion));
 
   std::mt19937 rng(7);
   std::map<std::string, std::uint64_t> sent;
