@@ -159,6 +159,28 @@ struct WriterTweaks {
 fdds::DataWriterQos apply_writer_tweaks(fdds::DataWriterQos qos, const WriterTweaks& tweaks,
                                         const Participant& participant, const std::string& topic);
 
+/// The generated type support with a deserialisation that cannot throw. fastddsgen's
+/// `deserialize` catches only NotEnoughMemoryException, so a sample whose encapsulation or data
+/// is not CDR (one forged datagram) made fastcdr throw BadParamException on Fast DDS's receive
+/// thread and terminated the process. Here any exception means "not a sample": Fast DDS drops
+/// it, and `malformed()` counts it.
+template <class PubSubType>
+class SafeType : public PubSubType {
+ public:
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    try {
+      return PubSubType::deserialize(payload, data);
+    } catch (...) {
+      malformed_.fetch_add(1, std::memory_order_relaxed);
+      return false;
+    }
+  }
+  std::uint64_t malformed() const { return malformed_.load(std::memory_order_relaxed); }
+
+ private:
+  std::atomic<std::uint64_t> malformed_{0};
+};
+
 /// A typed writer. `Msg` is a generated type, `PubSubType` its TopicDataType.
 template <class Msg, class PubSubType>
 class Writer {
@@ -168,7 +190,7 @@ class Writer {
       : participant_(participant) {
     const fdds::DataWriterQos qos =
         apply_writer_tweaks(participant.writer_qos(profile), tweaks, participant, topic);
-    fdds::Topic* t = participant.topic(topic, fdds::TypeSupport(new PubSubType()));
+    fdds::Topic* t = participant.topic(topic, fdds::TypeSupport(new SafeType<PubSubType>()));
     writer_ = participant.publisher()->create_datawriter(t, qos, &listener_,
                                                          fdds::StatusMask::all());
     if (writer_ == nullptr) throw DdsError("cannot create a writer on " + topic);
@@ -216,7 +238,7 @@ class Reader : private fdds::DataReaderListener {
   Reader(Participant& participant, const std::string& topic, const std::string& profile,
          Callback callback, ReaderTweaks tweaks = {})
       : participant_(participant), callback_(std::move(callback)) {
-    fdds::Topic* t = participant.topic(topic, fdds::TypeSupport(new PubSubType()));
+    fdds::Topic* t = participant.topic(topic, fdds::TypeSupport(new SafeType<PubSubType>()));
     reader_ = participant.subscriber()->create_datareader(
         t, apply_reader_tweaks(participant.reader_qos(profile), tweaks), this,
         fdds::StatusMask::all());
