@@ -3,6 +3,10 @@
 #
 # fastddsgen regenerates every included IDL file too, so each file is generated into a scratch
 # directory of its own and only its own outputs are copied to gen/<pkg>/msg/ and compiled.
+# Each run has its own temporary directory too (-t): fastddsgen writes the preprocessed IDL to
+# <tmp>/<Name>.idl.cc, by default in /tmp, so two runs that preprocess the same file at once (a
+# parallel build: every file that includes Header.idl) deleted each other's and one generated
+# no PubSubTypes ("Error copying file ...PubSubTypes.h" on a first build at -j2).
 find_package(fastcdr REQUIRED)
 find_package(fastrtps 2.9 REQUIRED)
 find_program(FASTDDSGEN fastddsgen REQUIRED)
@@ -22,9 +26,10 @@ foreach(idl ${PFS_IDL_FILES})
   file(GLOB_RECURSE all_idl ${CMAKE_CURRENT_SOURCE_DIR}/*.idl)
   add_custom_command(
     OUTPUT ${outputs}
-    COMMAND ${CMAKE_COMMAND} -E rm -rf ${scratch}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${scratch} ${out_dir}
-    COMMAND ${FASTDDSGEN} -typeros2 -replace -d ${scratch} -I ${CMAKE_CURRENT_SOURCE_DIR}
+    COMMAND ${CMAKE_COMMAND} -E rm -rf ${scratch} ${scratch}.tmp
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${scratch} ${scratch}.tmp ${out_dir}
+    COMMAND ${FASTDDSGEN} -typeros2 -replace -d ${scratch} -t ${scratch}.tmp
+            -I ${CMAKE_CURRENT_SOURCE_DIR}
             ${CMAKE_CURRENT_SOURCE_DIR}/${idl} > ${scratch}.log 2>&1
     COMMAND ${CMAKE_COMMAND} -E copy ${scratch}/${name}.h ${scratch}/${name}.cxx
             ${scratch}/${name}PubSubTypes.h ${scratch}/${name}PubSubTypes.cxx ${out_dir}
