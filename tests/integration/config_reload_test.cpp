@@ -35,6 +35,7 @@
 #include "pfsd/dds/dds.hpp"
 #include "pfsd/dds/topics.hpp"
 #include "pfsd/formats/scenario_loader.hpp"
+#include "support/dds_peer.hpp"
 
 namespace pfsd {
 namespace {
@@ -107,11 +108,7 @@ class Peer {
                 }) {}
 
   static dds::ParticipantOptions options() {
-    dds::ParticipantOptions o;
-    o.domain_id = kDomain;
-    o.name = "reload.peer";
-    o.transport = dds::Transport::kLoopbackOnly;
-    return o;
+    return pfs_test::loopback_participant(kDomain, "reload.peer");
   }
   bool wait_matched() {
     return radar_.wait_for_readers(1, 10s) && ego_.wait_for_readers(1, 10s) &&

@@ -32,6 +32,7 @@
 #include "pfsd/formats/scenario_loader.hpp"
 #include "pfsd/dds/topics.hpp"
 #include "support/daemon_thread.hpp"
+#include "support/dds_peer.hpp"
 #include "support/v2v_deviation.hpp"
 
 namespace pfsd {
@@ -93,11 +94,7 @@ class Peer {
                        }) {}
 
   static dds::ParticipantOptions options(int domain) {
-    dds::ParticipantOptions o;
-    o.domain_id = domain;
-    o.name = "e2e.peer";
-    o.transport = dds::Transport::kLoopbackOnly;
-    return o;
+    return pfs_test::loopback_participant(domain, "e2e.peer");
   }
 
   /// `sim` names the radars, as pfs sim does: pfsd checks each scan against its radar's
@@ -190,11 +187,7 @@ int play(pfs::sim::Simulator& sim, Peer& peer, double rate, double duration_s,
   return scans;
 }
 
-void init_profiles() {
-  static bool done = false;
-  if (!done) dds::load_profiles(PFS_SOURCE_DIR "/config/qos/pfsd_qos.xml");
-  done = true;
-}
+void init_profiles() { pfs_test::load_shipped_profiles(); }
 
 struct SceneScore {
   int scans = 0;

@@ -41,6 +41,8 @@
 #include "pfsd/dds/dds.hpp"
 #include "pfsd/dds/msg_bounds.hpp"
 #include "pfsd/dds/topics.hpp"
+#include "support/daemon_thread.hpp"
+#include "support/dds_peer.hpp"
 
 namespace pfsd {
 namespace {
@@ -68,21 +70,7 @@ std::string write_config(const Domains& d) {
   return path.string();
 }
 
-class DaemonThread {
- public:
-  explicit DaemonThread(const std::string& config_path)
-      : daemon_(load_daemon_config(config_path), flags_), thread_([this] { daemon_.run(); }) {}
-  ~DaemonThread() {
-    flags_.stop.store(true);
-    if (thread_.joinable()) thread_.join();
-  }
-  const DaemonStats& stats() const { return daemon_.stats(); }
-
- private:
-  SignalFlags flags_;
-  Daemon daemon_;
-  std::thread thread_;
-};
+using pfs_test::DaemonThread;
 
 /// A valid V2V sample of vehicle `id`, serialized (encapsulation + CDR).
 std::vector<std::uint8_t> valid_sample(std::uint32_t id) {
@@ -324,11 +312,7 @@ class StatusListener {
 
  private:
   static dds::ParticipantOptions options(int domain) {
-    dds::ParticipantOptions o;
-    o.domain_id = domain;
-    o.name = "status listener";
-    o.transport = dds::Transport::kLoopbackOnly;
-    return o;
+    return pfs_test::loopback_participant(domain, "status listener");
   }
   dds::Participant participant_;
   dds::Reader<pfs_msgs::msg::Status, pfs_msgs::msg::StatusPubSubType> reader_;
@@ -337,9 +321,7 @@ class StatusListener {
 };
 
 std::uint64_t rejected(const pfs_msgs::msg::InputStatus& in, const std::string& reason) {
-  for (const auto& r : in.rejected())
-    if (r.reason().to_string() == reason) return r.count();
-  return 0;
+  return pfs_test::rejected_count(in, reason);
 }
 
 class V2vReception : public ::testing::Test {
