@@ -4,9 +4,11 @@
 //   the limits: it must be refused (other_writer) while the first writer is alive, and take
 //   over, counted, once the first one has gone silent;
 // - every radar scan carries a forged DDS source timestamp (1970): Status' latency must stay
-//   sane and the forged stamps be counted (source_clock_off).
+//   sane and the forged stamps be counted (source_clock_off);
+// - bytes that are not CDR of the input's type arrive on the radar and ego-motion topics (a raw
+//   writer): pfsd must keep mapping and count them (undecodable).
 //
-// Domain ids of this file: 86..87. (The range 250..259 given for this work cannot be used: DDS
+// Domain ids of this file: 86..88. (The range 250..259 given for this work cannot be used: DDS
 // domain ids end at 232, pfsd's configuration refuses more, and 220..232 are taken.)
 #include <gtest/gtest.h>
 
@@ -16,6 +18,7 @@
 #include <fstream>
 #include <mutex>
 #include <optional>
+#include <random>
 #include <thread>
 
 #include "pfs/sim/simulator.hpp"
@@ -27,8 +30,12 @@
 #include "pfsd/daemon/daemon.hpp"
 #include "pfsd/dds/conversions.hpp"
 #include "pfsd/dds/dds.hpp"
+#include "pfsd/dds/raw_io.hpp"
+#include "pfsd/dds/topic_table.hpp"
 #include "pfsd/dds/topics.hpp"
 #include "pfsd/formats/scenario_loader.hpp"
+#include "support/daemon_thread.hpp"
+#include "support/dds_peer.hpp"
 
 namespace pfsd {
 namespace {
@@ -38,6 +45,7 @@ using Clock = std::chrono::steady_clock;
 
 constexpr int kDomainEgoWriters = 86;
 constexpr int kDomainForgedStamps = 87;
+constexpr int kDomainJunkBytes = 88;
 
 std::int64_t now_wall_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -55,21 +63,7 @@ std::string write_config(const std::string& name, int domain) {
   return path.string();
 }
 
-class DaemonThread {
- public:
-  explicit DaemonThread(const std::string& config_path)
-      : daemon_(load_daemon_config(config_path), flags_), thread_([this] { daemon_.run(); }) {}
-  ~DaemonThread() {
-    flags_.stop.store(true);
-    if (thread_.joinable()) thread_.join();
-  }
-  const DaemonStats& stats() const { return daemon_.stats(); }
-
- private:
-  SignalFlags flags_;
-  Daemon daemon_;
-  std::thread thread_;
-};
+using pfs_test::DaemonThread;
 
 using EgoWriter = dds::Writer<pfs_msgs::msg::EgoMotion, pfs_msgs::msg::EgoMotionPubSubType>;
 
@@ -94,11 +88,7 @@ class Peer {
                        }) {}
 
   static dds::ParticipantOptions options(int domain) {
-    dds::ParticipantOptions o;
-    o.domain_id = domain;
-    o.name = "trust.peer";
-    o.transport = dds::Transport::kLoopbackOnly;
-    return o;
+    return pfs_test::loopback_participant(domain, "trust.peer");
   }
 
   bool wait_matched() {
@@ -168,22 +158,14 @@ class Peer {
   pfs_msgs::msg::EgoMotion intruder_msg_;
 };
 
-void init_profiles() {
-  static bool done = false;
-  if (!done) dds::load_profiles(PFS_SOURCE_DIR "/config/qos/pfsd_qos.xml");
-  done = true;
-}
+void init_profiles() { pfs_test::load_shipped_profiles(); }
 
 std::uint64_t rejected(const pfs_msgs::msg::InputStatus& in, std::string_view reason) {
-  for (const auto& rc : in.rejected())
-    if (rc.reason().to_string() == reason) return rc.count();
-  return 0;
+  return pfs_test::rejected_count(in, reason);
 }
 
 const pfs_msgs::msg::InputStatus* input(const pfs_msgs::msg::Status& s, std::string_view topic) {
-  for (const auto& in : s.inputs())
-    if (in.topic().to_string() == topic) return &in;
-  return nullptr;
+  return pfs_test::status_input(s, topic);
 }
 
 void print(const pfs_msgs::msg::Status& s) {
@@ -286,6 +268,57 @@ TEST(InputTrust, AForgedSourceTimestampLeavesTheLatencySane) {
   ASSERT_NE(radar, nullptr);
   EXPECT_GT(radar->source_clock_off(), 5u);
   EXPECT_EQ(radar->rejected().size(), 0u) << "the samples themselves were used";
+}
+
+TEST(InputTrust, BytesThatAreNotTheTypeAreCountedAndTheMapGoesOn) {
+  init_profiles();
+  pfs::sim::Scenario scenario = load_scenario(resolve_scenario("inner_city"));
+  scenario.start_stamp_ns = now_wall_ns();
+  pfs::sim::Simulator sim(scenario, pfs::sim::SimulatorOptions{});
+  DaemonThread pfsd(write_config("junk_bytes", kDomainJunkBytes));
+  Peer peer(kDomainJunkBytes);
+  // The raw writers on a participant of their own: a participant keeps one type per topic.
+  dds::Participant raw_participant(Peer::options(kDomainJunkBytes));
+  dds::RawWriter radar_raw(raw_participant, *topics::find(topics::kRadarScan));
+  dds::RawWriter ego_raw(raw_participant, *topics::find(topics::kEgoMotion));
+  ASSERT_TRUE(peer.wait_matched());
+  ASSERT_TRUE(radar_raw.wait_for_readers(1, 10s));
+  ASSERT_TRUE(ego_raw.wait_for_readers(1, 10s));
+  std::mt19937 rng(18);
+  int junk_sent = 0;
+  play(sim, peer, 2.5, std::nullopt, [&](pfs::StampNs) {
+    // After each ego-motion sample (100 Hz), one sample of random bytes under a valid CDR
+    // encapsulation on each topic: a string length or sequence length beyond the data.
+    for (dds::RawWriter* w : {&radar_raw, &ego_raw}) {
+      dds::RawSample junk;
+      junk.bytes.resize(8 + rng() % 40);
+      for (auto& b : junk.bytes) b = static_cast<std::uint8_t>(rng() | 0x80);
+      junk.bytes[0] = 0;
+      junk.bytes[1] = 1;
+      junk.bytes[2] = 0;
+      junk.bytes[3] = 0;
+      if (w->write(junk)) ++junk_sent;
+    }
+  });
+  const auto playing = peer.status();  // at most one Status period old: inputs are fresh
+  ASSERT_TRUE(playing.has_value());
+  EXPECT_EQ(playing->state(), 1) << "ok: the vehicle's own inputs are fresh";
+  std::this_thread::sleep_for(500ms);  // two Status periods: every sample counted
+  const auto st = peer.status();
+  ASSERT_TRUE(st.has_value());
+  print(*st);
+  EXPECT_GT(junk_sent, 300);
+  EXPECT_GT(peer.maps(), 20) << "the map went on";
+  const auto* radar = input(*st, topics::kRadarScan);
+  const auto* ego = input(*st, topics::kEgoMotion);
+  ASSERT_NE(radar, nullptr);
+  ASSERT_NE(ego, nullptr);
+  // Best effort on loopback may lose a few; most of the junk was seen and counted.
+  EXPECT_GT(rejected(*radar, "undecodable") + rejected(*ego, "undecodable"),
+            static_cast<std::uint64_t>(junk_sent) * 8 / 10);
+  EXPECT_GT(rejected(*radar, "undecodable"), 0u);
+  EXPECT_GT(rejected(*ego, "undecodable"), 0u);
+  EXPECT_GT(radar->accepted(), 20u) << "the vehicle's own scans were used";
 }
 
 }  // namespace

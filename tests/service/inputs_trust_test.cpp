@@ -6,6 +6,9 @@
 // - a second ego-motion writer cannot take the pose over while the first one is alive.
 #include <gtest/gtest.h>
 
+#include <set>
+#include <string_view>
+
 #include "pfsd/daemon/inputs.hpp"
 #include "pfsd/daemon/status_report.hpp"
 #include "pfsd/daemon/writer_ownership.hpp"
@@ -224,6 +227,20 @@ TEST(WriterOwnership, OtherInputsAcceptManyWriters) {
   inputs.radar.admit(m, 0, writer(2));  // two radars
   EXPECT_EQ(inputs.radar.health().rejected_total(), 0u);
   EXPECT_EQ(inputs.radar.queue().queued(), 2u);
+}
+
+TEST(RejectCatalogue, EveryReasonHasANameOfItsOwnAndUndecodableSamplesAreTotals) {
+  std::set<std::string_view> names;
+  for (std::size_t i = 0; i < RejectCatalogue::kSize; ++i) names.insert(RejectCatalogue::name(i));
+  EXPECT_EQ(names.size(), RejectCatalogue::kSize);
+  EXPECT_EQ(RejectCatalogue::name(RejectCatalogue::kUndecodable), "undecodable");
+  EXPECT_EQ(RejectCatalogue::name(RejectCatalogue::kOtherWriter), "other_writer");
+  InputHealth h("rt/sensors/radar/scan", 0.2, true);
+  h.rejected(RejectCatalogue::kQueueOverflow);
+  h.set_undecodable(7);
+  h.set_undecodable(9);  // the reader's total, not an increment
+  EXPECT_EQ(count(h, "undecodable"), 9u);
+  EXPECT_EQ(h.rejected_total(), 10u);
 }
 
 }  // namespace

@@ -371,12 +371,22 @@ struct Daemon::Impl : pfs::PipelineSink {
 
   // --- periodic work --------------------------------------------------------------------------
 
+  /// Bytes that were not a sample of an input's type are counted by its reader's type
+  /// (dds::SafeType, on the middleware's thread): their totals go into the inputs' health.
+  void sync_undecodable() {
+    if (radar_reader) inputs.radar.health().set_undecodable(radar_reader->undecodable());
+    if (disparity_reader) inputs.stereo.health().set_undecodable(disparity_reader->undecodable());
+    if (ego_reader) inputs.ego.health().set_undecodable(ego_reader->undecodable());
+    if (laser_reader) inputs.laser.health().set_undecodable(laser_reader->undecodable());
+  }
+
   StatusReport::Snapshot snapshot() const {
     return {inputs, stats, v2v_writer ? &v2v : nullptr,
             pipeline.extractor().options().control_points, v2v_reader ? &v2v_in : nullptr};
   }
 
   void publish_status(std::int64_t now) {
+    sync_undecodable();
     const pfs_msgs::msg::Status& msg = status.build(now, snapshot());
     status_writer->write(msg);
     notifier.status(msg.summary().to_string());

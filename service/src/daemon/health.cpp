@@ -11,7 +11,8 @@ std::string_view RejectCatalogue::name(std::size_t index) {
   }
   if (index == kQueueOverflow) return "queue_overflow";
   if (index == kQueueEvicted) return "queue_evicted";
-  return "other_writer";
+  if (index == kOtherWriter) return "other_writer";
+  return "undecodable";
 }
 
 double InputHealth::age_s(std::int64_t now_ns) const {

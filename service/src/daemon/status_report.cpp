@@ -149,6 +149,8 @@ const pfs_msgs::msg::Status& StatusReport::build(std::int64_t now, const Snapsho
   msg_.v2v_error_m(static_cast<float>(s.v2v ? s.v2v->last_error_m() : 0.0));
   msg_.v2v_above_target(s.stats.v2v_above_target);
   msg_.control_points(static_cast<std::uint16_t>(s.control_points));
+  msg_.maps_skipped_stamp_order(s.stats.maps_skipped_stamp_order);
+  msg_.maps_rate_limited(s.stats.maps_rate_limited);
   const std::string line = summary(now, s);
   assign_bounded(msg_.summary(), line.substr(0, bounds::kSummaryChars));
   return msg_;

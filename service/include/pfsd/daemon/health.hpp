@@ -18,8 +18,8 @@ namespace pfsd {
 
 /// Every reason a sample can be dropped for: the structural checks of service/ (RejectReason),
 /// core's value checks (pfs::SampleError), a full input queue (no slot at all), a queued
-/// sample dropped for a newer one (the pipeline fell behind), and a sample of a writer that
-/// does not own its single-writer input (WriterOwnership).
+/// sample dropped for a newer one (the pipeline fell behind), a sample of a writer that
+/// does not own its single-writer input (WriterOwnership), and bytes that do not deserialise.
 class RejectCatalogue {
  public:
   static constexpr std::size_t kServiceReasons = static_cast<std::size_t>(RejectReason::kCount);
@@ -27,7 +27,10 @@ class RejectCatalogue {
   static constexpr std::size_t kQueueOverflow = kServiceReasons + kCoreReasons;
   static constexpr std::size_t kQueueEvicted = kQueueOverflow + 1;
   static constexpr std::size_t kOtherWriter = kQueueEvicted + 1;
-  static constexpr std::size_t kSize = kOtherWriter + 1;
+  /// Not a sample of the topic's type at all (bytes that are not its CDR): dropped inside the
+  /// middleware's deserialisation (dds::SafeType), so counted by the reader's type, not here.
+  static constexpr std::size_t kUndecodable = kOtherWriter + 1;
+  static constexpr std::size_t kSize = kUndecodable + 1;
 
   static std::size_t index(RejectReason r) { return static_cast<std::size_t>(r); }
   static std::size_t index(pfs::SampleError e) {
@@ -54,6 +57,11 @@ class InputHealth {
   void source_clock_off() { source_clock_off_.fetch_add(1, std::memory_order_relaxed); }
   /// Another writer took a single-writer input over.
   void writer_changed() { writer_changes_.fetch_add(1, std::memory_order_relaxed); }
+  /// The reader's count of undecodable samples (dds::SafeType counts them on the middleware's
+  /// thread; the daemon copies the total here before each Status).
+  void set_undecodable(std::uint64_t total) {
+    rejected_[RejectCatalogue::kUndecodable].store(total, std::memory_order_relaxed);
+  }
   void rejected(std::size_t reason_index) {
     rejected_[std::min(reason_index, RejectCatalogue::kSize - 1)].fetch_add(
         1, std::memory_order_relaxed);

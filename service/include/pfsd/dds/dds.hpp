@@ -163,17 +163,18 @@ fdds::DataWriterQos apply_writer_tweaks(fdds::DataWriterQos qos, const WriterTwe
 /// `deserialize` catches only NotEnoughMemoryException, so a sample whose encapsulation or data
 /// is not CDR (one forged datagram) made fastcdr throw BadParamException on Fast DDS's receive
 /// thread and terminated the process. Here any exception means "not a sample": Fast DDS drops
-/// it, and `malformed()` counts it.
+/// it, and `malformed()` counts it with the samples the generated code refused (data too short).
 template <class PubSubType>
 class SafeType : public PubSubType {
  public:
   bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    bool ok = false;
     try {
-      return PubSubType::deserialize(payload, data);
+      ok = PubSubType::deserialize(payload, data);  // false: fastcdr ran out of data
     } catch (...) {
-      malformed_.fetch_add(1, std::memory_order_relaxed);
-      return false;
     }
+    if (!ok) malformed_.fetch_add(1, std::memory_order_relaxed);
+    return ok;
   }
   std::uint64_t malformed() const { return malformed_.load(std::memory_order_relaxed); }
 
@@ -239,6 +240,10 @@ class Reader : private fdds::DataReaderListener {
          Callback callback, ReaderTweaks tweaks = {})
       : participant_(participant), callback_(std::move(callback)) {
     fdds::Topic* t = participant.topic(topic, fdds::TypeSupport(new SafeType<PubSubType>()));
+    // The participant's registered type (the first reader's or writer's of that type name) is
+    // the one that deserialises: its count is this reader's type's.
+    type_ = participant.get()->find_type(t->get_type_name());
+    safe_type_ = dynamic_cast<const SafeType<PubSubType>*>(type_.get());
     reader_ = participant.subscriber()->create_datareader(
         t, apply_reader_tweaks(participant.reader_qos(profile), tweaks), this,
         fdds::StatusMask::all());
@@ -254,6 +259,9 @@ class Reader : private fdds::DataReaderListener {
   int matched() const { return matched_.load(); }
   std::uint64_t received() const { return received_.load(); }
   std::uint64_t lost() const { return lost_.load(); }
+  /// Samples of this reader's type that were not its CDR (dropped by SafeType). Counted per
+  /// type and participant: readers of one type on one participant share the count.
+  std::uint64_t undecodable() const { return safe_type_ != nullptr ? safe_type_->malformed() : 0; }
   fdds::DataReader* get() const { return reader_; }
 
   bool wait_for_writers(int n, std::chrono::milliseconds timeout) const {
@@ -279,6 +287,8 @@ class Reader : private fdds::DataReaderListener {
 
   Participant& participant_;
   Callback callback_;
+  fdds::TypeSupport type_;
+  const SafeType<PubSubType>* safe_type_ = nullptr;
   fdds::DataReader* reader_ = nullptr;
   Msg sample_;
   std::atomic<int> matched_{0};
