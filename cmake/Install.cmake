@@ -39,7 +39,11 @@ set(pfsd_data_dest "${CMAKE_INSTALL_DATADIR}/pfsd")
 configure_file(${PROJECT_SOURCE_DIR}/systemd/pfsd.service.in
                ${PROJECT_BINARY_DIR}/systemd/pfsd.service @ONLY)
 
-install(FILES ${PROJECT_BINARY_DIR}/systemd/pfsd.service DESTINATION ${pfsd_unit_dest})
+configure_file(${PROJECT_SOURCE_DIR}/systemd/pfsd-radio.service.in
+               ${PROJECT_BINARY_DIR}/systemd/pfsd-radio.service @ONLY)
+
+install(FILES ${PROJECT_BINARY_DIR}/systemd/pfsd.service
+              ${PROJECT_BINARY_DIR}/systemd/pfsd-radio.service DESTINATION ${pfsd_unit_dest})
 install(FILES ${PROJECT_SOURCE_DIR}/systemd/pfsd.sysusers DESTINATION ${pfsd_sysusers_dest}
         RENAME pfsd.conf)
 
@@ -50,6 +54,7 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/qos ${PROJECT_SOURCE_DIR}/config/
 install(FILES ${PROJECT_SOURCE_DIR}/config/pfsd.yaml DESTINATION ${pfsd_data_dest})
 # The pages the unit's Documentation= points to.
 install(FILES ${PROJECT_SOURCE_DIR}/docs/deployment.md ${PROJECT_SOURCE_DIR}/docs/configuration.md
+              ${PROJECT_SOURCE_DIR}/docs/security.md
         DESTINATION ${CMAKE_INSTALL_DOCDIR})
 
 # The configuration an operator edits: installed when absent, never overwritten, so a reinstall

@@ -30,6 +30,7 @@ pipeline:
 
 v2v:
   enabled: true  # publish rt/pfs/v2v
+  radio: in_process  # where the V2V participant lives: in_process (pfsd's), or separate (the radio process pfsd-radio, started with this same file: a crash or hang on the radio side leaves the maps flowing; docs/security.md)
   domain_id: 0  # DDS domain of the V2V network
   participant_profile: "pfsd.v2v_participant"  # participant profile of the V2V participant (UDP only)
   interfaces: ""  # network interfaces (names or IPv4 addresses, comma-separated) the V2V participant sends on and receives from: the radio; "" = every interface. One that this host does not have is an error at start, with the list of those it has

@@ -42,8 +42,13 @@ add_executable(pfsd app/pfsd_main.cpp)
 target_link_libraries(pfsd PRIVATE pfs_service)
 pfs_project_target(pfsd)
 
+# The radio side in a process of its own (v2v.radio: separate).
+add_executable(pfsd-radio app/pfsd_radio_main.cpp)
+target_link_libraries(pfsd-radio PRIVATE pfs_service)
+pfs_project_target(pfsd-radio)
+
 add_executable(pfs app/pfs_main.cpp)
 target_link_libraries(pfs PRIVATE pfs_service)
 pfs_project_target(pfs)
 
-install(TARGETS pfsd pfs RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS pfsd pfsd-radio pfs RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -158,6 +158,7 @@ class InstallTest : public ::testing::Test {
     install_log_ = r.output;
   }
   Layout layout() const { return Layout(prefix_); }
+  void verify_unit(const std::string& name);
 
   std::string prefix_;
   Staged staged_;
@@ -166,7 +167,7 @@ class InstallTest : public ::testing::Test {
 
 TEST_F(InstallTest, PutsBinariesConfigurationDataAndUnitWhereTheDocsSay) {
   const Layout l = layout();
-  for (const char* exe : {"pfsd", "pfs"}) {
+  for (const char* exe : {"pfsd", "pfsd-radio", "pfs"}) {
     const fs::path p = staged_.at(l.bindir / exe);
     ASSERT_TRUE(fs::is_regular_file(p)) << p;
     EXPECT_NE(fs::status(p).permissions() & fs::perms::owner_exec, fs::perms::none) << p;
@@ -241,32 +242,37 @@ TEST_F(InstallTest, ReinstallKeepsAnEditedConfiguration) {
 
 TEST_F(InstallTest, UnitVerifies) {
   if (!have_tool("systemd-analyze")) GTEST_SKIP() << "systemd-analyze is not installed";
+  for (const std::string name : {"pfsd", "pfsd-radio"}) verify_unit(name);
+}
+
+void InstallTest::verify_unit(const std::string& name) {
+  SCOPED_TRACE(name + ".service");
   // verify checks that ExecStart='s binary exists, so point the installed unit at the staged
   // binary (verify --root would also need the host's own units inside the root).
-  std::string unit = read_text(staged_.at(layout().unit_dir / "pfsd.service"));
+  std::string unit = read_text(staged_.at(layout().unit_dir / (name + ".service")));
   ASSERT_FALSE(unit.empty());
-  const std::string installed = (layout().bindir / "pfsd").string();
-  const std::string staged = staged_.at(layout().bindir / "pfsd").string();
+  const std::string installed = (layout().bindir / name).string() + " ";
+  const std::string staged = staged_.at(layout().bindir / name).string() + " ";
   std::size_t replaced = 0;
   for (auto at = unit.find(installed); at != std::string::npos;
        at = unit.find(installed, at + staged.size())) {
     unit.replace(at, installed.size(), staged);
     ++replaced;
   }
-  EXPECT_EQ(replaced, 2u) << "ExecStartPre= and ExecStart= should both run the installed pfsd";
+  EXPECT_EQ(replaced, 2u) << "ExecStartPre= and ExecStart= should both run the installed binary";
   const fs::path dir = staged_.root() / "verify";
   fs::create_directories(dir);
-  write_text(dir / "pfsd.service", unit);
+  write_text(dir / (name + ".service"), unit);
   // verify logs anything it dislikes (unknown keys, bad values, missing binaries) and fails on
   // errors; the unit should draw neither.
   const CommandResult r = run("SYSTEMD_LOG_LEVEL=notice systemd-analyze verify --man=no " +
-                              shell_quote((dir / "pfsd.service").string()));
+                              shell_quote((dir / (name + ".service")).string()));
   EXPECT_EQ(r.status, 0) << r.output;
   // Only lines about this unit matter (the host's own units may draw warnings of their own).
   std::istringstream lines(r.output);
   std::string line;
   while (std::getline(lines, line)) {
-    EXPECT_EQ(line.find("pfsd.service"), std::string::npos) << line;
+    EXPECT_EQ(line.find(name + ".service"), std::string::npos) << line;
   }
 }
 
@@ -677,7 +683,7 @@ TEST_F(InstallTest, RuntimeImagePackagesProvideEveryLibraryTheBinariesNeed) {
     std::string exe, soname, path;
   };
   std::vector<Needed> needed_libs;
-  for (const char* exe : {"pfsd", "pfs"}) {
+  for (const char* exe : {"pfsd", "pfsd-radio", "pfs"}) {
     const fs::path bin = staged_.at(layout().bindir / exe);
     const CommandResult needed = run("readelf -d " + shell_quote(bin.string()));
     ASSERT_EQ(needed.status, 0) << needed.output;

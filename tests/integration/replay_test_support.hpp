@@ -2,10 +2,6 @@
 // a scratch folder per test process, and the maps of an MCAP file compared by rasterised IoU.
 #pragma once
 
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -22,8 +18,7 @@
 #include "pfsd/dds/conversions.hpp"
 #include "pfsd/dds/topics.hpp"
 #include "pfsd/formats/mcap.hpp"
-
-extern char** environ;
+#include "support/child_process.hpp"
 
 namespace pfsd::test {
 
@@ -31,46 +26,7 @@ namespace fs = std::filesystem;
 inline const fs::path kBin = fs::path(PFS_BINARY_DIR) / "service";
 inline const fs::path kSource = PFS_SOURCE_DIR;
 
-/// A child process with stdout and stderr in `log`, stdin from /dev/null; killed and reaped
-/// when it goes out of scope.
-class Proc {
- public:
-  Proc(const std::vector<std::string>& args, const fs::path& log) {
-    std::vector<char*> argv;
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-    if (posix_spawn(&pid_, argv[0], &fa, nullptr, argv.data(), environ) != 0) pid_ = -1;
-    posix_spawn_file_actions_destroy(&fa);
-  }
-  ~Proc() {
-    if (pid_ > 0) {
-      ::kill(pid_, SIGKILL);
-      wait();
-    }
-  }
-  Proc(const Proc&) = delete;
-  Proc& operator=(const Proc&) = delete;
-  bool started() const { return pid_ > 0; }
-  void signal(int sig) const {
-    if (pid_ > 0) ::kill(pid_, sig);
-  }
-  /// Exit status, or -1 when it did not exit normally.
-  int wait() {
-    if (pid_ <= 0) return -1;
-    int st = 0;
-    ::waitpid(pid_, &st, 0);
-    pid_ = -1;
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  }
-
- private:
-  pid_t pid_ = -1;
-};
+using Proc = pfs_test::Proc;
 
 /// Runs a command to its end; its exit status.
 inline int run(const std::vector<std::string>& args, const fs::path& log) {

@@ -92,6 +92,10 @@ const OptionTable<V2vOptions>& v2v_table() {
   static const auto table = [] {
     OptionTable<V2vOptions> t;
     t.boolean("enabled", &V2vOptions::enabled, "publish rt/pfs/v2v")
+        .choice("radio", &V2vOptions::radio, {"in_process", "separate"},
+                "where the V2V participant lives: in_process (pfsd's), or separate (the radio "
+                "process pfsd-radio, started with this same file: a crash or hang on the radio "
+                "side leaves the maps flowing; docs/security.md)")
         .integer("domain_id", &V2vOptions::domain_id, 0, 232, "", "DDS domain of the V2V network")
         .text("participant_profile", &V2vOptions::participant_profile,
               "participant profile of the V2V participant (UDP only)")

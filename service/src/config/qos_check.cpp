@@ -41,6 +41,11 @@ void resolve_and_check_qos(DaemonConfig& config, QosCheck how, const std::atomic
   if (config.v2v.enabled) {
     wanted.writers.insert(profiles::kV2vWriter);
     if (config.v2v.subscribe) wanted.readers.insert(profiles::kV2vReader);
+    if (config.v2v.radio == "separate") {  // pfsd and pfsd-radio, which read the same file
+      wanted.writers.insert(profiles::kV2vOutboxWriter);
+      wanted.readers.insert(profiles::kV2vOutboxReader);
+      wanted.readers.insert(profiles::kStatusReader);
+    }
     // "" = Fast DDS's defaults.
     if (!config.v2v.participant_profile.empty()) {
       v2v_wanted.participants = {config.v2v.participant_profile};

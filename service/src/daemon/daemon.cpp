@@ -22,8 +22,10 @@
 #include "sensor_msgs/msg/LaserScanPubSubTypes.h"
 #include "pfsd/daemon/config_reloader.hpp"
 #include "pfsd/daemon/inputs.hpp"
+#include "pfsd/daemon/radio_watch.hpp"
 #include "pfsd/daemon/status_report.hpp"
 #include "pfsd/daemon/tuning.hpp"
+#include "pfsd/daemon/v2v_link.hpp"
 #include "pfsd/daemon/v2v_receiver.hpp"
 #include "pfsd/daemon/v2v_sender.hpp"
 #include "pfsd/dds/cdr.hpp"
@@ -110,21 +112,26 @@ struct Daemon::Impl : pfs::PipelineSink {
   std::int64_t last_watchdog_mono_ns = 0;
   // Other vehicles' samples: read from their bytes, checked and counted (V2V DDS thread).
   V2vReceiver v2v_in;
+  // v2v.radio: separate. The radio process' Status (in-vehicle DDS thread).
+  RadioWatch radio_watch;
   // Our V2V sample as bytes (pipeline thread), capacity reused.
   dds::RawSample v2v_out;
 
   // DDS entities: declared last so they are destroyed first (no callback outlives the state).
   std::unique_ptr<dds::Participant> participant;
-  std::unique_ptr<dds::Participant> v2v_participant;
+  // v2v.radio: in_process. The V2V participant, its writer and reader, by bytes (RawType): one
+  // type per participant, and the reader must see the samples that are not a PfsMapV2V.
+  V2vLink v2v_link;
   std::unique_ptr<dds::Writer<pfs_msgs::msg::PfsMap, pfs_msgs::msg::PfsMapPubSubType>> map_writer;
-  // The V2V participant's writer and reader go by bytes (RawType): one type per participant,
-  // and the reader must see the samples that are not a PfsMapV2V to count them.
-  std::unique_ptr<dds::RawWriter> v2v_writer;
+  // v2v.radio: separate. Our samples go to the radio process on the in-vehicle domain.
+  std::unique_ptr<dds::RawWriter> v2v_outbox;
+  std::unique_ptr<dds::Reader<pfs_msgs::msg::Status, pfs_msgs::msg::StatusPubSubType>>
+      radio_status_reader;
+  dds::RawWriter* v2v_writer = nullptr;  // where our V2V samples are written: one of the above
   std::unique_ptr<dds::Writer<pfs_msgs::msg::Status, pfs_msgs::msg::StatusPubSubType>>
       status_writer;
   std::unique_ptr<dds::Writer<nav_msgs::msg::OccupancyGrid, nav_msgs::msg::OccupancyGridPubSubType>>
       grid_writer;
-  std::unique_ptr<dds::RawReader> v2v_reader;
   std::unique_ptr<dds::Reader<pfs_msgs::msg::RadarScan, pfs_msgs::msg::RadarScanPubSubType>>
       radar_reader;
   std::unique_ptr<
@@ -142,7 +149,10 @@ struct Daemon::Impl : pfs::PipelineSink {
         pipeline(pipeline_options(config)),
         v2v(config),
         status(config),
-        v2v_in(static_cast<std::uint32_t>(config.service.vehicle_id), tuning::kV2vTimeoutS) {
+        v2v_in(static_cast<std::uint32_t>(config.service.vehicle_id), tuning::kV2vTimeoutS),
+        radio_watch(static_cast<std::uint32_t>(config.service.vehicle_id),
+                    std::max(tuning::kRadioMinTimeoutS,
+                             tuning::kRadioTimeoutPeriods * config.service.status_period_s)) {
     v2v_out.bytes.reserve(tuning::kV2vPayloadReserve);
     stats.control_points = v2v.control_points();
     const auto w = static_cast<std::size_t>(config.mapping.grid.width_cells());
@@ -183,46 +193,28 @@ struct Daemon::Impl : pfs::PipelineSink {
       grid_writer = std::make_unique<std::decay_t<decltype(*grid_writer)>>(
           *participant, topics::kGrid, profiles::kGridWriter);
     }
-    if (config.v2v.enabled) {
-      dds::ParticipantOptions vo;
-      vo.domain_id = config.v2v.domain_id;
-      vo.name = "pfsd.v2v." + std::to_string(config.service.vehicle_id);
-      vo.profile = config.v2v.participant_profile;
-      // The V2V participant is UDP only whatever the in-vehicle transport is; "loopback" (tests)
-      // keeps it on 127.0.0.1.
-      vo.transport = transport == dds::Transport::kLoopbackOnly ? dds::Transport::kLoopbackOnly
-                                                                : dds::Transport::kUdpOnly;
-      vo.max_message_size = static_cast<std::uint32_t>(config.v2v.max_message_size);
-      vo.interface_addresses = config.v2v.interface_addresses;  // the radio (v2v.interfaces)
-      // The flow controller's period is 100 ms: bytes per period = bytes per second / 10.
-      vo.flow_max_bytes_per_period = std::max(1, config.v2v.bandwidth_bytes_per_s / 10);
-      vo.flow_period_ms = 100;
-      v2v_participant = std::make_unique<dds::Participant>(vo);
-      const topics::TopicInfo& v2v_topic = *topics::find(topics::kPfsV2v);
-      dds::RawOptions wo;
-      wo.profile = profiles::kV2vWriter;
-      wo.max_bytes = tuning::kV2vMaxReceivedBytes;  // the type's one size, reader's and writer's
-      wo.writer = dds::WriterTweaks{true, true};
-      v2v_writer = std::make_unique<dds::RawWriter>(*v2v_participant, v2v_topic, wo);
-      if (config.v2v.subscribe) {
-        dds::RawOptions ro;
-        ro.profile = profiles::kV2vReader;
-        ro.max_bytes = tuning::kV2vMaxReceivedBytes;
-        ro.reader = dds::ReaderTweaks{config.v2v.max_vehicles};
-        const eprosima::fastrtps::rtps::GUID_t own_writer = v2v_writer->get()->guid();
-        v2v_reader = std::make_unique<dds::RawReader>(
-            *v2v_participant, v2v_topic,
-            [this, own_writer](const dds::RawSample& sample, const dds::fdds::SampleInfo& info) {
-              // Checked and counted (the map fusion of V2V maps is not part of pfsd; consumers
-              // subscribe to rt/pfs/v2v themselves). Fast DDS hands our own writer's samples to
-              // our reader as well: those are told apart by the writer's GUID.
-              const bool own = info.sample_identity.writer_guid() == own_writer;
-              const V2vReceiver::Outcome o = v2v_in.admit(sample.bytes, own, wall_ns());
-              if (o == V2vReceiver::Outcome::kAccepted) ++stats.v2v_received;
-              if (o == V2vReceiver::Outcome::kRejected) ++stats.v2v_rejected;
-            },
-            ro);
-      }
+    if (config.v2v.enabled && config.v2v.radio == "separate") {
+      // The radio process owns the V2V participant (docs/security.md); it reads our samples
+      // from the outbox and says on rt/pfs/radio/status what it sent and heard.
+      dds::RawOptions oo;
+      oo.max_bytes = tuning::kV2vMaxReceivedBytes;
+      v2v_outbox =
+          std::make_unique<dds::RawWriter>(*participant, *topics::find(topics::kV2vOutbox), oo);
+      v2v_writer = v2v_outbox.get();
+      radio_status_reader = std::make_unique<std::decay_t<decltype(*radio_status_reader)>>(
+          *participant, topics::kRadioStatus, profiles::kStatusReader,
+          [this](const pfs_msgs::msg::Status& s, const dds::fdds::SampleInfo&) {
+            radio_watch.heard(s, mono_ns());
+          });
+    } else if (config.v2v.enabled) {
+      v2v_link = make_v2v_link(config, [this](const dds::RawSample& sample, bool own) {
+        // Checked and counted (the map fusion of V2V maps is not part of pfsd; consumers
+        // subscribe to rt/pfs/v2v themselves).
+        const V2vReceiver::Outcome o = v2v_in.admit(sample.bytes, own, wall_ns());
+        if (o == V2vReceiver::Outcome::kAccepted) ++stats.v2v_received;
+        if (o == V2vReceiver::Outcome::kRejected) ++stats.v2v_rejected;
+      });
+      v2v_writer = v2v_link.writer.get();
     }
 
     radar_reader = std::make_unique<std::decay_t<decltype(*radar_reader)>>(
@@ -381,8 +373,12 @@ struct Daemon::Impl : pfs::PipelineSink {
   }
 
   StatusReport::Snapshot snapshot() const {
-    return {inputs, stats, v2v_writer ? &v2v : nullptr,
-            pipeline.extractor().options().control_points, v2v_reader ? &v2v_in : nullptr};
+    return {inputs,
+            stats,
+            v2v_writer ? &v2v : nullptr,
+            pipeline.extractor().options().control_points,
+            v2v_link.reader ? &v2v_in : nullptr,
+            radio_status_reader ? &radio_watch : nullptr};
   }
 
   void publish_status(std::int64_t now) {
@@ -476,7 +472,11 @@ struct Daemon::Impl : pfs::PipelineSink {
                  "{} rate limit",
                  stats.maps_published.load(), stats.v2v_published.load(), stats.overruns.load(),
                  stats.maps_skipped_stamp_order.load(), stats.maps_rate_limited.load());
-    if (v2v_reader) spdlog::info("V2V heard: {}", v2v_in.describe());
+    if (v2v_link.reader) spdlog::info("V2V heard: {}", v2v_in.describe());
+    if (radio_status_reader) {
+      spdlog::info("radio process: {}, came back {} times", radio_watch.up(mono_ns()) ? "up" : "down",
+                   radio_watch.returns());
+    }
     return 0;
   }
 };

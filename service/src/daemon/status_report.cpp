@@ -5,9 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "pfsd/daemon/tuning.hpp"
 #include "pfsd/dds/msg_bounds.hpp"
+#include "pfsd/dds/topics.hpp"
 
 namespace pfsd {
 
@@ -56,8 +58,8 @@ void StatusReport::log_latency_parts() {
       write_ms_.percentile(0.99));
 }
 
-void StatusReport::fill_input(pfs_msgs::msg::InputStatus& in, const InputHealth& h,
-                              double rate_hz, std::int64_t now) {
+void fill_input_status(pfs_msgs::msg::InputStatus& in, const InputHealth& h, double rate_hz,
+                       std::int64_t now) {
   assign_bounded(in.topic(), h.topic());
   in.rate_hz(static_cast<float>(rate_hz));
   in.received(h.received_count());
@@ -92,17 +94,28 @@ std::string StatusReport::summary(std::int64_t now, const Snapshot& s) {
     std::snprintf(heard_note, sizeof heard_note, ", V2V heard %llu rejected %llu",
                   static_cast<unsigned long long>(s.v2v_in->health().accepted_count()),
                   static_cast<unsigned long long>(s.v2v_in->health().rejected_total()));
+  const char* radio_note = "";
+  if (s.radio != nullptr && !s.radio->up(mono_ns())) radio_note = " [radio down]";
+  if (s.radio != nullptr) {
+    if (const auto heard = s.radio->input(mono_ns(), topics::kPfsV2v)) {
+      std::uint64_t rejected = 0;
+      for (const auto& rc : heard->rejected()) rejected += rc.count();
+      std::snprintf(heard_note, sizeof heard_note, ", V2V heard %llu rejected %llu",
+                    static_cast<unsigned long long>(heard->accepted()),
+                    static_cast<unsigned long long>(rejected));
+    }
+  }
   char buf[320];
   std::snprintf(buf, sizeof buf,
                 "%s: map %.1f Hz, pipeline p50 %.2f ms p99 %.2f ms, latency p50 %.2f ms, "
-                "V2V %zu B%s%s, rejected %llu, overruns %llu%s%s",
+                "V2V %zu B%s%s, rejected %llu, overruns %llu%s%s%s",
                 s.inputs.stale(now) ? "degraded" : "ok", last_map_rate_hz_,
                 pipeline_ms_.percentile(0.5), pipeline_ms_.percentile(0.99),
                 latency_ms_.percentile(0.5), s.v2v ? s.v2v->last_bytes() : std::size_t{0},
                 points_note, heard_note,
                 static_cast<unsigned long long>(s.inputs.rejected_total()),
                 static_cast<unsigned long long>(s.stats.overruns.load()), late_note,
-                s.inputs.radar.health().stale(now) ? " [radar stale]" : "");
+                s.inputs.radar.health().stale(now) ? " [radar stale]" : "", radio_note);
   return buf;
 }
 
@@ -118,20 +131,26 @@ const pfs_msgs::msg::Status& StatusReport::build(std::int64_t now, const Snapsho
   msg_.vehicle_id(vehicle_id_);
   msg_.state(s.stats.cycles == 0 ? 0 : (s.inputs.stale(now) ? 2 : 1));
   const std::size_t sensors = s.inputs.laser_enabled ? 4 : 3;
-  msg_.inputs().resize(sensors + (s.v2v_in != nullptr ? 1 : 0));
+  // What the radio process heard, as its own Status says (while it is up).
+  const std::optional<pfs_msgs::msg::InputStatus> radio_heard =
+      s.radio != nullptr ? s.radio->input(mono, topics::kPfsV2v) : std::nullopt;
+  msg_.inputs().resize(sensors + (s.v2v_in != nullptr || radio_heard ? 1 : 0));
   const Inputs& in = s.inputs;
-  fill_input(msg_.inputs()[0], in.radar.health(),
+  fill_input_status(msg_.inputs()[0], in.radar.health(),
              radar_rate_.update(in.radar.health().accepted_count(), now), now);
-  fill_input(msg_.inputs()[1], in.stereo.health(),
+  fill_input_status(msg_.inputs()[1], in.stereo.health(),
              stereo_rate_.update(in.stereo.health().accepted_count(), now), now);
-  fill_input(msg_.inputs()[2], in.ego.health(),
+  fill_input_status(msg_.inputs()[2], in.ego.health(),
              ego_rate_.update(in.ego.health().accepted_count(), now), now);
   if (in.laser_enabled)
-    fill_input(msg_.inputs()[3], in.laser.health(),
+    fill_input_status(msg_.inputs()[3], in.laser.health(),
                laser_rate_.update(in.laser.health().accepted_count(), now), now);
   if (s.v2v_in != nullptr)
-    fill_input(msg_.inputs()[sensors], s.v2v_in->health(),
+    fill_input_status(msg_.inputs()[sensors], s.v2v_in->health(),
                v2v_in_rate_.update(s.v2v_in->health().accepted_count(), now), now);
+  else if (radio_heard)
+    msg_.inputs()[sensors] = *radio_heard;
+  msg_.radio_state(s.radio == nullptr ? 0 : (s.radio->up(mono) ? 1 : 2));
   msg_.cycles(s.stats.cycles);
   msg_.overruns(s.stats.overruns);
   msg_.pipeline_ms_p50(static_cast<float>(pipeline_ms_.percentile(0.5)));

@@ -38,6 +38,11 @@ const TopicInfo kTopics[] = {
      Direction::kOutput, Domain::kVehicle, make<nav_msgs::msg::OccupancyGridPubSubType>},
     {kPfsV2v, "pfs_msgs/msg/PfsMapV2V", profiles::kV2vReader, profiles::kV2vWriter,
      Direction::kOutput, Domain::kV2v, make<pfs_msgs::msg::PfsMapV2VPubSubType>},
+    {kV2vOutbox, "pfs_msgs/msg/PfsMapV2V", profiles::kV2vOutboxReader,
+     profiles::kV2vOutboxWriter, Direction::kOutput, Domain::kVehicle,
+     make<pfs_msgs::msg::PfsMapV2VPubSubType>},
+    {kRadioStatus, "pfs_msgs/msg/Status", profiles::kStatusReader, profiles::kStatusWriter,
+     Direction::kOutput, Domain::kVehicle, make<pfs_msgs::msg::StatusPubSubType>},
 };
 
 }  // namespace

@@ -45,6 +45,10 @@ struct PipelineOptions {
 
 struct V2vOptions {
   bool enabled = true;
+  /// Where the V2V participant lives: "in_process" (pfsd's own) or "separate" (the radio
+  /// process pfsd-radio, which reads this same file; pfsd hands it its samples over the
+  /// in-vehicle domain, so a crash on the radio side cannot stop the map).
+  std::string radio = "in_process";
   int domain_id = 0;                        ///< DDS domain of the V2V network
   std::string participant_profile = "pfsd.v2v_participant";
   /// Network interfaces (names or IPv4 addresses) the V2V participant sends on and receives

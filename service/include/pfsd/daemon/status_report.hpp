@@ -11,10 +11,15 @@
 #include "pfsd/daemon/daemon.hpp"
 #include "pfsd/daemon/health.hpp"
 #include "pfsd/daemon/inputs.hpp"
+#include "pfsd/daemon/radio_watch.hpp"
 #include "pfsd/daemon/v2v_receiver.hpp"
 #include "pfsd/daemon/v2v_sender.hpp"
 
 namespace pfsd {
+
+/// One input's entry of a Status (pfsd's and the radio process').
+void fill_input_status(pfs_msgs::msg::InputStatus& in, const InputHealth& h, double rate_hz,
+                       std::int64_t now_ns);
 
 class StatusReport {
  public:
@@ -35,15 +40,13 @@ class StatusReport {
     const V2vSender* v2v;  ///< null when V2V is off
     int control_points;    ///< the maps' control points now
     const V2vReceiver* v2v_in = nullptr;  ///< null when pfsd does not listen (v2v.subscribe)
+    const RadioWatch* radio = nullptr;    ///< v2v.radio: separate; null otherwise
   };
   std::string summary(std::int64_t now_ns, const Snapshot& s);
   /// Builds the Status sample (the rates are since the previous call).
   const pfs_msgs::msg::Status& build(std::int64_t now_ns, const Snapshot& s);
 
  private:
-  void fill_input(pfs_msgs::msg::InputStatus& in, const InputHealth& h, double rate_hz,
-                  std::int64_t now);
-
   std::uint32_t vehicle_id_;
   std::string world_frame_id_;
   int configured_points_;

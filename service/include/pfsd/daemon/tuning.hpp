@@ -42,5 +42,9 @@ inline constexpr std::uint32_t kV2vMaxReceivedBytes = 4096;
 /// vehicle in range sends every 0.1 s (v2v.max_rate_hz 10). Informational: V2V never makes
 /// pfsd degraded.
 inline constexpr double kV2vTimeoutS = 1.0;
+/// v2v.radio: separate. The radio process is down after this many of its status periods
+/// (service.status_period_s) without a Status, and never sooner than kRadioMinTimeoutS.
+inline constexpr double kRadioTimeoutPeriods = 3.0;
+inline constexpr double kRadioMinTimeoutS = 0.5;
 
 }  // namespace pfsd::tuning

@@ -13,6 +13,10 @@ inline constexpr const char* kPfsMap = "rt/pfs/map";
 inline constexpr const char* kPfsV2v = "rt/pfs/v2v";
 inline constexpr const char* kStatus = "rt/pfs/status";
 inline constexpr const char* kGrid = "rt/pfs/grid";
+/// v2v.radio: separate. pfsd's V2V sample, to its radio process (in the vehicle), and the radio
+/// process' own Status (what it sent and heard).
+inline constexpr const char* kV2vOutbox = "rt/pfs/v2v/outbox";
+inline constexpr const char* kRadioStatus = "rt/pfs/radio/status";
 
 }  // namespace pfsd::topics
 
@@ -38,5 +42,7 @@ inline constexpr const char* kStatusWriter = "pfsd.status.writer";
 inline constexpr const char* kStatusReader = "pfsd.status.reader";
 inline constexpr const char* kGridWriter = "pfsd.grid.writer";
 inline constexpr const char* kGridReader = "pfsd.grid.reader";
+inline constexpr const char* kV2vOutboxWriter = "pfsd.v2v_outbox.writer";
+inline constexpr const char* kV2vOutboxReader = "pfsd.v2v_outbox.reader";
 
 }  // namespace pfsd::profiles
