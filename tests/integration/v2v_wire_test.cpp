@@ -12,11 +12,13 @@
 #include <chrono>
 #include <cstdint>
 #include <cstring>
+#include <mutex>
 #include <thread>
 #include <vector>
 
 #include "pfsd/dds/dds.hpp"
 #include "pfsd/dds/msg_bounds.hpp"
+#include "pfsd/dds/statistics_strip.hpp"
 #include "pfsd/dds/topics.hpp"
 #include "pfs_msgs/msg/PfsMapV2VPubSubTypes.h"
 
@@ -34,6 +36,7 @@ dds::ParticipantOptions vehicle(int domain, const char* name, bool flow) {
   o.profile = profiles::kV2vParticipant;
   o.transport = dds::Transport::kLoopbackOnly;
   o.max_message_size = 1400;
+  o.strip_statistics_submessage = true;  // as pfsd's V2V participant
   if (flow) o.flow_max_bytes_per_period = 1000;  // pfsd's default: 10 kB/s in 100 ms periods
   return o;
 }
@@ -128,6 +131,8 @@ TEST_F(V2vWire, OneMulticastDatagramPerSampleHoweverManyVehiclesListen) {
   std::vector<std::unique_ptr<dds::Participant>> others;
   std::vector<std::unique_ptr<V2vReader>> readers;
   std::vector<std::unique_ptr<std::atomic<int>>> got;
+  std::mutex payloads_mutex;
+  std::vector<std::vector<std::uint8_t>> payloads;  // what vehicle 1 got
   for (int v = 0; v < kVehicles; ++v) {
     others.push_back(std::make_unique<dds::Participant>(
         vehicle(kDomain, ("vehicle." + std::to_string(v + 1)).c_str(), false)));
@@ -135,19 +140,33 @@ TEST_F(V2vWire, OneMulticastDatagramPerSampleHoweverManyVehiclesListen) {
     std::atomic<int>* counter = got.back().get();
     readers.push_back(std::make_unique<V2vReader>(
         *others.back(), topics::kPfsV2v, profiles::kV2vReader,
-        [counter](const pfs_msgs::msg::PfsMapV2V&, const dds::fdds::SampleInfo&) { ++*counter; }));
+        [counter, &payloads_mutex, &payloads, v](const pfs_msgs::msg::PfsMapV2V& m,
+                                                 const dds::fdds::SampleInfo&) {
+          ++*counter;
+          if (v != 0) return;
+          std::lock_guard<std::mutex> lock(payloads_mutex);
+          payloads.push_back(m.payload());
+        }));
   }
   V2vWriter writer(sender, topics::kPfsV2v, profiles::kV2vWriter, dds::WriterTweaks{true, true});
   ASSERT_TRUE(writer.wait_for_readers(kVehicles, 10s));
   std::this_thread::sleep_for(300ms);  // let the readers' side of discovery settle too
 
-  // Full-size samples at 20 Hz: 20 x ~316 B is ~6.3 kB/s, inside the 10 kB/s limit.
+  // Full-size samples at 20 Hz: 20 x 256 B is ~5.1 kB/s, inside the 10 kB/s limit. Every odd
+  // one has 0x80 where Fast DDS's UDP transport looks for a statistics submessage to fill in
+  // once the real one is gone (60 bytes before the end of the datagram: payload byte 128 of
+  // 188, as 20 + 12 + 24 + 12 + 128 = 256 - 60); those go with an empty INFO_TS after the DATA
+  // and must arrive byte for byte.
+  constexpr std::size_t kLookedAt = 128;
   pfs_msgs::msg::PfsMapV2V msg;
   msg.vehicle_id(1);
   msg.payload(std::vector<std::uint8_t>(bounds::kV2vPayloadBytes, 0x5A));
+  std::vector<std::vector<std::uint8_t>> sent;
   for (int i = 0; i < kSamples; ++i) {
     msg.payload()[0] = static_cast<std::uint8_t>(i);
+    msg.payload()[kLookedAt] = i % 2 == 1 ? dds::kStatisticsSubmessageId : 0x5A;
     EXPECT_TRUE(writer.write(msg));
+    sent.push_back(msg.payload());
     std::this_thread::sleep_for(50ms);
   }
   std::this_thread::sleep_for(300ms);
@@ -160,9 +179,27 @@ TEST_F(V2vWire, OneMulticastDatagramPerSampleHoweverManyVehiclesListen) {
   EXPECT_GE(static_cast<int>(sizes.size()), kSamples - 1);
   EXPECT_LE(static_cast<int>(sizes.size()), kSamples);
   // What one datagram costs on the link: RTPS header 20 + INFO_TS 12 + DATA header 24 + the
-  // 200-byte sample + the 60-byte statistics submessage Debian's Fast DDS adds to every datagram.
-  for (int s : sizes) EXPECT_LE(s, 320);
-  if (!sizes.empty()) std::printf("V2V datagram: %d bytes of UDP payload\n", sizes.front());
+  // 200-byte sample, without the 60-byte statistics submessage Debian's Fast DDS adds to every
+  // datagram (statistics_strip.hpp); 4 bytes more for the samples with the empty INFO_TS.
+  constexpr int kDatagram = 20 + 12 + 24 + 4 + 4 + 4 + static_cast<int>(bounds::kV2vPayloadBytes);
+  int plain = 0, padded = 0;
+  for (int s : sizes) {
+    EXPECT_TRUE(s == kDatagram || s == kDatagram + 4) << s;
+    EXPECT_LE(s, 300);
+    (s == kDatagram ? plain : padded) += 1;
+  }
+  EXPECT_GE(plain, kSamples / 2 - 1);
+  EXPECT_GE(padded, kSamples / 2 - 1);
+  std::printf("V2V datagrams: %d of %d bytes of UDP payload, %d of %d\n", plain, kDatagram,
+              padded, kDatagram + 4);
+  // Every sample vehicle 1 got is one that was sent, unchanged.
+  std::lock_guard<std::mutex> lock(payloads_mutex);
+  EXPECT_GE(static_cast<int>(payloads.size()), kSamples - 1);
+  for (const auto& p : payloads) {
+    ASSERT_FALSE(p.empty());
+    ASSERT_LT(p[0], sent.size());
+    EXPECT_EQ(p, sent[p[0]]) << "sample " << int(p[0]) << " changed on the way";
+  }
 }
 
 }  // namespace

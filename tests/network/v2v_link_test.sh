@@ -5,11 +5,12 @@
 # plus `pfs echo rt/pfs/v2v`. A raw AF_PACKET capture on B's end of the link sees every frame
 # that crosses it. Vehicle A also has a second interface, its in-vehicle network (a veth pair to a
 # third namespace, with a capture of its own), and `v2v.interfaces` names the radio. The test
-# asserts that B receives A's samples over the link, that each sample crosses it as one datagram
-# of at most 344 bytes of IP, that A's V2V domain never appears on its in-vehicle network, that A
-# sends 10 +- 0.5 samples a second (v2v.max_rate_hz 10 from ~30 maps a second), and that the
-# whole V2V domain (samples, discovery) stays within 4.5 kB/s of the link once discovery is over
-# (10 samples a second of at most 344 B, discovery under 1 kB/s).
+# asserts that B receives A's samples over the link and B's pfsd accepts them all (so none changed
+# on the way), that each sample crosses it as one datagram with one DATA submessage and at most
+# 300 bytes of UDP payload (it prints where the bytes go), that A's V2V domain never appears on
+# its in-vehicle network, that A sends 10 +- 0.5 samples a second (v2v.max_rate_hz 10 from ~30
+# maps a second), and that the whole V2V domain (samples, discovery) stays within 4.5 kB/s of the
+# link once discovery is over (10 samples a second of at most 328 B of IP, discovery under 1 kB/s).
 #
 #   v2v_link_test.sh PFSD PFS SOURCE_DIR SERVICE_DOMAIN V2V_DOMAIN
 #
@@ -104,22 +105,26 @@ while not stop:
     dport = struct.unpack('>H', ip[ihl + 2:ihl + 4])[0]
     data = ip[ihl + 8:ip_len]
     kind = 'other'
+    subs = []
     if data[:4] == b'RTPS':
         p = 20
         kinds = set()
         while p + 4 <= len(data):
             sid, fl = data[p], data[p + 1]
             ln = struct.unpack('<H' if fl & 1 else '>H', data[p + 2:p + 4])[0]
+            subs.append([sid, 4 + (ln if ln or sid in (0x01, 0x09) else len(data) - p - 4), fl])
             if sid == 0x15 and p + 16 <= len(data):
                 wid = data[p + 4 + 8:p + 4 + 12]
                 kinds.add('user' if (wid[3] & 0xC0) == 0 else 'data-%02x%02x' % (wid[2], wid[3]))
             elif sid in (0x06, 0x07, 0x08):
                 kinds.add({6: 'acknack', 7: 'heartbeat', 8: 'gap'}[sid])
-            if ln == 0:
+            if ln == 0 and sid not in (0x01, 0x09):  # PAD and INFO_TS may be empty
                 break
             p += 4 + ln
         kind = 'user' if 'user' in kinds else '+'.join(sorted(kinds)) or 'rtps'
-    frames.append([time.time() - t0, ip_len, dport, kind, socket.inet_ntoa(ip[12:16])])
+    # [time s, IP bytes, UDP port, kind, source, UDP payload bytes, [[submessage id, bytes, flags]]]
+    frames.append([time.time() - t0, ip_len, dport, kind, socket.inet_ntoa(ip[12:16]), len(data),
+                   subs])
 json.dump(frames, open(out, 'w'))
 EOF
 ip netns exec "$ns_b" python3 "$work/analyser.py" "vb$tag" "$work/capture.json" &
@@ -133,7 +138,8 @@ pfsd_a=$!
 pids+=($pfsd_a)
 sleep 1
 ip netns exec "$ns_b" "$pfsd" --config "$work/pfsd-b.yaml" >"$work/pfsd-b.log" 2>&1 &
-pids+=($!)
+pfsd_b=$!
+pids+=($pfsd_b)
 ip netns exec "$ns_b" "$pfs" echo rt/pfs/v2v --domain "$v2v_domain" --transport udp >"$work/v2v-b.jsonl" 2>/dev/null &
 echo_pid=$!
 pids+=($echo_pid)
@@ -149,11 +155,12 @@ kill -INT "$echo_pid" 2>/dev/null || true
 kill -TERM "${pids[0]}" "${pids[1]}"  # the analysers write their captures
 wait "${pids[0]}" || true
 wait "${pids[1]}" || true
-kill -TERM "$pfsd_a" 2>/dev/null || true
+kill -TERM "$pfsd_a" "$pfsd_b" 2>/dev/null || true
 wait "$pfsd_a" 2>/dev/null || true
+wait "$pfsd_b" 2>/dev/null || true
 
 if python3 - "$work/capture.json" "$work/v2v-b.jsonl" "$work/pfsd-a.log" "$v2v_domain" \
-  "$work/capture-in-vehicle.json" <<'EOF'
+  "$work/capture-in-vehicle.json" "$work/pfsd-b.log" <<'EOF'
 import json, sys
 frames = json.load(open(sys.argv[1]))
 in_vehicle = json.load(open(sys.argv[5]))
@@ -172,6 +179,14 @@ print(f"link: {len(link)} V2V-domain datagrams in {dur:.1f} s, {sum(f[1] for f i
       f"{len(user)} carried samples (largest {max((f[1] for f in user), default=0)} B of IP), "
       f"{sum(f[1] for f in link if f[3] != 'user') / max(dur, 1e-9):.0f} B/s discovery")
 print(f"vehicle A sent {sent} V2V samples; vehicle B's pfs echo got {len(from_a)} of them over the link")
+# Vehicle B's pfsd decodes what it hears (CRC included): a sample whose bytes changed on the way
+# (a transport writing into it) is rejected.
+heard, heard_line = None, ""
+for line in open(sys.argv[6]):
+    if "V2V heard: received" in line:
+        heard_line = line.split("V2V heard: ")[1].strip()
+        heard = [int(w.strip(",")) for w in heard_line.split()[:6] if w.strip(",").isdigit()]
+print(f"vehicle B's pfsd heard: {heard_line}")
 kinds = {}
 for f in link:
     k = kinds.setdefault(f[3], [0, 0])
@@ -183,10 +198,38 @@ if sent is None or sent < 30:
     print("FAIL: vehicle A did not report its V2V samples"); ok = False
 elif len(from_a) < 0.9 * sent:
     print("FAIL: fewer than 90 % of A's samples reached B"); ok = False
+if heard is None or len(heard) != 3 or heard[2] != 0 or heard[1] < 0.9 * (sent or 0):
+    print("FAIL: vehicle B's pfsd did not accept 90 % of A's samples or rejected some"); ok = False
 if len(user) > 1.05 * (sent or 0) + 2:
     print("FAIL: more sample datagrams on the link than samples: not one multicast datagram each"); ok = False
-if any(f[1] > 344 for f in user):
-    print("FAIL: a sample datagram above 344 bytes of IP"); ok = False
+# Where a sample datagram's bytes go (UDP payload): the RTPS header, then each submessage.
+names = {0x01: 'PAD', 0x07: 'HEARTBEAT', 0x09: 'INFO_TS', 0x0e: 'INFO_DST', 0x15: 'DATA',
+         0x80: 'Fast DDS statistics 0x80'}
+def layout(f):
+    return " + ".join(["RTPS header 20"] + [f"{names.get(i, hex(i))} {n}" for i, n, _ in f[6]])
+if user:
+    sizes = sorted(f[5] for f in user)
+    largest = max(user, key=lambda f: f[5])
+    print(f"sample datagrams: {sizes[0]}-{sizes[-1]} B of UDP payload (median {sizes[len(sizes) // 2]}); "
+          f"largest {largest[5]} B = {layout(largest)}")
+    shapes = {}
+    for f in user:
+        key = " + ".join(names.get(i, hex(i)) for i, _, _ in f[6])
+        shapes[key] = shapes.get(key, 0) + 1
+    print("sample datagram layouts:", "; ".join(f"{n} x {k}" for k, n in sorted(shapes.items())))
+    # The serialized sample (encapsulation + CDR) is the DATA submessage less its 24-byte header
+    # when no inline QoS (flag Q, 0x02: a key hash, say) is sent.
+    inline_qos = sum(1 for f in user for i, _, fl in f[6] if i == 0x15 and fl & 0x02)
+    serialized = sorted(n - 24 for f in user for i, n, fl in f[6] if i == 0x15)
+    print(f"serialized samples {serialized[0]}-{serialized[-1]} B; {inline_qos} DATA with inline QoS")
+# At most 300 bytes of UDP payload per V2V sample datagram, and each carries one sample (one DATA
+# submessage). Discovery's announcements are larger (docs/topics.md) and are not samples.
+over = [f for f in user if f[5] > 300]
+if over:
+    print(f"FAIL: {len(over)} sample datagrams above 300 B of UDP payload, e.g. {over[0][5]} B: "
+          f"{layout(over[0])}"); ok = False
+if any(sum(1 for i, _, _ in f[6] if i == 0x15) != 1 for f in user):
+    print("FAIL: a sample datagram with more than one DATA submessage"); ok = False
 # v2v.interfaces: A's V2V domain stays off its in-vehicle network.
 leaked = [f for f in in_vehicle if lo <= f[2] < hi and f[4] == "10.78.0.1"]
 print(f"A's in-vehicle network: {len(leaked)} V2V-domain datagrams from A "
@@ -207,7 +250,7 @@ if user:
     rate = sum(f[1] for f in steady) / max(t1 - t0, 1e-9)
     disc = sum(f[1] for f in steady if f[3] != 'user') / max(t1 - t0, 1e-9)
     print(f"steady state: {rate:.0f} B/s of IP on the link, {disc:.0f} B/s of it discovery")
-    # 10 samples a second of at most 344 B of IP, plus discovery under 1 kB/s: within the
+    # 10 samples a second of at most 328 B of IP, plus discovery under 1 kB/s: within the
     # paper's 5.1 kB/s.
     if rate > 4500 or disc > 1000:
         print("FAIL: the V2V domain used more than 4.5 kB/s of the link (or discovery more than "

@@ -194,6 +194,7 @@ struct Daemon::Impl : pfs::PipelineSink {
                                                                 : dds::Transport::kUdpOnly;
       vo.max_message_size = static_cast<std::uint32_t>(config.v2v.max_message_size);
       vo.interface_addresses = config.v2v.interface_addresses;  // the radio (v2v.interfaces)
+      vo.strip_statistics_submessage = true;  // 60 bytes of every datagram no V2V receiver reads
       // The flow controller's period is 100 ms: bytes per period = bytes per second / 10.
       vo.flow_max_bytes_per_period = std::max(1, config.v2v.bandwidth_bytes_per_s / 10);
       vo.flow_period_ms = 100;

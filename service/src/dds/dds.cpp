@@ -14,6 +14,8 @@
 #include <sstream>
 #include <thread>
 
+#include "pfsd/dds/statistics_strip.hpp"
+
 namespace pfsd::dds {
 
 Transport transport_from_name(const std::string& name) {
@@ -156,7 +158,12 @@ Participant::Participant(const ParticipantOptions& options) {
     }
     qos.transport().use_builtin_transports = false;
     qos.transport().user_transports.clear();
-    qos.transport().user_transports.push_back(udp);
+    if (options.strip_statistics_submessage) {
+      qos.transport().user_transports.push_back(
+          std::make_shared<StripStatisticsTransportDescriptor>(udp));
+    } else {
+      qos.transport().user_transports.push_back(udp);
+    }
   }
   if (options.flow_max_bytes_per_period > 0) {
     auto fc = std::make_shared<eprosima::fastdds::rtps::FlowControllerDescriptor>();

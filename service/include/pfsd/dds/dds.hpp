@@ -85,6 +85,10 @@ struct ParticipantOptions {
   /// UDP transports built here: the IPv4 addresses of the interfaces it may use (Fast DDS's
   /// interface allow-list); empty = all. Loopback-only keeps 127.0.0.1 whatever this says.
   std::vector<std::string> interface_addresses;
+  /// UDP transports built here: send every RTPS message without the 60-byte statistics
+  /// submessage Debian's Fast DDS appends to each (statistics_strip.hpp). The V2V participant's:
+  /// a V2V sample datagram is then at most 256 bytes, not 316.
+  bool strip_statistics_submessage = false;
   /// Flow controller for asynchronous writers of this participant: bytes per period. 0 = none.
   std::int32_t flow_max_bytes_per_period = 0;
   std::uint64_t flow_period_ms = 100;
