@@ -1,7 +1,7 @@
 // V2V on the wire: what the shipped V2V profiles really send. A vehicle's V2V writer and three
 // other vehicles' V2V readers (each on a participant of its own, UDP loopback), and a plain UDP
 // socket joined to the V2V multicast group that counts and measures the datagrams the way a
-// packet analyser on the link would. DDS domains 192-193 belong to this file.
+// packet analyser on the link would. DDS domains 191-193 belong to this file.
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
@@ -16,9 +16,12 @@
 #include <thread>
 #include <vector>
 
+#include "pfsd/dds/cdr.hpp"
 #include "pfsd/dds/dds.hpp"
 #include "pfsd/dds/msg_bounds.hpp"
+#include "pfsd/dds/raw_io.hpp"
 #include "pfsd/dds/statistics_strip.hpp"
+#include "pfsd/dds/topic_table.hpp"
 #include "pfsd/dds/topics.hpp"
 #include "pfs_msgs/msg/PfsMapV2VPubSubTypes.h"
 
@@ -200,6 +203,28 @@ TEST_F(V2vWire, OneMulticastDatagramPerSampleHoweverManyVehiclesListen) {
     ASSERT_LT(p[0], sent.size());
     EXPECT_EQ(p, sent[p[0]]) << "sample " << int(p[0]) << " changed on the way";
   }
+}
+
+// pfsd's V2V writer writes bytes through a type as large as its reader's (4 kB: a participant
+// has one type per topic, and the reader must see over-bound samples to count them); what it
+// sends stays within the IDL's 200-byte sample, so one datagram is at most 256 bytes.
+TEST_F(V2vWire, TheRawV2vWriterSendsNothingAboveTheSampleBound) {
+  dds::Participant sender(vehicle(191, "vehicle.raw", true));
+  dds::RawOptions wo;
+  wo.max_bytes = 4096;
+  wo.max_write_bytes = static_cast<std::uint32_t>(bounds::kV2vSampleBytes);
+  wo.writer = dds::WriterTweaks{true, true};
+  dds::RawWriter writer(sender, *topics::find(topics::kPfsV2v), wo);
+  pfs_msgs::msg::PfsMapV2V msg;
+  msg.vehicle_id(7);
+  dds::RawSample sample;
+  msg.payload(std::vector<std::uint8_t>(bounds::kV2vPayloadBytes, 0x5A));
+  dds::serialize_reusing(msg, sample.bytes);
+  ASSERT_EQ(sample.bytes.size(), bounds::kV2vSampleBytes);
+  EXPECT_TRUE(writer.write(sample));
+  sample.bytes.push_back(0);
+  EXPECT_FALSE(writer.write(sample));
+  EXPECT_EQ(writer.refused(), 1u);
 }
 
 }  // namespace

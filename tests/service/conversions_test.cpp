@@ -305,6 +305,7 @@ TEST(Conversions, V2vSampleSerialisesWithin200Bytes) {
   pfs_msgs::msg::PfsMapV2V msg;
   to_msg(0xFFFFFFFFu, std::vector<std::uint8_t>(bounds::kV2vPayloadBytes, 0xA5), msg);
   EXPECT_EQ(serialized_bytes(msg), 200u);
+  EXPECT_EQ(serialized_bytes(msg), bounds::kV2vSampleBytes);  // what the V2V writer lets through
   pfs_msgs::msg::PfsMapV2VPubSubType type;
   EXPECT_LE(type.getSerializedSizeProvider(&msg)(), 200u);
   EXPECT_LE(type.m_typeSize, 200u + 4u);  // the type's own maximum (+ Fast DDS's 4-byte slack)

@@ -203,6 +203,8 @@ struct Daemon::Impl : pfs::PipelineSink {
       dds::RawOptions wo;
       wo.profile = profiles::kV2vWriter;
       wo.max_bytes = tuning::kV2vMaxReceivedBytes;  // the type's one size, reader's and writer's
+      // ... but this vehicle sends the IDL's sample at most: one datagram of at most 256 bytes.
+      wo.max_write_bytes = static_cast<std::uint32_t>(bounds::kV2vSampleBytes);
       wo.writer = dds::WriterTweaks{true, true};
       v2v_writer = std::make_unique<dds::RawWriter>(*v2v_participant, v2v_topic, wo);
       if (config.v2v.subscribe) {
@@ -355,6 +357,10 @@ struct Daemon::Impl : pfs::PipelineSink {
     try {
       dds::serialize_reusing(v2v.encode(map), v2v_out.bytes);
       const bool written = v2v_writer->write(v2v_out);
+      if (!written && v2v_out.bytes.size() > bounds::kV2vSampleBytes) {
+        spdlog::error("V2V sample of {} bytes not sent: above the {}-byte bound",
+                      v2v_out.bytes.size(), bounds::kV2vSampleBytes);
+      }
       const std::optional<int> points = v2v.sent(map.stamp_ns, written);
       if (written) {
         stats.v2v_published = v2v.published();

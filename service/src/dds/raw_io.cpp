@@ -28,7 +28,7 @@ void RawReader::on_data_available(fdds::DataReader* reader) {
 
 RawWriter::RawWriter(Participant& participant, const topics::TopicInfo& topic,
                      const RawOptions& options)
-    : participant_(participant) {
+    : participant_(participant), max_write_bytes_(options.max_write_bytes) {
   fdds::Topic* t = participant.topic(
       topic.topic, fdds::TypeSupport(new RawType(topic.make_type(), options.max_bytes)));
   const std::string& profile = options.profile.empty() ? topic.writer_profile : options.profile;
@@ -41,6 +41,10 @@ RawWriter::RawWriter(Participant& participant, const topics::TopicInfo& topic,
 RawWriter::~RawWriter() { participant_.publisher()->delete_datawriter(writer_); }
 
 bool RawWriter::write(const RawSample& sample) {
+  if (max_write_bytes_ > 0 && sample.bytes.size() > max_write_bytes_) {
+    ++refused_;
+    return false;
+  }
   return writer_->write(const_cast<RawSample*>(&sample));
 }
 

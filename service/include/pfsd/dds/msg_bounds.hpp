@@ -14,6 +14,10 @@ inline constexpr std::size_t kDisparityPixels = 4194304;    // DisparityImage.da
 inline constexpr std::size_t kControlPoints = 256;          // PfsMap.control_points, .attributes
 inline constexpr std::size_t kPrimitives = 32;              // PfsMap.primitives
 inline constexpr std::size_t kV2vPayloadBytes = 188;        // PfsMapV2V.payload: 200 B sample
+/// Not an IDL bound: the largest serialised PfsMapV2V (encapsulation 4, vehicle_id 4, sequence
+/// length 4, payload), what the V2V writer sends at most; 56 bytes of RTPS around it make the
+/// largest V2V datagram (docs/topics.md).
+inline constexpr std::size_t kV2vSampleBytes = 4 + 4 + 4 + kV2vPayloadBytes;
 inline constexpr std::size_t kStatusInputs = 8;             // Status.inputs
 inline constexpr std::size_t kRejectReasons = 16;           // InputStatus.rejected
 inline constexpr std::size_t kReasonChars = 31;             // RejectCount.reason

@@ -17,6 +17,10 @@ namespace pfsd::dds {
 struct RawOptions {
   std::string profile;          ///< "" = the topic's profile for that direction
   std::uint32_t max_bytes = 0;  ///< largest sample kept (RawType); 0 = the type's bound
+  /// Writers: the largest sample write() sends (a larger one is refused and counted); 0 = any the
+  /// type holds. A participant has one type per topic, so a writer beside a reader that keeps
+  /// over-bound samples (max_bytes) has that reader's size: this keeps what it sends to the bound.
+  std::uint32_t max_write_bytes = 0;
   ReaderTweaks reader;
   WriterTweaks writer;
 };
@@ -58,7 +62,9 @@ class RawWriter {
   ~RawWriter();
   RawWriter(const RawWriter&) = delete;
   RawWriter& operator=(const RawWriter&) = delete;
+  /// False when Fast DDS refuses the sample or it is above max_write_bytes (refused()).
   bool write(const RawSample& sample);
+  std::uint64_t refused() const { return refused_; }
   int matched() const { return listener_.matched.load(); }
   fdds::DataWriter* get() const { return writer_; }
   bool wait_for_readers(int n, std::chrono::milliseconds timeout) const {
@@ -69,6 +75,8 @@ class RawWriter {
   Participant& participant_;
   WriterListener listener_;
   fdds::DataWriter* writer_ = nullptr;
+  std::uint32_t max_write_bytes_ = 0;
+  std::uint64_t refused_ = 0;
 };
 
 }  // namespace pfsd::dds
