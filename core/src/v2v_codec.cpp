@@ -25,14 +25,35 @@ using v2v_detail::BitReader;
 using v2v_detail::BitWriter;
 
 constexpr std::int64_t kMaxAbsSteps = std::int64_t{1} << 30;
-constexpr int kParamBits = 5;  // k0, k_pos, k_size fields
-constexpr int kErrorBits = 8;  // achieved error field, mm
-constexpr int kMaxParamK = (1 << kParamBits) - 1;
-constexpr double kTwoPi = 2.0 * M_PI;
-constexpr int kPoseYawBits = 22;  // pi / 2^22 = 7.5e-7 rad: 0.075 mm at 100 m
+
+// Widths of the bit stream's fixed-size fields, in bits: the one table that the writers
+// (put_sized, put_header, put_body) and the readers (get_sized, decode_header, decode_body) take
+// them from.
+namespace field {
 // Header integers of variable size (vehicle id, pose position) are a 6-bit bit length L and then
 // L bits, so small values (the usual ids, an odometry frame near its origin) cost little.
-constexpr int kLengthBits = 6;
+constexpr int kLength = 6;
+constexpr int kStamp = 64;     // map stamp, ns
+constexpr int kPoseYaw = 22;   // reference yaw: pi / 2^22 = 7.5e-7 rad, 0.075 mm at 100 m
+constexpr int kStepCode = 8;   // position step code; the primitives' step code too
+constexpr int kDegree = 3;
+constexpr int kCount = 8;      // control points n, primitives m
+constexpr int kError = 8;      // achieved error, mm
+constexpr int kMode = 4;       // control point predictor mode
+constexpr int kParam = 5;      // Rice parameters k0, k_first, k_pos, k_size
+constexpr int kReset = 2;      // adaptive k reset code
+constexpr int kOutlier = 1;    // adaptive k outlier code
+constexpr int kYawBits = 4;    // primitive yaw bits - kV2vMinYawBits
+constexpr int kFlag = 1;       // coupling, attribute runs, attribute bit, rectangle
+constexpr int kRunK = 3;       // Rice parameter of the attribute runs
+// Not a width: the fixed Rice parameter of the attribute run count, written and read once each.
+constexpr int kRunCountRiceK = 1;
+}  // namespace field
+// Flags are read with BitReader::get_bit.
+static_assert(field::kFlag == 1);
+
+constexpr int kMaxParamK = (1 << field::kParam) - 1;
+constexpr double kTwoPi = 2.0 * M_PI;
 constexpr int kMaxIdBits = 32;
 constexpr int kMaxPoseBits = 33;  // zigzag of an int32
 constexpr double kMaxPoseAbs_m = 2.2e6;  // coarse pre-check before the int32 millimetre check
@@ -83,8 +104,7 @@ std::uint64_t outlier_add_of(int code) { return code == 0 ? 2 : 4; }
 // With |a|, |b|, |c| <= 2^30 the prediction stays within 2^34.
 constexpr std::array<std::int64_t, 4> kAlpha4 = {0, 2, 3, 4};
 constexpr std::array<std::int64_t, 4> kBeta4 = {0, 1, 2, 4};
-constexpr int kModeBits = 4;
-constexpr int kModeCount = 1 << kModeBits;
+constexpr int kModeCount = 1 << field::kMode;
 
 // i = number of points before this one (1, 2 or more): the first predictions use what exists.
 std::int64_t predict(int mode, std::size_t i, std::int64_t a, std::int64_t b, std::int64_t c) {
@@ -600,7 +620,7 @@ void residuals(const Quantised& q, int mode, bool couple, std::size_t i, std::ui
 template <class Sink>
 void put_sized(Sink& s, std::uint64_t u) {
   const int len = v2v_detail::bit_len(u);
-  s.put(static_cast<std::uint64_t>(len), kLengthBits);
+  s.put(static_cast<std::uint64_t>(len), field::kLength);
   s.put(u, len);
 }
 
@@ -612,11 +632,11 @@ void put_header(Sink& s, std::uint32_t vehicle_id, StampNs stamp_ns, const Pose2
                 std::int64_t step_code) {
   using v2v_detail::zigzag;
   put_sized(s, vehicle_id);
-  s.put(static_cast<std::uint64_t>(stamp_ns), 64);
+  s.put(static_cast<std::uint64_t>(stamp_ns), field::kStamp);
   put_sized(s, zigzag(pose_mm(pose.x_m)));
   put_sized(s, zigzag(pose_mm(pose.y_m)));
-  s.put(angle_code(pose.yaw_rad, kPoseYawBits), kPoseYawBits);
-  s.put(static_cast<std::uint64_t>(step_code), 8);
+  s.put(angle_code(pose.yaw_rad, field::kPoseYaw), field::kPoseYaw);
+  s.put(static_cast<std::uint64_t>(step_code), field::kStepCode);
 }
 
 // Writes (or counts) the bit stream after the header: the one place that defines it.
@@ -624,25 +644,25 @@ template <class Sink>
 void put_body(Sink& s, const Quantised& q, int degree, const Params& p) {
   using v2v_detail::put_rice;
   using v2v_detail::zigzag;
-  s.put(static_cast<std::uint64_t>(degree), 3);
-  s.put(q.n, 8);
-  s.put(q.m, 8);
+  s.put(static_cast<std::uint64_t>(degree), field::kDegree);
+  s.put(q.n, field::kCount);
+  s.put(q.m, field::kCount);
   // The achieved error travels with the sample, so a receiver knows what it can rely on (its
   // size does not depend on the value: counted before the value is known).
-  if (q.n > 0 || q.m > 0) s.put(q.error_code, kErrorBits);
+  if (q.n > 0 || q.m > 0) s.put(q.error_code, field::kError);
   if (q.n > 0) {
-    s.put(static_cast<std::uint64_t>(p.mode), kModeBits);
-    s.put(p.couple ? 1u : 0u, 1);
-    s.put(static_cast<std::uint64_t>(p.k0), kParamBits);
-    s.put(static_cast<std::uint64_t>(p.reset_code), 2);
-    s.put(static_cast<std::uint64_t>(p.outlier_code), 1);
-    s.put(static_cast<std::uint64_t>(p.k_first), kParamBits);
+    s.put(static_cast<std::uint64_t>(p.mode), field::kMode);
+    s.put(p.couple ? 1u : 0u, field::kFlag);
+    s.put(static_cast<std::uint64_t>(p.k0), field::kParam);
+    s.put(static_cast<std::uint64_t>(p.reset_code), field::kReset);
+    s.put(static_cast<std::uint64_t>(p.outlier_code), field::kOutlier);
+    s.put(static_cast<std::uint64_t>(p.k_first), field::kParam);
   }
   if (q.m > 0) {
-    s.put(static_cast<std::uint64_t>(q.pstep_code), 8);
-    s.put(static_cast<std::uint64_t>(q.yaw_bits - kV2vMinYawBits), 4);
-    s.put(static_cast<std::uint64_t>(p.k_pos), kParamBits);
-    s.put(static_cast<std::uint64_t>(p.k_size), kParamBits);
+    s.put(static_cast<std::uint64_t>(q.pstep_code), field::kStepCode);
+    s.put(static_cast<std::uint64_t>(q.yaw_bits - kV2vMinYawBits), field::kYawBits);
+    s.put(static_cast<std::uint64_t>(p.k_pos), field::kParam);
+    s.put(static_cast<std::uint64_t>(p.k_size), field::kParam);
   }
   if (q.n > 0) {
     put_rice(s, zigzag(q.x[0]), p.k_first);
@@ -656,15 +676,15 @@ void put_body(Sink& s, const Quantised& q, int degree, const Params& p) {
       coder.update(u1, u2);
     }
     // Attributes: raw bitmap, or runs (they come in long runs along the curve).
-    s.put(p.attr_rle ? 1u : 0u, 1);
+    s.put(p.attr_rle ? 1u : 0u, field::kFlag);
     if (!p.attr_rle) {
-      for (std::size_t i = 0; i < q.n; ++i) s.put(q.attr[i], 1);
+      for (std::size_t i = 0; i < q.n; ++i) s.put(q.attr[i], field::kFlag);
     } else {
-      s.put(q.attr[0], 1);
-      s.put(static_cast<std::uint64_t>(p.k_run), 3);
+      s.put(q.attr[0], field::kFlag);
+      s.put(static_cast<std::uint64_t>(p.k_run), field::kRunK);
       std::size_t runs = 1;
       for (std::size_t i = 1; i < q.n; ++i) runs += q.attr[i] != q.attr[i - 1] ? 1 : 0;
-      put_rice(s, runs - 1, 1);
+      put_rice(s, runs - 1, field::kRunCountRiceK);
       std::size_t len = 1;
       for (std::size_t i = 1; i < q.n; ++i) {  // all runs but the last (implied by n)
         if (q.attr[i] != q.attr[i - 1]) {
@@ -677,7 +697,7 @@ void put_body(Sink& s, const Quantised& q, int degree, const Params& p) {
     }
   }
   for (std::size_t j = 0; j < q.m; ++j) {
-    s.put(q.kind[j], 1);
+    s.put(q.kind[j], field::kFlag);
     put_rice(s, zigzag(q.cx[j]), p.k_pos);
     put_rice(s, zigzag(q.cy[j]), p.k_pos);
     put_rice(s, static_cast<std::uint64_t>(q.s1[j]), p.k_size);
@@ -1046,7 +1066,7 @@ V2vDecodeResult read_failure(const BitReader& r, std::string_view what) {
 // A put_sized value of at most max_bits bits.
 bool get_sized(BitReader& r, int max_bits, std::uint64_t& u) {
   std::uint64_t len = 0;
-  if (!r.get(kLengthBits, len)) return false;
+  if (!r.get(field::kLength, len)) return false;
   if (len > static_cast<std::uint64_t>(max_bits)) return false;
   return r.get(static_cast<int>(len), u);
 }
@@ -1055,10 +1075,10 @@ V2vDecodeResult decode_header(BitReader& r, V2vHeader& h) {
   using v2v_detail::unzigzag;
   std::uint64_t id = 0, stamp = 0, x = 0, y = 0, yaw = 0, step = 0;
   if (!get_sized(r, kMaxIdBits, id)) return read_failure(r, "vehicle id");
-  if (!r.get(64, stamp)) return fail(V2vDecodeError::kTruncated, "bit stream ends in the stamp");
+  if (!r.get(field::kStamp, stamp)) return fail(V2vDecodeError::kTruncated, "bit stream ends in the stamp");
   if (!get_sized(r, kMaxPoseBits, x) || !get_sized(r, kMaxPoseBits, y))
     return read_failure(r, "reference pose position");
-  if (!r.get(kPoseYawBits, yaw) || !r.get(8, step))
+  if (!r.get(field::kPoseYaw, yaw) || !r.get(field::kStepCode, step))
     return fail(V2vDecodeError::kTruncated, "bit stream ends in the header");
   const std::int64_t x_mm = unzigzag(x), y_mm = unzigzag(y);
   constexpr std::int64_t kMin = std::numeric_limits<std::int32_t>::min();
@@ -1070,7 +1090,7 @@ V2vDecodeResult decode_header(BitReader& r, V2vHeader& h) {
   h.stamp_ns = static_cast<StampNs>(stamp);
   h.reference_pose_in_world.x_m = static_cast<double>(x_mm) * kV2vPoseUnit_m;
   h.reference_pose_in_world.y_m = static_cast<double>(y_mm) * kV2vPoseUnit_m;
-  h.reference_pose_in_world.yaw_rad = angle_of_code(yaw, kPoseYawBits);
+  h.reference_pose_in_world.yaw_rad = angle_of_code(yaw, field::kPoseYaw);
   h.position_step_m = step_of(static_cast<std::int64_t>(step));
   return {};
 }
@@ -1080,10 +1100,10 @@ V2vDecodeResult decode_body(BitReader& r, V2vHeader& h, PfsMap& out) {
   using v2v_detail::get_rice;
   using v2v_detail::unzigzag;
   std::uint64_t degree = 0, n64 = 0, m64 = 0;
-  if (!r.get(3, degree) || !r.get(8, n64) || !r.get(8, m64))
+  if (!r.get(field::kDegree, degree) || !r.get(field::kCount, n64) || !r.get(field::kCount, m64))
     return fail(V2vDecodeError::kTruncated, "bit stream ends in the counts");
   std::uint64_t error_code = 0;
-  if ((n64 > 0 || m64 > 0) && !r.get(kErrorBits, error_code))
+  if ((n64 > 0 || m64 > 0) && !r.get(field::kError, error_code))
     return fail(V2vDecodeError::kTruncated, "bit stream ends in the error field");
   h.max_error_m = static_cast<double>(error_code) * kV2vErrorUnit_m;
   if (degree < static_cast<std::uint64_t>(kV2vMinDegree))
@@ -1092,11 +1112,12 @@ V2vDecodeResult decode_body(BitReader& r, V2vHeader& h, PfsMap& out) {
   const auto m = static_cast<std::size_t>(m64);
   std::uint64_t mode = 0, couple = 0, k0 = 0, reset = 0, outlier = 0, k_first = 0, k_pos = 0,
                 k_size = 0, pstep = 0, yaw_field = 0;
-  if (n > 0 && (!r.get(kModeBits, mode) || !r.get(1, couple) || !r.get(kParamBits, k0) ||
-                !r.get(2, reset) || !r.get(1, outlier) || !r.get(kParamBits, k_first)))
+  if (n > 0 && (!r.get(field::kMode, mode) || !r.get(field::kFlag, couple) ||
+                !r.get(field::kParam, k0) || !r.get(field::kReset, reset) ||
+                !r.get(field::kOutlier, outlier) || !r.get(field::kParam, k_first)))
     return fail(V2vDecodeError::kTruncated, "bit stream ends in the predictor parameters");
-  if (m > 0 && (!r.get(8, pstep) || !r.get(4, yaw_field) || !r.get(kParamBits, k_pos) ||
-                !r.get(kParamBits, k_size)))
+  if (m > 0 && (!r.get(field::kStepCode, pstep) || !r.get(field::kYawBits, yaw_field) ||
+                !r.get(field::kParam, k_pos) || !r.get(field::kParam, k_size)))
     return fail(V2vDecodeError::kTruncated, "bit stream ends in the primitive parameters");
   if (m > 0 && pstep == 0) return fail(V2vDecodeError::kInvalidField, "primitive step 0");
   const double pstep_m = step_of(static_cast<std::int64_t>(pstep));
@@ -1164,9 +1185,9 @@ V2vDecodeResult decode_body(BitReader& r, V2vHeader& h, PfsMap& out) {
     } else {
       unsigned value = 0;
       std::uint64_t k_run = 0, extra_runs = 0;
-      if (!r.get_bit(value) || !r.get(3, k_run))
+      if (!r.get_bit(value) || !r.get(field::kRunK, k_run))
         return fail(V2vDecodeError::kTruncated, "bit stream ends in attributes");
-      if (!get_rice(r, 1, extra_runs)) return read_failure(r, "attribute run count");
+      if (!get_rice(r, field::kRunCountRiceK, extra_runs)) return read_failure(r, "attribute run count");
       if (extra_runs >= n) return fail(V2vDecodeError::kInvalidField, "more attribute runs than points");
       std::size_t pos = 0;
       for (std::uint64_t j = 0; j < extra_runs; ++j) {
