@@ -33,19 +33,19 @@ namespace field {
 // Header integers of variable size (vehicle id, pose position) are a 6-bit bit length L and then
 // L bits, so small values (the usual ids, an odometry frame near its origin) cost little.
 constexpr int kLength = 6;
-constexpr int kStamp = 64;     // map stamp, ns
-constexpr int kPoseYaw = 22;   // reference yaw: pi / 2^22 = 7.5e-7 rad, 0.075 mm at 100 m
-constexpr int kStepCode = 8;   // position step code; the primitives' step code too
+constexpr int kStamp = 64;    // map stamp, ns
+constexpr int kPoseYaw = 22;  // reference yaw: pi / 2^22 = 7.5e-7 rad, 0.075 mm at 100 m
+constexpr int kStepCode = 8;  // position step code; the primitives' step code too
 constexpr int kDegree = 3;
-constexpr int kCount = 8;      // control points n, primitives m
-constexpr int kError = 8;      // achieved error, mm
-constexpr int kMode = 4;       // control point predictor mode
-constexpr int kParam = 5;      // Rice parameters k0, k_first, k_pos, k_size
-constexpr int kReset = 2;      // adaptive k reset code
-constexpr int kOutlier = 1;    // adaptive k outlier code
-constexpr int kYawBits = 4;    // primitive yaw bits - kV2vMinYawBits
-constexpr int kFlag = 1;       // coupling, attribute runs, attribute bit, rectangle
-constexpr int kRunK = 3;       // Rice parameter of the attribute runs
+constexpr int kCount = 8;    // control points n, primitives m
+constexpr int kError = 8;    // achieved error, mm
+constexpr int kMode = 4;     // control point predictor mode
+constexpr int kParam = 5;    // Rice parameters k0, k_first, k_pos, k_size
+constexpr int kReset = 2;    // adaptive k reset code
+constexpr int kOutlier = 1;  // adaptive k outlier code
+constexpr int kYawBits = 4;  // primitive yaw bits - kV2vMinYawBits
+constexpr int kFlag = 1;     // coupling, attribute runs, attribute bit, rectangle
+constexpr int kRunK = 3;     // Rice parameter of the attribute runs
 // Not a width: the fixed Rice parameter of the attribute run count, written and read once each.
 constexpr int kRunCountRiceK = 1;
 }  // namespace field
@@ -1075,7 +1075,8 @@ V2vDecodeResult decode_header(BitReader& r, V2vHeader& h) {
   using v2v_detail::unzigzag;
   std::uint64_t id = 0, stamp = 0, x = 0, y = 0, yaw = 0, step = 0;
   if (!get_sized(r, kMaxIdBits, id)) return read_failure(r, "vehicle id");
-  if (!r.get(field::kStamp, stamp)) return fail(V2vDecodeError::kTruncated, "bit stream ends in the stamp");
+  if (!r.get(field::kStamp, stamp))
+    return fail(V2vDecodeError::kTruncated, "bit stream ends in the stamp");
   if (!get_sized(r, kMaxPoseBits, x) || !get_sized(r, kMaxPoseBits, y))
     return read_failure(r, "reference pose position");
   if (!r.get(field::kPoseYaw, yaw) || !r.get(field::kStepCode, step))
@@ -1187,7 +1188,8 @@ V2vDecodeResult decode_body(BitReader& r, V2vHeader& h, PfsMap& out) {
       std::uint64_t k_run = 0, extra_runs = 0;
       if (!r.get_bit(value) || !r.get(field::kRunK, k_run))
         return fail(V2vDecodeError::kTruncated, "bit stream ends in attributes");
-      if (!get_rice(r, field::kRunCountRiceK, extra_runs)) return read_failure(r, "attribute run count");
+      if (!get_rice(r, field::kRunCountRiceK, extra_runs))
+        return read_failure(r, "attribute run count");
       if (extra_runs >= n) return fail(V2vDecodeError::kInvalidField, "more attribute runs than points");
       std::size_t pos = 0;
       for (std::uint64_t j = 0; j < extra_runs; ++j) {

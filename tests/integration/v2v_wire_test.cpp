@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "pfs_msgs/msg/PfsMapV2VPubSubTypes.h"
 #include "pfsd/dds/cdr.hpp"
 #include "pfsd/dds/dds.hpp"
 #include "pfsd/dds/msg_bounds.hpp"
@@ -23,7 +24,6 @@
 #include "pfsd/dds/statistics_strip.hpp"
 #include "pfsd/dds/topic_table.hpp"
 #include "pfsd/dds/topics.hpp"
-#include "pfs_msgs/msg/PfsMapV2VPubSubTypes.h"
 
 namespace pfsd {
 namespace {
@@ -39,7 +39,7 @@ dds::ParticipantOptions vehicle(int domain, const char* name, bool flow) {
   o.profile = profiles::kV2vParticipant;
   o.transport = dds::Transport::kLoopbackOnly;
   o.max_message_size = 1400;
-  o.strip_statistics_submessage = true;  // as pfsd's V2V participant
+  o.strip_statistics_submessage = true;          // as pfsd's V2V participant
   if (flow) o.flow_max_bytes_per_period = 1000;  // pfsd's default: 10 kB/s in 100 ms periods
   return o;
 }
@@ -193,8 +193,8 @@ TEST_F(V2vWire, OneMulticastDatagramPerSampleHoweverManyVehiclesListen) {
   }
   EXPECT_GE(plain, kSamples / 2 - 1);
   EXPECT_GE(padded, kSamples / 2 - 1);
-  std::printf("V2V datagrams: %d of %d bytes of UDP payload, %d of %d\n", plain, kDatagram,
-              padded, kDatagram + 4);
+  std::printf("V2V datagrams: %d of %d bytes of UDP payload, %d of %d\n", plain, kDatagram, padded,
+              kDatagram + 4);
   // Every sample vehicle 1 got is one that was sent, unchanged.
   std::lock_guard<std::mutex> lock(payloads_mutex);
   EXPECT_GE(static_cast<int>(payloads.size()), kSamples - 1);

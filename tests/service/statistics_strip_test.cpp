@@ -17,13 +17,13 @@ using Bytes = std::vector<std::uint8_t>;
 /// RTPS header 20 + INFO_TS 12 + DATA (24-byte header + `payload`), little endian.
 Bytes rtps_message(const Bytes& payload) {
   Bytes m = {'R', 'T', 'P', 'S', 2, 3, 1, 15};
-  m.resize(20, 0x11);                       // GUID prefix
-  m.insert(m.end(), {0x09, 0x01, 8, 0});    // INFO_TS, E
-  m.resize(m.size() + 8, 0x22);             // timestamp
+  m.resize(20, 0x11);                     // GUID prefix
+  m.insert(m.end(), {0x09, 0x01, 8, 0});  // INFO_TS, E
+  m.resize(m.size() + 8, 0x22);           // timestamp
   const std::size_t length = 20 + payload.size();
   m.insert(m.end(), {0x15, 0x05, static_cast<std::uint8_t>(length & 0xff),
                      static_cast<std::uint8_t>(length >> 8)});  // DATA, E|D
-  m.resize(m.size() + 20, 0x33);            // extra flags, ids, sequence number
+  m.resize(m.size() + 20, 0x33);                                // extra flags, ids, sequence number
   m.insert(m.end(), payload.begin(), payload.end());
   return m;
 }
@@ -91,7 +91,8 @@ TEST(StatisticsStrip, AMessageTheTransportWouldOverwriteGetsEmptyInfoTsUntilItWo
     EXPECT_EQ(Bytes(out.begin(), out.begin() + message.size()), message);
     for (int k = 0; k < runs; ++k) {
       const auto at = out.begin() + message.size() + 4 * k;
-      EXPECT_EQ(Bytes(at, at + 4), Bytes(std::begin(kInfoTsInvalidate), std::end(kInfoTsInvalidate)));
+      EXPECT_EQ(Bytes(at, at + 4),
+                Bytes(std::begin(kInfoTsInvalidate), std::end(kInfoTsInvalidate)));
     }
     EXPECT_FALSE(transport_would_write(out)) << runs;
   }
@@ -122,7 +123,8 @@ TEST(StatisticsStrip, RandomPayloadsAreNeverLeftForTheTransportToOverwrite) {
     // Bytes mostly 0x80 at a quarter of the trials, so the padded path is taken often.
     const bool eighties = spot(rng) == 0;
     for (auto& b : payload) {
-      b = eighties && spot(rng) != 0 ? kStatisticsSubmessageId : static_cast<std::uint8_t>(byte(rng));
+      b = eighties && spot(rng) != 0 ? kStatisticsSubmessageId
+                                     : static_cast<std::uint8_t>(byte(rng));
     }
     const Bytes message = rtps_message(payload);
     const Bytes sent = with_statistics(message);

@@ -60,8 +60,8 @@ std::span<const std::uint8_t> without_statistics_submessage(std::span<const std:
   if (message[at] != kStatisticsSubmessageId) return message;
   // The submessage's length field, in the byte order its flags' E bit gives: exactly the body.
   const bool little = (message[at + 1] & 1) != 0;
-  const unsigned length = little ? message[at + 2] | (message[at + 3] << 8)
-                                 : (message[at + 2] << 8) | message[at + 3];
+  const unsigned length =
+      little ? message[at + 2] | (message[at + 3] << 8) : (message[at + 2] << 8) | message[at + 3];
   if (length != kStatisticsSubmessageBytes - 4) return message;
   const std::span<const std::uint8_t> stripped = message.first(at);
   if (!looks_like_statistics(stripped)) return stripped;
