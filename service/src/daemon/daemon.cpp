@@ -198,6 +198,7 @@ struct Daemon::Impl : pfs::PipelineSink {
       // from the outbox and says on rt/pfs/radio/status what it sent and heard.
       dds::RawOptions oo;
       oo.max_bytes = tuning::kV2vMaxReceivedBytes;
+      oo.max_write_bytes = static_cast<std::uint32_t>(bounds::kV2vSampleBytes);
       v2v_outbox =
           std::make_unique<dds::RawWriter>(*participant, *topics::find(topics::kV2vOutbox), oo);
       v2v_writer = v2v_outbox.get();
@@ -346,6 +347,10 @@ struct Daemon::Impl : pfs::PipelineSink {
     try {
       dds::serialize_reusing(v2v.encode(map), v2v_out.bytes);
       const bool written = v2v_writer->write(v2v_out);
+      if (!written && v2v_out.bytes.size() > bounds::kV2vSampleBytes) {
+        spdlog::error("V2V sample of {} bytes not sent: above the {}-byte bound",
+                      v2v_out.bytes.size(), bounds::kV2vSampleBytes);
+      }
       const std::optional<int> points = v2v.sent(map.stamp_ns, written);
       if (written) {
         stats.v2v_published = v2v.published();

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "pfsd/daemon/tuning.hpp"
+#include "pfsd/dds/msg_bounds.hpp"
 #include "pfsd/dds/topic_table.hpp"
 #include "pfsd/dds/topics.hpp"
 
@@ -21,6 +22,7 @@ V2vLink make_v2v_link(const DaemonConfig& config, V2vHeard heard) {
                                                             : dds::Transport::kUdpOnly;
   vo.max_message_size = static_cast<std::uint32_t>(config.v2v.max_message_size);
   vo.interface_addresses = config.v2v.interface_addresses;  // the radio (v2v.interfaces)
+  vo.strip_statistics_submessage = true;  // 60 bytes of every datagram no V2V receiver reads
   // The flow controller's period is 100 ms: bytes per period = bytes per second / 10.
   vo.flow_max_bytes_per_period = std::max(1, config.v2v.bandwidth_bytes_per_s / 10);
   vo.flow_period_ms = 100;
@@ -29,6 +31,8 @@ V2vLink make_v2v_link(const DaemonConfig& config, V2vHeard heard) {
   dds::RawOptions wo;
   wo.profile = profiles::kV2vWriter;
   wo.max_bytes = tuning::kV2vMaxReceivedBytes;  // the type's one size, reader's and writer's
+  // ... but this vehicle sends the IDL's sample at most: one datagram of at most 256 bytes.
+  wo.max_write_bytes = static_cast<std::uint32_t>(bounds::kV2vSampleBytes);
   wo.writer = dds::WriterTweaks{true, true};
   link.writer = std::make_unique<dds::RawWriter>(*link.participant, v2v_topic, wo);
   if (config.v2v.subscribe) {
