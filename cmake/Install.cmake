@@ -42,6 +42,9 @@ configure_file(${PROJECT_SOURCE_DIR}/systemd/pfsd.service.in
 install(FILES ${PROJECT_BINARY_DIR}/systemd/pfsd.service DESTINATION ${pfsd_unit_dest})
 install(FILES ${PROJECT_SOURCE_DIR}/systemd/pfsd.sysusers DESTINATION ${pfsd_sysusers_dest}
         RENAME pfsd.conf)
+# The socket buffer caps pfsd's image input needs (a unit cannot raise them: they are global).
+install(FILES ${PROJECT_SOURCE_DIR}/systemd/pfsd-sysctl.conf DESTINATION lib/sysctl.d
+        RENAME 60-pfsd.conf)
 
 # QoS profiles and scenes where the binaries look for them (PFS_INSTALL_DATADIR), plus the
 # shipped defaults as a reference copy that an upgrade may overwrite.

@@ -11,6 +11,7 @@ service:
   debug_grid: false  # publish the grid on rt/pfs/grid
   debug_grid_period_s: 1  # [s] period of rt/pfs/grid
   log_level: info  # log level
+  socket_buffer_bytes: 0  # [B] UDP receive and send socket buffers of the in-vehicle participant; 0 = room for two disparity images of limits.max_image_pixels (2 B a pixel, + 1/8). Linux caps it at net.core.rmem_max / wmem_max: pfsd warns at start with the sysctl to set
 
 realtime:
   fifo_priority: 0  # SCHED_FIFO priority of the pipeline thread; 0 = normal scheduling
@@ -24,6 +25,12 @@ pipeline:
   stereo_timeout_s: 0.5  # [s] stereo camera silent longer than this is reported stale
   ego_timeout_s: 0.2  # [s] ego-motion silent longer than this is reported stale
   stereo_required: false  # when false, a vehicle without a stereo camera is not degraded
+  radar_required: true  # when false, a vehicle without radar is not degraded (a camera-only vehicle: images make the maps while no scan arrives)
+  radar_expected_rate_hz: 0  # [Hz] scans per second the radar sends; fewer accepted than min_rate_fraction of it over rate_window_s: degraded (Status inputs[].rate_low); 0 = not judged
+  stereo_expected_rate_hz: 0  # [Hz] images per second the camera sends (as radar_expected_rate_hz): a camera losing images is degraded, not silently stale; 0 = not judged
+  ego_expected_rate_hz: 0  # [Hz] ego-motion samples per second (as radar_expected_rate_hz); 0 = not judged
+  min_rate_fraction: 0.9  # an input whose accepted rate is below this fraction of its expected rate is low
+  rate_window_s: 2  # [s] rates are judged over windows at least this long (from an input's first sample)
   input_queue_slots: 8  # preallocated slots per sensor topic (ego-motion gets 16 times as many)
   check_future_stamps: true  # reject ego-motion stamped ahead of the wall clock (turn off for replays faster than real time)
   max_map_rate_hz: 100  # [Hz] at most this many maps per second of measurement time (by stamp): a scan within 1 / rate of the last map is inserted into the grid but makes no map; 0 = one map per scan
@@ -159,6 +166,18 @@ limits:
   max_laser_range_m: 200  # [m] upper bound for a laser scan's range_max
   max_range_accuracy_m: 2  # [m] a radar scan with a coarser range accuracy is rejected (accuracy_out_of_limits): the accuracies set each detection's footprint, so they bound a scan's cost
   max_azimuth_accuracy_rad: 0.035  # [rad] a radar scan with a coarser azimuth accuracy is rejected (accuracy_out_of_limits)
+
+ground_plane:
+  enabled: false  # measure the stereo camera's pitch, roll and height above the road from each image's road pixels and map with them instead of the images' mounting (docs/grid-mapping.md, "Ground plane")
+  max_pitch_deviation_rad: 0.035  # [rad] an estimate further than this from the image's mounting pitch is implausible: rejected and counted (Status.ground_plane_rejected)
+  max_roll_deviation_rad: 0.035  # [rad] the same for roll
+  max_height_deviation_m: 0.25  # [m] the same for the height above the road (the mounting's z_m)
+  min_depth_m: 4  # [m] road pixels nearer are not used
+  max_depth_m: 30  # [m] road pixels farther are not used
+  inlier_tolerance_px: 0.75  # [px] disparity residual of a road pixel in the final fit
+  pixel_step: 4  # [px] use every n-th pixel in u and v
+  min_inliers: 300  # fewer road pixels: the image gives no estimate (the previous one stays)
+  smoothing_weight: 0.3  # weight of a new image's estimate in the smoothed one; 1 = none
 
 extractor:
   median_kernel_cells: 3  # [cells] Median filter size applied to the grid first (1 = off).

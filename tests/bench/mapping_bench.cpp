@@ -171,6 +171,22 @@ void BM_Stereo(benchmark::State& state) {
 }
 BENCHMARK(BM_Stereo)->Args({640, 480})->Args({1242, 375})->Unit(benchmark::kMicrosecond);
 
+// The ground plane's cost per image (issue #24): what measuring the road adds to a stereo
+// insertion, on the same KITTI-geometry scene as BM_Stereo/1242/375.
+void BM_GroundPlaneFit(benchmark::State& state) {
+  const DisparityImage img = scene(1242, 375, 721.0, 0.54, 1.65);
+  GroundPlaneOptions o;
+  o.enabled = true;
+  GroundPlaneEstimator est(o, img.data.size());
+  MountingPose m;
+  for (auto _ : state) {
+    m = est.update(img);
+    benchmark::DoNotOptimize(m);
+  }
+  state.counters["road_px"] = est.current() ? est.current()->inliers : 0;
+}
+BENCHMARK(BM_GroundPlaneFit)->Unit(benchmark::kMicrosecond);
+
 void BM_Scroll(benchmark::State& state) {
   // 30 m/s at 15 Hz: 2 m = 12.5 cells per map cycle; the heading turns slowly.
   OccupancyGrid grid({});

@@ -31,6 +31,7 @@
 #include <thread>
 #include <vector>
 
+#include "pfsd/config/daemon_config.hpp"
 #include "pfsd/formats/scenario_loader.hpp"
 
 namespace {
@@ -91,7 +92,7 @@ std::string cache_value(const std::string& key) {
 
 /// Where the docs (docs/deployment.md, "Where the files go") say things go for a prefix.
 struct Layout {
-  fs::path bindir, config_dir, data_dir, doc_dir, unit_dir, sysusers_dir;
+  fs::path bindir, config_dir, data_dir, doc_dir, unit_dir, sysusers_dir, sysctl_dir;
   explicit Layout(const std::string& prefix) {
     const fs::path p = prefix;
     bindir = p / "bin";
@@ -107,6 +108,7 @@ struct Layout {
     doc_dir = p / "share" / "doc" / "pfsd";
     unit_dir = p / "lib" / "systemd" / "system";
     sysusers_dir = p / "lib" / "sysusers.d";
+    sysctl_dir = p / "lib" / "sysctl.d";
   }
 };
 
@@ -215,11 +217,22 @@ TEST_F(InstallTest, PutsBinariesConfigurationDataAndUnitWhereTheDocsSay) {
   EXPECT_EQ(sysusers.find("\nu pfsd "), sysusers.find("\nu "));
   EXPECT_NE(sysusers.find("\nu pfsd "), std::string::npos) << sysusers;
 
+  // The socket buffer caps large images need (issue #24), at least pfsd's default request.
+  const std::string sysctl = read_text(staged_.at(l.sysctl_dir / "60-pfsd.conf"));
+  for (const char* key : {"\nnet.core.rmem_max = ", "\nnet.core.wmem_max = "}) {
+    const std::size_t at = sysctl.find(key);
+    ASSERT_NE(at, std::string::npos) << sysctl;
+    EXPECT_GE(std::stoull(sysctl.substr(at + std::string(key).size())),
+              pfsd::in_vehicle_socket_buffer_bytes(pfsd::DaemonConfig{}))
+        << key;
+  }
+
   // The deployment page names the same places for the default prefix.
   const std::string doc = read_text(kSource / "docs" / "deployment.md");
   const Layout d("/usr/local");
   for (const fs::path& p : {d.bindir / "pfsd", d.config_dir / "pfsd.yaml", d.data_dir / "qos",
-                            d.unit_dir / "pfsd.service", d.sysusers_dir / "pfsd.conf"}) {
+                            d.unit_dir / "pfsd.service", d.sysusers_dir / "pfsd.conf",
+                            d.sysctl_dir / "60-pfsd.conf"}) {
     EXPECT_NE(doc.find(p.string()), std::string::npos) << "docs/deployment.md does not say " << p;
   }
   const Layout u("/usr");

@@ -64,3 +64,15 @@ add_test(NAME interop.CycloneDdsV2vPublisher
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cyclone_v2v_publisher_test.sh $<TARGET_FILE:pfsd>
                  $<TARGET_FILE:cyclone_v2v_publisher> ${PROJECT_SOURCE_DIR} 224)
 set_tests_properties(interop.CycloneDdsV2vPublisher PROPERTIES LABELS interop TIMEOUT 120)
+
+# A Cyclone DDS stereo camera (issue #24): full-size disparity images over UDP on loopback; at
+# least 99 % must reach pfsd with the socket buffers it sizes from limits.max_image_pixels, and
+# with an OS-default-sized buffer the losses must show as "degraded".
+# (every type's C: the generated headers include those of the types they use)
+add_executable(cyclone_disparity_publisher cyclone_disparity_publisher.c ${cyclone_sources})
+target_include_directories(cyclone_disparity_publisher SYSTEM PRIVATE ${gen})
+target_link_libraries(cyclone_disparity_publisher PRIVATE CycloneDDS::ddsc)
+add_test(NAME interop.CycloneDdsDisparityPublisher
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cyclone_disparity_test.sh $<TARGET_FILE:pfsd>
+                 $<TARGET_FILE:cyclone_disparity_publisher> ${PROJECT_SOURCE_DIR} 202)
+set_tests_properties(interop.CycloneDdsDisparityPublisher PROPERTIES LABELS interop TIMEOUT 120)

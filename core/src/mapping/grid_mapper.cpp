@@ -27,6 +27,7 @@ void GridMapperOptions::validate() const {
   validate_section(stereo, "stereo");
   validate_section(laser, "laser");
   validate_section(limits, "limits");
+  validate_section(ground_plane, "ground_plane");
 }
 
 GridMapper::GridMapper(const GridMapperOptions& options, const Pose2& start_pose)
@@ -35,6 +36,7 @@ GridMapper::GridMapper(const GridMapperOptions& options, const Pose2& start_pose
       grid_(options_.grid),
       radar_(options_.radar, grid_),
       stereo_(options_.stereo, grid_),
+      ground_(options_.ground_plane, options_.limits.max_image_pixels),
       laser_(options_.laser) {
   grid_.recenter(start_pose.position());
 }
@@ -107,7 +109,10 @@ MapperUpdate GridMapper::insert_disparity(const DisparityImage& image) {
     reject(out.error);
     return out;
   }
-  const StereoUpdateStats s = stereo_.insert(image, pose.pose_in_world, grid_);
+  // The camera's pose to the road as measured from this image (and those before), bounded
+  // around the image's mounting; the mounting itself while disabled or not yet measured.
+  const MountingPose mounting = ground_.update(image);
+  const StereoUpdateStats s = stereo_.insert(image, mounting, pose.pose_in_world, grid_);
   out.cells_changed = s.cells_changed;
   return out;
 }

@@ -60,6 +60,7 @@ void StereoInverseModel::build_hit_lut(double focal_baseline_px_m, double resolu
 }
 
 StereoUpdateStats StereoInverseModel::insert(const DisparityImage& image,
+                                             const MountingPose& mounting,
                                              const Pose2& ego_pose_in_world,
                                              OccupancyGrid& grid) {
   StereoUpdateStats stats;
@@ -74,7 +75,7 @@ StereoUpdateStats StereoInverseModel::insert(const DisparityImage& image,
   if (fb != hit_lut_focal_baseline_) build_hit_lut(fb, res);
 
   // Camera in the world frame (planar ego pose, 3-D mounting).
-  const MountingPose& m = image.mounting;
+  const MountingPose& m = mounting;
   const double cy = std::cos(ego_pose_in_world.yaw_rad), sy = std::sin(ego_pose_in_world.yaw_rad);
   Eigen::Matrix3d rz;
   rz << cy, -sy, 0.0, sy, cy, 0.0, 0.0, 0.0, 1.0;

@@ -2,6 +2,7 @@
 
 #include "pfsd/dds/dds.hpp"
 #include "pfsd/dds/interfaces.hpp"
+#include "pfsd/dds/socket_buffers.hpp"
 
 #include <cmath>
 #include <sstream>
@@ -38,7 +39,12 @@ const OptionTable<ServiceOptions>& service_table() {
         .real("debug_grid_period_s", &ServiceOptions::debug_grid_period_s, 0.05, 60, "s",
               "period of rt/pfs/grid")
         .choice("log_level", &ServiceOptions::log_level,
-                {"trace", "debug", "info", "warn", "error"}, "log level");
+                {"trace", "debug", "info", "warn", "error"}, "log level")
+        .integer("socket_buffer_bytes", &ServiceOptions::socket_buffer_bytes, 0, 2147483647, "B",
+                 "UDP receive and send socket buffers of the in-vehicle participant; 0 = room "
+                 "for two disparity images of limits.max_image_pixels (2 B a pixel, + 1/8). "
+                 "Linux caps it at net.core.rmem_max / wmem_max: pfsd warns at start with the "
+                 "sysctl to set");
     return t;
   }();
   return table;
@@ -74,6 +80,22 @@ const OptionTable<PipelineOptions>& pipeline_table() {
               "ego-motion silent longer than this is reported stale", true)
         .boolean("stereo_required", &PipelineOptions::stereo_required,
                  "when false, a vehicle without a stereo camera is not degraded")
+        .boolean("radar_required", &PipelineOptions::radar_required,
+                 "when false, a vehicle without radar is not degraded (a camera-only vehicle: "
+                 "images make the maps while no scan arrives)")
+        .real("radar_expected_rate_hz", &PipelineOptions::radar_expected_rate_hz, 0, 10000, "Hz",
+              "scans per second the radar sends; fewer accepted than min_rate_fraction of it "
+              "over rate_window_s: degraded (Status inputs[].rate_low); 0 = not judged")
+        .real("stereo_expected_rate_hz", &PipelineOptions::stereo_expected_rate_hz, 0, 10000,
+              "Hz", "images per second the camera sends (as radar_expected_rate_hz): a camera "
+              "losing images is degraded, not silently stale; 0 = not judged")
+        .real("ego_expected_rate_hz", &PipelineOptions::ego_expected_rate_hz, 0, 10000, "Hz",
+              "ego-motion samples per second (as radar_expected_rate_hz); 0 = not judged")
+        .real("min_rate_fraction", &PipelineOptions::min_rate_fraction, 0, 1, "",
+              "an input whose accepted rate is below this fraction of its expected rate is low")
+        .real("rate_window_s", &PipelineOptions::rate_window_s, 0.1, 600, "s",
+              "rates are judged over windows at least this long (from an input's first sample)",
+              true)
         .integer("input_queue_slots", &PipelineOptions::input_queue_slots, 2, 64, "",
                  "preallocated slots per sensor topic (ego-motion gets 16 times as many)")
         .boolean("check_future_stamps", &PipelineOptions::check_future_stamps,
@@ -291,6 +313,37 @@ const OptionTable<pfs::StereoModelOptions>& stereo_table() {
   return table;
 }
 
+const OptionTable<pfs::GroundPlaneOptions>& ground_plane_table() {
+  static const auto table = [] {
+    using G = pfs::GroundPlaneOptions;
+    OptionTable<G> t;
+    t.boolean("enabled", &G::enabled,
+              "measure the stereo camera's pitch, roll and height above the road from each "
+              "image's road pixels and map with them instead of the images' mounting "
+              "(docs/grid-mapping.md, \"Ground plane\")")
+        .real("max_pitch_deviation_rad", &G::max_pitch_deviation_rad, 0, 0.5, "rad",
+              "an estimate further than this from the image's mounting pitch is implausible: "
+              "rejected and counted (Status.ground_plane_rejected)", true)
+        .real("max_roll_deviation_rad", &G::max_roll_deviation_rad, 0, 0.5, "rad",
+              "the same for roll", true)
+        .real("max_height_deviation_m", &G::max_height_deviation_m, 0, 5, "m",
+              "the same for the height above the road (the mounting's z_m)", true)
+        .real("min_depth_m", &G::min_depth_m, 0, 1000, "m", "road pixels nearer are not used",
+              true)
+        .real("max_depth_m", &G::max_depth_m, 0, 1000, "m", "road pixels farther are not used",
+              true)
+        .real("inlier_tolerance_px", &G::inlier_tolerance_px, 0, 100, "px",
+              "disparity residual of a road pixel in the final fit", true)
+        .integer("pixel_step", &G::pixel_step, 1, 64, "px", "use every n-th pixel in u and v")
+        .integer("min_inliers", &G::min_inliers, 3, 10000000, "",
+                 "fewer road pixels: the image gives no estimate (the previous one stays)")
+        .real("smoothing_weight", &G::smoothing_weight, 0, 1, "",
+              "weight of a new image's estimate in the smoothed one; 1 = none", true);
+    return t;
+  }();
+  return table;
+}
+
 const OptionTable<pfs::SampleLimits>& limits_table() {
   static const auto table = [] {
     using L = pfs::SampleLimits;
@@ -403,6 +456,7 @@ DaemonConfig daemon_config_from_text(const std::string& text, const std::string&
   read_section(root, "stereo_model", stereo_table(), c.mapping.stereo);
   read_section(root, "laser_model", laser_model_table(), c.mapping.laser);
   read_section(root, "limits", limits_table(), c.mapping.limits);
+  read_section(root, "ground_plane", ground_plane_table(), c.mapping.ground_plane);
   {
     YamlMap section = root.get_map("extractor");
     c.extractor = read_extractor_options(section);
@@ -453,6 +507,7 @@ std::string config_reference_markdown() {
   append_table(s, "stereo_model", stereo_table().describe());
   append_table(s, "laser_model", laser_model_table().describe());
   append_table(s, "limits", limits_table().describe());
+  append_table(s, "ground_plane", ground_plane_table().describe());
   append_table(s, "extractor", extractor_option_descriptors());
   return s.str();
 }
@@ -475,6 +530,7 @@ std::string default_config_yaml() {
   append_yaml(s, "stereo_model", stereo_table().describe());
   append_yaml(s, "laser_model", laser_model_table().describe());
   append_yaml(s, "limits", limits_table().describe());
+  append_yaml(s, "ground_plane", ground_plane_table().describe());
   append_yaml(s, "extractor", extractor_option_descriptors());
   return s.str();
 }
@@ -489,6 +545,12 @@ pfs::MapPipelineOptions pipeline_options(const DaemonConfig& c) {
   o.max_pending = static_cast<std::size_t>(c.pipeline.input_queue_slots) * 4;
   o.max_map_rate_hz = c.pipeline.max_map_rate_hz;
   return o;
+}
+
+std::uint32_t in_vehicle_socket_buffer_bytes(const DaemonConfig& c) {
+  if (c.service.socket_buffer_bytes > 0)
+    return static_cast<std::uint32_t>(c.service.socket_buffer_bytes);
+  return dds::socket_buffer_for_images(c.mapping.limits.max_image_pixels);
 }
 
 pfs::PfsMapParameters map_parameters(const DaemonConfig& c) {

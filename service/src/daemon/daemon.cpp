@@ -31,6 +31,7 @@
 #include "pfsd/dds/dds.hpp"
 #include "pfsd/dds/msg_bounds.hpp"
 #include "pfsd/dds/raw_io.hpp"
+#include "pfsd/dds/socket_buffers.hpp"
 #include "pfsd/dds/topic_table.hpp"
 #include "pfsd/dds/topics.hpp"
 
@@ -173,6 +174,12 @@ struct Daemon::Impl : pfs::PipelineSink {
     po.name = "pfsd." + std::to_string(config.service.vehicle_id);
     po.profile = profiles::kParticipant;
     po.transport = transport;
+    // Sized for the largest image (issue #24): an OS default buffer lost most large images.
+    po.socket_buffer_bytes = in_vehicle_socket_buffer_bytes(config);
+    for (const auto& w :
+         dds::socket_buffer_warnings(po.socket_buffer_bytes, dds::read_socket_buffer_caps()))
+      spdlog::warn("{}", w);
+    spdlog::info("in-vehicle participant: UDP socket buffers of {} bytes", po.socket_buffer_bytes);
     participant = std::make_unique<dds::Participant>(po);
 
     map_writer = std::make_unique<std::decay_t<decltype(*map_writer)>>(
@@ -373,7 +380,8 @@ struct Daemon::Impl : pfs::PipelineSink {
 
   StatusReport::Snapshot snapshot() const {
     return {inputs, stats, v2v_writer ? &v2v : nullptr,
-            pipeline.extractor().options().control_points, v2v_reader ? &v2v_in : nullptr};
+            pipeline.extractor().options().control_points, v2v_reader ? &v2v_in : nullptr,
+            &pipeline.mapper().ground_plane()};
   }
 
   void publish_status(std::int64_t now) {
@@ -467,6 +475,10 @@ struct Daemon::Impl : pfs::PipelineSink {
                  stats.maps_published.load(), stats.v2v_published.load(), stats.overruns.load(),
                  stats.maps_skipped_stamp_order.load(), stats.maps_rate_limited.load());
     if (v2v_reader) spdlog::info("V2V heard: {}", v2v_in.describe());
+    // What reached pfsd at all, per sensor input (arrivals a lossy network let through).
+    spdlog::info("inputs received: radar {}, stereo {}, ego-motion {}, laser {}",
+                 inputs.radar.health().received_count(), inputs.stereo.health().received_count(),
+                 inputs.ego.health().received_count(), inputs.laser.health().received_count());
     return 0;
   }
 };

@@ -61,7 +61,7 @@ template class Input<pfs::EgoMotion>;
 template class Input<pfs::LaserScan>;
 
 Inputs::Inputs(const DaemonConfig& config)
-    : radar(topics::kRadarScan, config.pipeline.radar_timeout_s, true,
+    : radar(topics::kRadarScan, config.pipeline.radar_timeout_s, config.pipeline.radar_required,
             static_cast<std::size_t>(config.pipeline.input_queue_slots),
             [](pfs::RadarScan& s) { s.detections.reserve(bounds::kRadarDetections); }),
       stereo(topics::kDisparity, config.pipeline.stereo_timeout_s,

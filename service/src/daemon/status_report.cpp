@@ -21,7 +21,36 @@ StatusReport::StatusReport(const DaemonConfig& config)
       dds_in_ms_(tuning::kPercentileWindow),
       queue_wait_ms_(tuning::kPercentileWindow),
       processing_ms_(tuning::kPercentileWindow),
-      write_ms_(tuning::kPercentileWindow) {}
+      write_ms_(tuning::kPercentileWindow),
+      radar_arrival_(config.pipeline.radar_expected_rate_hz, config.pipeline.min_rate_fraction,
+                     config.pipeline.rate_window_s),
+      stereo_arrival_(config.pipeline.stereo_expected_rate_hz, config.pipeline.min_rate_fraction,
+                      config.pipeline.rate_window_s),
+      ego_arrival_(config.pipeline.ego_expected_rate_hz, config.pipeline.min_rate_fraction,
+                   config.pipeline.rate_window_s) {}
+
+void StatusReport::log_rate_changes() {
+  const auto one = [](const char* name, const ArrivalRateCheck& a, bool& was_low) {
+    if (a.low() == was_low) return;
+    was_low = a.low();
+    if (was_low) {
+      spdlog::warn("{} arrives at {:.1f} Hz, expected {:.1f} Hz: degraded (samples lost on the "
+                   "way or rejected; Status inputs[].rate_low)",
+                   name, a.rate_hz().value_or(0.0), a.expected_hz());
+    } else {
+      spdlog::info("{} arrives at {:.1f} Hz again (expected {:.1f} Hz)", name,
+                   a.rate_hz().value_or(0.0), a.expected_hz());
+    }
+  };
+  one("radar", radar_arrival_, radar_was_low_);
+  one("stereo", stereo_arrival_, stereo_was_low_);
+  one("ego-motion", ego_arrival_, ego_was_low_);
+}
+
+bool StatusReport::degraded(std::int64_t now, const Snapshot& s) const {
+  return s.inputs.stale(now) || radar_arrival_.low() || stereo_arrival_.low() ||
+         ego_arrival_.low();
+}
 
 void StatusReport::map_done(double cycle_ms, std::int64_t source_ns, std::int64_t now_ns) {
   pipeline_ms_.add(cycle_ms);
@@ -57,7 +86,8 @@ void StatusReport::log_latency_parts() {
 }
 
 void StatusReport::fill_input(pfs_msgs::msg::InputStatus& in, const InputHealth& h,
-                              double rate_hz, std::int64_t now) {
+                              double rate_hz, std::int64_t now,
+                              const ArrivalRateCheck* arrival) {
   assign_bounded(in.topic(), h.topic());
   in.rate_hz(static_cast<float>(rate_hz));
   in.received(h.received_count());
@@ -67,6 +97,8 @@ void StatusReport::fill_input(pfs_msgs::msg::InputStatus& in, const InputHealth&
   in.age_s(std::isfinite(age) ? static_cast<float>(age) : -1.0f);
   in.source_clock_off(h.source_clock_off_count());
   in.writer_changes(h.writer_changes());
+  in.expected_rate_hz(arrival ? static_cast<float>(arrival->expected_hz()) : 0.0f);
+  in.rate_low(arrival != nullptr && arrival->low());
   in.rejected().clear();
   for (std::size_t i = 0; i < RejectCatalogue::kSize; ++i) {
     const std::uint64_t n = h.rejected_count(i);
@@ -92,17 +124,29 @@ std::string StatusReport::summary(std::int64_t now, const Snapshot& s) {
     std::snprintf(heard_note, sizeof heard_note, ", V2V heard %llu rejected %llu",
                   static_cast<unsigned long long>(s.v2v_in->health().accepted_count()),
                   static_cast<unsigned long long>(s.v2v_in->health().rejected_total()));
+  // An input below its expected rate: what it delivers against what it should.
+  char rate_note[96] = "";
+  std::size_t used = 0;
+  const auto note_rate = [&](const char* name, const ArrivalRateCheck& a) {
+    if (!a.low() || used >= sizeof rate_note) return;
+    const int n = std::snprintf(rate_note + used, sizeof rate_note - used, " [%s %.1f of %.0f Hz]",
+                                name, a.rate_hz().value_or(0.0), a.expected_hz());
+    if (n > 0) used += static_cast<std::size_t>(n);
+  };
+  note_rate("radar", radar_arrival_);
+  note_rate("stereo", stereo_arrival_);
+  note_rate("ego", ego_arrival_);
   char buf[320];
   std::snprintf(buf, sizeof buf,
                 "%s: map %.1f Hz, pipeline p50 %.2f ms p99 %.2f ms, latency p50 %.2f ms, "
-                "V2V %zu B%s%s, rejected %llu, overruns %llu%s%s",
-                s.inputs.stale(now) ? "degraded" : "ok", last_map_rate_hz_,
+                "V2V %zu B%s%s, rejected %llu, overruns %llu%s%s%s",
+                degraded(now, s) ? "degraded" : "ok", last_map_rate_hz_,
                 pipeline_ms_.percentile(0.5), pipeline_ms_.percentile(0.99),
                 latency_ms_.percentile(0.5), s.v2v ? s.v2v->last_bytes() : std::size_t{0},
                 points_note, heard_note,
                 static_cast<unsigned long long>(s.inputs.rejected_total()),
                 static_cast<unsigned long long>(s.stats.overruns.load()), late_note,
-                s.inputs.radar.health().stale(now) ? " [radar stale]" : "");
+                s.inputs.radar.health().stale(now) ? " [radar stale]" : "", rate_note);
   return buf;
 }
 
@@ -112,20 +156,25 @@ const pfs_msgs::msg::Status& StatusReport::build(std::int64_t now, const Snapsho
                           ? status_period_s_
                           : static_cast<double>(mono - last_build_mono_ns_) * 1e-9;
   last_build_mono_ns_ = mono;
+  radar_arrival_.update(s.inputs.radar.health().accepted_count(), mono);
+  stereo_arrival_.update(s.inputs.stereo.health().accepted_count(), mono);
+  ego_arrival_.update(s.inputs.ego.health().accepted_count(), mono);
+  log_rate_changes();
   last_map_rate_hz_ = map_rate_.update(s.stats.maps_published.load(), now);
   msg_.header().stamp(to_msg_time(now));
   msg_.header().frame_id(world_frame_id_);
   msg_.vehicle_id(vehicle_id_);
-  msg_.state(s.stats.cycles == 0 ? 0 : (s.inputs.stale(now) ? 2 : 1));
+  msg_.state(s.stats.cycles == 0 ? 0 : (degraded(now, s) ? 2 : 1));
   const std::size_t sensors = s.inputs.laser_enabled ? 4 : 3;
   msg_.inputs().resize(sensors + (s.v2v_in != nullptr ? 1 : 0));
   const Inputs& in = s.inputs;
   fill_input(msg_.inputs()[0], in.radar.health(),
-             radar_rate_.update(in.radar.health().accepted_count(), now), now);
+             radar_rate_.update(in.radar.health().accepted_count(), now), now, &radar_arrival_);
   fill_input(msg_.inputs()[1], in.stereo.health(),
-             stereo_rate_.update(in.stereo.health().accepted_count(), now), now);
+             stereo_rate_.update(in.stereo.health().accepted_count(), now), now,
+             &stereo_arrival_);
   fill_input(msg_.inputs()[2], in.ego.health(),
-             ego_rate_.update(in.ego.health().accepted_count(), now), now);
+             ego_rate_.update(in.ego.health().accepted_count(), now), now, &ego_arrival_);
   if (in.laser_enabled)
     fill_input(msg_.inputs()[3], in.laser.health(),
                laser_rate_.update(in.laser.health().accepted_count(), now), now);
@@ -149,6 +198,13 @@ const pfs_msgs::msg::Status& StatusReport::build(std::int64_t now, const Snapsho
   msg_.v2v_error_m(static_cast<float>(s.v2v ? s.v2v->last_error_m() : 0.0));
   msg_.v2v_above_target(s.stats.v2v_above_target);
   msg_.control_points(static_cast<std::uint16_t>(s.control_points));
+  const std::optional<pfs::GroundPlane> ground =
+      s.ground_plane ? s.ground_plane->current() : std::nullopt;
+  msg_.ground_plane_valid(ground.has_value());
+  msg_.camera_pitch_rad(ground ? static_cast<float>(ground->pitch_rad) : 0.0f);
+  msg_.camera_roll_rad(ground ? static_cast<float>(ground->roll_rad) : 0.0f);
+  msg_.camera_height_m(ground ? static_cast<float>(ground->height_m) : 0.0f);
+  msg_.ground_plane_rejected(s.ground_plane ? s.ground_plane->rejected() : 0);
   const std::string line = summary(now, s);
   assign_bounded(msg_.summary(), line.substr(0, bounds::kSummaryChars));
   return msg_;

@@ -149,6 +149,10 @@ Participant::Participant(const ParticipantOptions& options) {
     if (options.max_message_size > 0) {
       udp->maxMessageSize = options.max_message_size;
     }
+    if (options.socket_buffer_bytes > 0) {
+      udp->receiveBufferSize = options.socket_buffer_bytes;
+      udp->sendBufferSize = options.socket_buffer_bytes;
+    }
     if (options.transport == Transport::kLoopbackOnly) {
       udp->interfaceWhiteList.emplace_back("127.0.0.1");
     } else {
@@ -157,6 +161,11 @@ Participant::Participant(const ParticipantOptions& options) {
     qos.transport().use_builtin_transports = false;
     qos.transport().user_transports.clear();
     qos.transport().user_transports.push_back(udp);
+  } else if (options.socket_buffer_bytes > 0) {
+    // Fast DDS hands these to its built-in UDP transport (a profile's own transport descriptors
+    // keep the sizes they name).
+    qos.transport().listen_socket_buffer_size = options.socket_buffer_bytes;
+    qos.transport().send_socket_buffer_size = options.socket_buffer_bytes;
   }
   if (options.flow_max_bytes_per_period > 0) {
     auto fc = std::make_shared<eprosima::fastdds::rtps::FlowControllerDescriptor>();

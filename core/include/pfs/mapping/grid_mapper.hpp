@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "pfs/mapping/ego_motion.hpp"
+#include "pfs/mapping/ground_plane.hpp"
 #include "pfs/mapping/laser_model.hpp"
 #include "pfs/mapping/occupancy_grid.hpp"
 #include "pfs/mapping/radar_model.hpp"
@@ -23,6 +24,7 @@ struct GridMapperOptions {
   StereoModelOptions stereo;
   LaserModelOptions laser;
   SampleLimits limits;
+  GroundPlaneOptions ground_plane;  ///< the stereo camera's road plane from its images
 
   /// Throws std::invalid_argument naming the field (prefixed with the section, e.g.
   /// "grid.resolution_m").
@@ -64,6 +66,8 @@ class GridMapper {
   OccupancyGrid& grid() { return grid_; }
   const EgoMotionBuffer& ego_motion() const { return ego_; }
   const GridMapperOptions& options() const { return options_; }
+  /// The stereo camera's measured road plane (options.ground_plane).
+  const GroundPlaneEstimator& ground_plane() const { return ground_; }
 
  private:
   /// Pose at the stamp, then recentring and decay; error when no pose.
@@ -75,6 +79,7 @@ class GridMapper {
   OccupancyGrid grid_;
   RadarInverseModel radar_;
   StereoInverseModel stereo_;
+  GroundPlaneEstimator ground_;
   LaserInverseModel laser_;
   SampleErrorCounts rejected_{};
   std::optional<StampNs> last_stamp_ns_;

@@ -46,7 +46,13 @@ class StereoInverseModel {
   /// Inserts an image that passed validate_disparity_image(), taken at `ego_pose_in_world`.
   /// Allocation-free once the buffers fit the image size.
   StereoUpdateStats insert(const DisparityImage& image, const Pose2& ego_pose_in_world,
-                           OccupancyGrid& grid);
+                           OccupancyGrid& grid) {
+    return insert(image, image.mounting, ego_pose_in_world, grid);
+  }
+  /// The same with the camera at `mounting` instead of the image's own (a measured ground
+  /// plane: GroundPlaneEstimator).
+  StereoUpdateStats insert(const DisparityImage& image, const MountingPose& mounting,
+                           const Pose2& ego_pose_in_world, OccupancyGrid& grid);
 
   const StereoModelOptions& options() const { return options_; }
 

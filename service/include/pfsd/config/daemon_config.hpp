@@ -29,6 +29,9 @@ struct ServiceOptions {
   bool debug_grid = false;            ///< publish rt/pfs/grid
   double debug_grid_period_s = 1.0;
   std::string log_level = "info";
+  /// UDP receive/send socket buffers of the in-vehicle participant; 0 = room for two images of
+  /// limits.max_image_pixels (in_vehicle_socket_buffer_bytes).
+  std::int64_t socket_buffer_bytes = 0;
 };
 
 struct PipelineOptions {
@@ -38,6 +41,14 @@ struct PipelineOptions {
   double stereo_timeout_s = 0.5;
   double ego_timeout_s = 0.2;
   bool stereo_required = false;       ///< when false, a missing stereo camera is not "stale"
+  bool radar_required = true;         ///< when false, a missing radar is not "stale" (camera-only)
+  /// Arrival rates the inputs are judged against (accepted samples per second over windows of
+  /// rate_window_s); below min_rate_fraction of it the input is "degraded". 0 = not judged.
+  double radar_expected_rate_hz = 0.0;
+  double stereo_expected_rate_hz = 0.0;
+  double ego_expected_rate_hz = 0.0;
+  double min_rate_fraction = 0.9;
+  double rate_window_s = 2.0;
   int input_queue_slots = 8;          ///< preallocated slots per sensor topic
   bool check_future_stamps = true;    ///< reject ego-motion stamped ahead of the wall clock
   double max_map_rate_hz = 100.0;     ///< MapPipelineOptions::max_map_rate_hz
@@ -92,6 +103,9 @@ struct DaemonConfig {
 
 /// The pipeline the configuration describes (pfsd and pfs replay --offline run the same one).
 pfs::MapPipelineOptions pipeline_options(const DaemonConfig& config);
+/// Bytes of the in-vehicle participant's socket buffers: service.socket_buffer_bytes, or room
+/// for dds::kImagesPerSocketBuffer images of limits.max_image_pixels when it is 0.
+std::uint32_t in_vehicle_socket_buffer_bytes(const DaemonConfig& config);
 /// What a PfsMap sample says about how it was made.
 pfs::PfsMapParameters map_parameters(const DaemonConfig& config);
 

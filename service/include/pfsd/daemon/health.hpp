@@ -6,6 +6,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -138,6 +139,50 @@ class RateMeter {
  private:
   std::int64_t last_ns_ = 0;
   std::uint64_t last_count_ = 0;
+};
+
+/// Whether an input arrives as often as it should: its accepted samples per second over windows
+/// of at least `window_s`, against `expected_hz`. A camera losing images over the network is
+/// then "degraded" while it still delivers some (it never goes stale). The first window starts
+/// at the input's first sample, so a sensor that starts late is not judged on time it was off;
+/// a sensor that stops is stale (its timeout) before its window ends. Not thread-safe: the
+/// status thread updates and reads it.
+class ArrivalRateCheck {
+ public:
+  /// expected_hz 0: never low. min_fraction in [0, 1].
+  ArrivalRateCheck(double expected_hz, double min_fraction, double window_s)
+      : expected_hz_(expected_hz), min_fraction_(min_fraction),
+        window_ns_(static_cast<std::int64_t>(window_s * 1e9)) {}
+
+  /// `count`: samples accepted so far; `now_ns`: a monotonic time.
+  void update(std::uint64_t count, std::int64_t now_ns) {
+    if (count == 0) return;
+    if (start_ns_ == kNotStarted) {
+      start_ns_ = now_ns;
+      start_count_ = count;
+      return;
+    }
+    const std::int64_t span = now_ns - start_ns_;
+    if (span < window_ns_ || span <= 0) return;
+    rate_hz_ = static_cast<double>(count - start_count_) * 1e9 / static_cast<double>(span);
+    start_ns_ = now_ns;
+    start_count_ = count;
+  }
+  double expected_hz() const { return expected_hz_; }
+  /// The rate of the last complete window (nullopt before the first one ends).
+  std::optional<double> rate_hz() const { return rate_hz_; }
+  bool low() const {
+    return expected_hz_ > 0 && rate_hz_ && *rate_hz_ < min_fraction_ * expected_hz_;
+  }
+
+ private:
+  static constexpr std::int64_t kNotStarted = INT64_MIN;
+  double expected_hz_;
+  double min_fraction_;
+  std::int64_t window_ns_;
+  std::int64_t start_ns_ = kNotStarted;
+  std::uint64_t start_count_ = 0;
+  std::optional<double> rate_hz_;
 };
 
 }  // namespace pfsd

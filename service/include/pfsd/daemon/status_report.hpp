@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string>
 
+#include "pfs/mapping/ground_plane.hpp"
 #include "pfs_msgs/msg/Status.h"
 #include "pfsd/config/daemon_config.hpp"
 #include "pfsd/daemon/daemon.hpp"
@@ -35,6 +36,7 @@ class StatusReport {
     const V2vSender* v2v;  ///< null when V2V is off
     int control_points;    ///< the maps' control points now
     const V2vReceiver* v2v_in = nullptr;  ///< null when pfsd does not listen (v2v.subscribe)
+    const pfs::GroundPlaneEstimator* ground_plane = nullptr;  ///< the stereo camera's road plane
   };
   std::string summary(std::int64_t now_ns, const Snapshot& s);
   /// Builds the Status sample (the rates are since the previous call).
@@ -42,7 +44,11 @@ class StatusReport {
 
  private:
   void fill_input(pfs_msgs::msg::InputStatus& in, const InputHealth& h, double rate_hz,
-                  std::int64_t now);
+                  std::int64_t now, const ArrivalRateCheck* arrival = nullptr);
+  /// A required input is stale, or an input arrives below its expected rate.
+  bool degraded(std::int64_t now, const Snapshot& s) const;
+  /// Logs an input going below its expected rate, and back.
+  void log_rate_changes();
 
   std::uint32_t vehicle_id_;
   std::string world_frame_id_;
@@ -52,6 +58,8 @@ class StatusReport {
   PercentileWindow latency_ms_;
   PercentileWindow dds_in_ms_, queue_wait_ms_, processing_ms_, write_ms_;
   RateMeter map_rate_, radar_rate_, stereo_rate_, ego_rate_, laser_rate_, v2v_in_rate_;
+  ArrivalRateCheck radar_arrival_, stereo_arrival_, ego_arrival_;
+  bool radar_was_low_ = false, stereo_was_low_ = false, ego_was_low_ = false;
   double last_map_rate_hz_ = 0.0;
   std::uint64_t v2v_bytes_at_last_ = 0;
   std::int64_t last_build_mono_ns_ = 0;

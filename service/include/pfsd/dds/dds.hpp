@@ -85,6 +85,10 @@ struct ParticipantOptions {
   /// UDP transports built here: the IPv4 addresses of the interfaces it may use (Fast DDS's
   /// interface allow-list); empty = all. Loopback-only keeps 127.0.0.1 whatever this says.
   std::vector<std::string> interface_addresses;
+  /// UDP receive and send socket buffers in bytes (Fast DDS's built-in UDP transport, or the
+  /// one built here); 0 = the operating system's default. Linux caps a request at
+  /// net.core.rmem_max / wmem_max (socket_buffers.hpp says so at start).
+  std::uint32_t socket_buffer_bytes = 0;
   /// Flow controller for asynchronous writers of this participant: bytes per period. 0 = none.
   std::int32_t flow_max_bytes_per_period = 0;
   std::uint64_t flow_period_ms = 100;
