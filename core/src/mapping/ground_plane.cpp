@@ -39,6 +39,11 @@ constexpr double kBandOverBounds = 2.0;
 /// SampleLimits bounds an image's width and height by this (max_image_width / height).
 constexpr std::size_t kMaxImageSide = 16384;
 
+/// Road pixels are sought within this far left and right of the camera: the lane and its
+/// neighbour. Farther out, kerbs, pavements and the bottoms of parked cars (0.1-0.3 m above the
+/// road) tilted the fit's roll by almost a degree on the real KITTI pair.
+constexpr double kRoadHalfWidthM = 3.0;
+
 /// Room fit() keeps behind the collected points for the rows' medians.
 std::size_t row_room(int step) { return kMaxImageSide / static_cast<std::size_t>(step) + 1; }
 
@@ -112,6 +117,7 @@ std::optional<GroundPlane> GroundPlaneEstimator::fit(const DisparityImage& im) {
       const double d = raw * im.disparity_scale;
       if (d < d_min || d > d_max) continue;
       const double x = u - im.cx_px;
+      if (std::abs(x) * im.baseline_m > kRoadHalfWidthM * d) continue;  // lateral b |x| / d
       const double pred = p0.at(x, y);
       const double band = band_pitch + band_roll * std::abs(x) + band_height * std::abs(pred);
       if (std::abs(d - pred) > band) continue;
@@ -170,39 +176,68 @@ std::optional<GroundPlane> GroundPlaneEstimator::fit(const DisparityImage& im) {
     cur.c = bc[1];
   }
   points_.resize(collected);  // the medians are spent
+  // Pitch and height from the road pixels with the roll held at the mounting's (what the
+  // road's v-disparity profile measures), the band shrinking to the inlier tolerance; then the
+  // roll from a full plane through the final road pixels. A lane's cross slope (camber, 1-2 %)
+  // is a real roll of the road under the camera, but fitting all three at once pulled pitch and
+  // height off on the real KITTI pair: 0.79 deg and 1.688 m, against 0.66 deg and 1.657 m with
+  // the roll held (0.58 deg and 1.658 m measured from its v-disparity).
   double tol = 0.0;
   const double tols[] = {4.0, 2.0, 1.0, options_.inlier_tolerance_px};
-  GroundPlane out;
+  int inliers = 0;
   for (const double t : tols) {
     tol = t;
+    Eigen::Matrix2d ata = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d atb = Eigen::Vector2d::Zero();
+    int n = 0;
+    for (const Point& pt : points_) {
+      if (std::abs(pt.d - cur.at(pt.x, pt.y)) > tol) continue;
+      const Eigen::Vector2d a(pt.y, 1.0);
+      ata += a * a.transpose();
+      atb += a * (pt.d - p0.a * pt.x);
+      ++n;
+    }
+    if (n < options_.min_inliers) return std::nullopt;
+    const Eigen::Vector2d bc = ata.ldlt().solve(atb);
+    if (!bc.allFinite()) return std::nullopt;
+    cur = {p0.a, bc[0], bc[1]};
+    inliers = n;
+  }
+  double sum2 = 0.0;
+  for (const Point& pt : points_) {
+    const double r = pt.d - cur.at(pt.x, pt.y);
+    if (std::abs(r) <= tol) sum2 += r * r;
+  }
+  // The roll: full planes from the roll-held one, the band shrinking again (a band as narrow
+  // as the last would cut off the image's sides, where a roll shows most).
+  DisparityPlane rolled = cur;
+  bool rolled_ok = true;
+  for (const double t : {2.0, 1.0, options_.inlier_tolerance_px}) {
     Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
     Eigen::Vector3d atb = Eigen::Vector3d::Zero();
     int n = 0;
     for (const Point& pt : points_) {
-      if (std::abs(pt.d - cur.at(pt.x, pt.y)) > tol) continue;
-      const Eigen::Vector3d r(pt.x, pt.y, 1.0);
-      ata += r * r.transpose();
-      atb += r * pt.d;
+      if (std::abs(pt.d - rolled.at(pt.x, pt.y)) > t) continue;
+      const Eigen::Vector3d a(pt.x, pt.y, 1.0);
+      ata += a * a.transpose();
+      atb += a * pt.d;
       ++n;
     }
-    if (n < options_.min_inliers) return std::nullopt;
     const Eigen::Vector3d sol = ata.ldlt().solve(atb);
-    if (!sol.allFinite()) return std::nullopt;
-    cur = {sol[0], sol[1], sol[2]};
-    out.inliers = n;
+    if (n < options_.min_inliers || !sol.allFinite()) {
+      rolled_ok = false;
+      break;
+    }
+    rolled = {sol[0], sol[1], sol[2]};
   }
-  double sum2 = 0.0;
-  int n = 0;
-  for (const Point& pt : points_) {
-    const double r = pt.d - cur.at(pt.x, pt.y);
-    if (std::abs(r) > tol) continue;
-    sum2 += r * r;
-    ++n;
-  }
+  const Eigen::Vector3d full(rolled.a, rolled.b, rolled.c);
+  if (!rolled_ok) return std::nullopt;
   std::optional<GroundPlane> g = pose_of(cur, im);
-  if (!g) return std::nullopt;
-  g->inliers = out.inliers;
-  g->rms_px = n > 0 ? std::sqrt(sum2 / n) : 0.0;
+  const std::optional<GroundPlane> with_roll = pose_of({full[0], full[1], full[2]}, im);
+  if (!g || !with_roll) return std::nullopt;
+  g->roll_rad = with_roll->roll_rad;
+  g->inliers = inliers;
+  g->rms_px = std::sqrt(sum2 / inliers);
   return g;
 }
 
