@@ -34,6 +34,18 @@ TEST(ArrivalRate, OneLostImageInAWindowIsNotLow) {
   EXPECT_TRUE(c.low());
 }
 
+TEST(ArrivalRate, ASensorThatStopsIsNotLowOnTheSilenceAfterItsLastSample) {
+  ArrivalRateCheck c(10.0, 0.9, 2.0);
+  c.update(1, 0);
+  c.update(21, 2 * kS);                      // 10 Hz
+  EXPECT_FALSE(c.low());
+  c.update(31, 4 * kS, 1 * kS);              // stopped 1 s ago after 10 more: 10 Hz until then
+  c.update(31, 5 * kS, 2 * kS);
+  c.update(31, 9 * kS, 6 * kS);              // silent: no new window, it goes stale instead
+  EXPECT_FALSE(c.low());
+  EXPECT_DOUBLE_EQ(*c.rate_hz(), 10.0);
+}
+
 TEST(ArrivalRate, NotJudgedBeforeTheFirstSampleNorWithoutAnExpectedRate) {
   ArrivalRateCheck late(10.0, 0.9, 1.0);
   late.update(0, 0);

@@ -156,9 +156,14 @@ const pfs_msgs::msg::Status& StatusReport::build(std::int64_t now, const Snapsho
                           ? status_period_s_
                           : static_cast<double>(mono - last_build_mono_ns_) * 1e-9;
   last_build_mono_ns_ = mono;
-  radar_arrival_.update(s.inputs.radar.health().accepted_count(), mono);
-  stereo_arrival_.update(s.inputs.stereo.health().accepted_count(), mono);
-  ego_arrival_.update(s.inputs.ego.health().accepted_count(), mono);
+  const auto arrival = [&](ArrivalRateCheck& a, const InputHealth& h) {
+    const double age_s = h.age_s(now);  // since the last accepted sample (wall clock)
+    a.update(h.accepted_count(), mono,
+             std::isfinite(age_s) ? static_cast<std::int64_t>(age_s * 1e9) : 0);
+  };
+  arrival(radar_arrival_, s.inputs.radar.health());
+  arrival(stereo_arrival_, s.inputs.stereo.health());
+  arrival(ego_arrival_, s.inputs.ego.health());
   log_rate_changes();
   last_map_rate_hz_ = map_rate_.update(s.stats.maps_published.load(), now);
   msg_.header().stamp(to_msg_time(now));

@@ -154,18 +154,22 @@ class ArrivalRateCheck {
       : expected_hz_(expected_hz), min_fraction_(min_fraction),
         window_ns_(static_cast<std::int64_t>(window_s * 1e9)) {}
 
-  /// `count`: samples accepted so far; `now_ns`: a monotonic time.
-  void update(std::uint64_t count, std::int64_t now_ns) {
+  /// `count`: samples accepted so far; `now_ns`: a monotonic time; `age_ns`: how long ago the
+  /// last of them was accepted. Windows end at the last sample, not at `now_ns`: a sensor that
+  /// stops is not "low" on the silence after its last sample (it goes stale instead), and its
+  /// last rate stays what it was.
+  void update(std::uint64_t count, std::int64_t now_ns, std::int64_t age_ns = 0) {
     if (count == 0) return;
+    const std::int64_t end_ns = now_ns - std::max<std::int64_t>(age_ns, 0);
     if (start_ns_ == kNotStarted) {
-      start_ns_ = now_ns;
+      start_ns_ = end_ns;
       start_count_ = count;
       return;
     }
-    const std::int64_t span = now_ns - start_ns_;
+    const std::int64_t span = end_ns - start_ns_;
     if (span < window_ns_ || span <= 0) return;
     rate_hz_ = static_cast<double>(count - start_count_) * 1e9 / static_cast<double>(span);
-    start_ns_ = now_ns;
+    start_ns_ = end_ns;
     start_count_ = count;
   }
   double expected_hz() const { return expected_hz_; }
