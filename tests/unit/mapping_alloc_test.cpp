@@ -67,9 +67,10 @@ LaserScan laser() {
   return s;
 }
 
-TEST(MappingAllocationTest, SteadyStateCyclesAllocateNothing) {
+void steady_state_cycles_allocate_nothing(bool ground_plane) {
   GridMapperOptions o;
   o.grid.decay_time_constant_s = 5.0;  // exercise the decay path too
+  o.ground_plane.enabled = ground_plane;
   GridMapper m(o);
   RadarScan radar = scan(200);
   DisparityImage stereo = image(640, 480);
@@ -109,6 +110,18 @@ TEST(MappingAllocationTest, SteadyStateCyclesAllocateNothing) {
   cv::minMaxLoc(free_probability, &lo, &hi);
   EXPECT_LT(lo, 0.4);
   EXPECT_GT(hi, 0.6);
+  if (ground_plane) {
+    EXPECT_EQ(m.ground_plane().accepted(), 55u);  // every image measured
+  }
+}
+
+TEST(MappingAllocationTest, SteadyStateCyclesAllocateNothing) {
+  steady_state_cycles_allocate_nothing(false);
+}
+
+// The ground plane's buffers are sized for limits.max_image_pixels at construction.
+TEST(MappingAllocationTest, SteadyStateCyclesWithTheGroundPlaneAllocateNothing) {
+  steady_state_cycles_allocate_nothing(true);
 }
 
 TEST(MappingAllocationTest, CounterWorks) {
