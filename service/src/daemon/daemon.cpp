@@ -33,6 +33,7 @@
 #include "pfsd/dds/dds.hpp"
 #include "pfsd/dds/msg_bounds.hpp"
 #include "pfsd/dds/raw_io.hpp"
+#include "pfsd/dds/socket_buffers.hpp"
 #include "pfsd/dds/topic_table.hpp"
 #include "pfsd/dds/topics.hpp"
 
@@ -183,6 +184,12 @@ struct Daemon::Impl : pfs::PipelineSink {
     po.name = "pfsd." + std::to_string(config.service.vehicle_id);
     po.profile = profiles::kParticipant;
     po.transport = transport;
+    // Sized for the largest image (issue #24): an OS default buffer lost most large images.
+    po.socket_buffer_bytes = in_vehicle_socket_buffer_bytes(config);
+    for (const auto& w :
+         dds::socket_buffer_warnings(po.socket_buffer_bytes, dds::read_socket_buffer_caps()))
+      spdlog::warn("{}", w);
+    spdlog::info("in-vehicle participant: UDP socket buffers of {} bytes", po.socket_buffer_bytes);
     participant = std::make_unique<dds::Participant>(po);
 
     map_writer = std::make_unique<std::decay_t<decltype(*map_writer)>>(
@@ -383,7 +390,8 @@ struct Daemon::Impl : pfs::PipelineSink {
             v2v_writer ? &v2v : nullptr,
             pipeline.extractor().options().control_points,
             v2v_link.reader ? &v2v_in : nullptr,
-            radio_status_reader ? &radio_watch : nullptr};
+            radio_status_reader ? &radio_watch : nullptr,
+            &pipeline.mapper().ground_plane()};
   }
 
   void publish_status(std::int64_t now) {
@@ -482,6 +490,10 @@ struct Daemon::Impl : pfs::PipelineSink {
       spdlog::info("radio process: {}, came back {} times", radio_watch.up(mono_ns()) ? "up" : "down",
                    radio_watch.returns());
     }
+    // What reached pfsd at all, per sensor input (arrivals a lossy network let through).
+    spdlog::info("inputs received: radar {}, stereo {}, ego-motion {}, laser {}",
+                 inputs.radar.health().received_count(), inputs.stereo.health().received_count(),
+                 inputs.ego.health().received_count(), inputs.laser.health().received_count());
     return 0;
   }
 };

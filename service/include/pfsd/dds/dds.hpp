@@ -89,6 +89,10 @@ struct ParticipantOptions {
   /// submessage Debian's Fast DDS appends to each (statistics_strip.hpp). The V2V participant's:
   /// a V2V sample datagram is then at most 256 bytes, not 316.
   bool strip_statistics_submessage = false;
+  /// UDP receive and send socket buffers in bytes (Fast DDS's built-in UDP transport, or the
+  /// one built here); 0 = the operating system's default. Linux caps a request at
+  /// net.core.rmem_max / wmem_max (socket_buffers.hpp says so at start).
+  std::uint32_t socket_buffer_bytes = 0;
   /// Flow controller for asynchronous writers of this participant: bytes per period. 0 = none.
   std::int32_t flow_max_bytes_per_period = 0;
   std::uint64_t flow_period_ms = 100;
