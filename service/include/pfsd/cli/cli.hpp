@@ -22,5 +22,6 @@ void add_record_command(CLI::App& app, int& exit_code);  ///< `pfs record` (cli_
 void add_replay_command(CLI::App& app, int& exit_code);  ///< `pfs replay` (cli_replay.cpp)
 /// `pfs convert carmen|comma2k19` (service/src/cli/cli_convert.cpp)
 void add_convert_command(CLI::App& app, int& exit_code);
+void add_eval_command(CLI::App& app, int& exit_code);  ///< `pfs eval-real` (cli_eval.cpp)
 
 }  // namespace pfsd::cli
