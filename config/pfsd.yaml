@@ -180,3 +180,4 @@ extractor:
   tracking_forgetting: 0.5  # Weight of the previous frame's information after prediction (1 = no forgetting).
   max_absorbed_hole_area_m2: 4  # [m^2] Objects inside the free space that get no primitive are cut out of it by a keyhole in the outer boundary; those of at most this area (trees, posts, unobserved patches) are left inside the curve instead, smallest first, within absorbed_occupied_fraction (0 keeps every object out).
   absorbed_occupied_fraction: 0.0015  # Budget of absorbed objects: their occupied cells at most this share of the relevant free space's cells (0 absorbs none and keeps every occupied cell of an object out; the issue's limit for the whole map is 0.002).
+  keep_out_of_unknown: false  # The curve is kept off cells the grid has not seen as free (neither free after the median nor occupied) as it is kept off occupied cells, so the map never claims unknown space as free; false lets it bulge into unknown space.

@@ -6,8 +6,11 @@ laser:
   enabled: true
 # The robot (a Pioneer, about 0.5 m wide), not a car: the free space is eroded by its own half
 # width, or the paths between the buildings close under a car's 1.1 m.
+# Outdoors the laser's rays thin out with range: the curve is kept off the unknown cells between
+# them, so the map does not claim free space the grid never saw (issue #19, docs/extraction.md).
 extractor:
   vehicle_radius_m: 0.3
+  keep_out_of_unknown: true
 # A scan waits for the ego-motion sample that covers it (replays over DDS make the offline maps).
 ego_motion:
   max_extrapolation_s: 0

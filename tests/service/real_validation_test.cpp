@@ -23,14 +23,20 @@ constexpr double kTargetUnknownInside = 0.005, kTargetOccupiedInside = 0.002;
 
 const DataDirs kDirs{(fs::path(PFS_SOURCE_DIR).parent_path() / "shared").string(), PFS_FIXTURE_DIR};
 
-const std::vector<WindowResult>& rows() {
-  static const std::vector<WindowResult> r = [] {
+// The defaults, and with extractor.keep_out_of_unknown (issue #19 part 2).
+const std::vector<WindowResult>& rows(bool keep_out_of_unknown = false) {
+  static const auto run = [](bool keep) {
     const Split split = load_split(std::string(PFS_SOURCE_DIR) + "/tests/fixtures/real/split.yaml");
-    std::vector<WindowResult> out = run_split(split, kDirs, pfs::ExtractorOptions{}, 1);
-    std::printf("%s", format_table(out).c_str());
+    pfs::ExtractorOptions o;
+    o.keep_out_of_unknown = keep;
+    std::vector<WindowResult> out = run_split(split, kDirs, o, 1);
+    std::printf("keep_out_of_unknown %s\n%s", keep ? "true" : "false", format_table(out).c_str());
     return out;
-  }();
-  return r;
+  };
+  static const std::vector<WindowResult> soft = run(false);
+  if (!keep_out_of_unknown) return soft;
+  static const std::vector<WindowResult> hard = run(true);
+  return hard;
 }
 
 void print_targets(const HalfSummary& s, const char* what) {
@@ -62,8 +68,12 @@ TEST(RealSplit, IsSplitOnceByPositionWithBothHalvesOfEverySource) {
   EXPECT_GE(campus, 30);  // the issue: 30 or more poses along the trajectory
 }
 
+bool campus_present() {
+  return fs::exists(fs::path(kDirs.shared_dir) / "data/real/freiburg-campus-corrected.log.gz");
+}
+
 TEST(RealSet, FreiburgCampus) {
-  if (!fs::exists(fs::path(kDirs.shared_dir) / "data/real/freiburg-campus-corrected.log.gz"))
+  if (!campus_present())
     GTEST_SKIP() << kDirs.shared_dir << " has no campus log (it stays in ../shared)";
   for (const char* half : {"tuning", "held_out"}) {
     const HalfSummary s = summarize(rows(), half, "campus");
@@ -77,6 +87,25 @@ TEST(RealSet, FreiburgCampus) {
     // Measured: at most 0.484 % / 0.847 % unknown, 0.409 % / 0.402 % occupied (the relevant
     // free space itself holds ~0.2 % occupied cells: single cells inside the median's free).
     EXPECT_LT(s.worst_unknown_inside, 0.009) << half;
+    EXPECT_LT(s.worst_occupied_inside, 0.0045) << half;
+  }
+}
+
+// keep_out_of_unknown: the issue's unknown budget (0.5 %) holds on every campus window of both
+// halves, for 0.004 of mean IoU.
+TEST(RealSet, FreiburgCampusKeptOutOfUnknown) {
+  if (!campus_present())
+    GTEST_SKIP() << kDirs.shared_dir << " has no campus log (it stays in ../shared)";
+  for (const char* half : {"tuning", "held_out"}) {
+    const HalfSummary s = summarize(rows(true), half, "campus");
+    print_targets(s, half);
+    ASSERT_GE(s.windows, 15) << half;
+    EXPECT_LE(s.worst_unknown_inside, kTargetUnknownInside) << half;  // measured 0.222 / 0.395 %
+    EXPECT_LT(s.worst_unknown_inside, summarize(rows(false), half, "campus").worst_unknown_inside)
+        << half;
+    // Measured: 0.9556 / 0.9200 and 0.9592 / 0.9148; occupied 0.380 / 0.390 %.
+    EXPECT_GT(s.mean_iou, 0.952) << half;
+    EXPECT_GT(s.worst_iou, 0.91) << half;
     EXPECT_LT(s.worst_occupied_inside, 0.0045) << half;
   }
 }
@@ -97,6 +126,11 @@ TEST(RealSet, IndoorFr079AndWillow) {
   // Measured fr079 (500 scans at odometry poses): held out 0.8001 mean; the first tuning window
   // finds no segment ahead (IoU 0) where the evaluator's component search does.
   EXPECT_GT(summarize(rows(), "held_out", "fr079").mean_iou, 0.78);
+  // Kept out of unknown, Willow's unknown inside falls (measured 4.99 % -> 1.58 % at worst) for
+  // IoU (held out 0.8888 -> 0.8501): rooms the curve cannot leave out are now cut short.
+  EXPECT_LT(summarize(rows(true), "held_out", "willow").worst_unknown_inside,
+            summarize(rows(false), "held_out", "willow").worst_unknown_inside);
+  EXPECT_GT(summarize(rows(true), "held_out", "willow").mean_iou, 0.83);
 }
 
 }  // namespace

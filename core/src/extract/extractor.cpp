@@ -454,7 +454,8 @@ void Extractor::Impl::trace(const GridView& g, int sx, int sy) {
     }
     // Cells beyond the grid edge are unobserved and must not be read as free: the edge is as
     // hard a limit for the curve as an occupied cell (pushed off like one, then clamped below).
-    const bool hard = !g.contains_cell(ox, oy) || g.at(ox, oy) <= occ;
+    const bool hard = !g.contains_cell(ox, oy) || g.at(ox, oy) <= occ ||
+                      (opt.keep_out_of_unknown && !free_f.get(ox, oy));
     if (edges.size() == edges.capacity()) break;  // cannot happen: capacity = all grid edges
     edges.push_back({static_cast<std::int16_t>(vx), static_cast<std::int16_t>(vy),
                      static_cast<std::uint8_t>(d), static_cast<std::uint8_t>(hard)});

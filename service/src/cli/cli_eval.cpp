@@ -5,9 +5,11 @@
 #include <memory>
 #include <string>
 
+#include "pfs/sim/fidelity.hpp"
 #include "pfsd/cli/cli.hpp"
 #include "pfsd/config/extractor_config.hpp"
 #include "pfsd/eval/real_set.hpp"
+#include "pfsd/formats/scenario_loader.hpp"
 
 namespace pfsd::cli {
 namespace {
@@ -20,7 +22,30 @@ struct EvalArgs {
   double propose_spacing_m = 0.0;
   std::string propose_source = "campus";
   int repeats = 5;
+  bool scenes = false;
 };
+
+// The shipped scenes offline (pfs::sim::evaluate_scene, docs/scenarios.md): the last map of
+// 10 s, mean of seeds 1 to 3, so a change for real grids shows what it does to the simulated ones.
+void print_scenes(const pfs::ExtractorOptions& options) {
+  double sum = 0.0;
+  int n = 0;
+  for (const char* scene : {"country_road", "construction_site", "inner_city", "inner_city_stereo",
+                            "left_turn", "roundabout"}) {
+    const pfs::sim::Scenario sc = load_scenario(resolve_scenario(scene));
+    double iou = 0.0;
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      pfs::sim::FidelityOptions o;
+      o.extractor = options;
+      o.seed = seed;
+      iou += pfs::sim::evaluate_scene(sc, o).last().iou / 3.0;
+    }
+    std::printf("scene %-18s IoU %.4f (offline, seeds 1-3)\n", scene, iou);
+    sum += iou;
+    ++n;
+  }
+  std::printf("scenes mean IoU %.4f\n", sum / n);
+}
 
 int run_eval(const EvalArgs& a) {
   try {
@@ -34,6 +59,10 @@ int run_eval(const EvalArgs& a) {
     }
     pfs::ExtractorOptions options;
     if (!a.config.empty()) options = load_extractor_options_file(a.config);
+    if (a.scenes) {
+      print_scenes(options);
+      return kExitOk;
+    }
     const eval::Split split = eval::load_split(a.split);
     const auto rows = eval::run_split(split, dirs, options, a.repeats);
     std::cout << eval::format_table(rows);
@@ -63,6 +92,8 @@ void add_eval_command(CLI::App& app, int& exit_code) {
                   "Print poses every this many metres of path (for writing a split once)");
   sub->add_option("--propose-source", args->propose_source, "campus or fr079")
       ->capture_default_str();
+  sub->add_flag("--scenes", args->scenes,
+                "Instead: the shipped simulator scenes offline (IoU of the last map, seeds 1-3)");
   sub->callback([args, &exit_code] { exit_code = run_eval(*args); });
 }
 

@@ -80,6 +80,10 @@ const OptionTable<ExtractorOptions>& extractor_table() {
               "Budget of absorbed objects: their occupied cells at most this share of the "
               "relevant free space's cells (0 absorbs none and keeps every occupied cell of an "
               "object out; the issue's limit for the whole map is 0.002).")
+        .boolean("keep_out_of_unknown", &E::keep_out_of_unknown,
+                 "The curve is kept off cells the grid has not seen as free (neither free after "
+                 "the median nor occupied) as it is kept off occupied cells, so the map never "
+                 "claims unknown space as free; false lets it bulge into unknown space.")
         // Options that constrain each other.
         .rule("occupied_threshold",
               [](const E& o) {

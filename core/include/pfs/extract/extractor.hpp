@@ -54,6 +54,13 @@ struct ExtractorOptions {
   /// Budget of absorbed objects: their occupied cells at most this share of the relevant free
   /// space's cells (0 absorbs none, and so keeps every occupied cell of an object out).
   double absorbed_occupied_fraction = 0.0015;
+  /// true: the curve is kept off cells the grid has not seen as free (neither free after the
+  /// median nor occupied: unobserved cells, the gaps between sparse rays) as it is kept off
+  /// occupied cells, so the map does not claim unknown space as free (issue #19: on the real
+  /// campus windows unknown inside drops from 0.85 % to 0.40 % at worst, mean IoU -0.004).
+  /// Off by default: on the simulated radar scenes, whose unknown edge is the sensors' coverage,
+  /// it costs 0.012 IoU against the ground truth (docs/extraction.md, "Real validation set").
+  bool keep_out_of_unknown = false;
 };
 
 /// Per-stage wall time of one extraction, in microseconds.
