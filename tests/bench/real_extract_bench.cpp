@@ -38,7 +38,7 @@ const std::vector<pfsd::eval::Window>& campus_windows(const std::string& half) {
   return half == "tuning" ? tuning : held;
 }
 
-void run(benchmark::State& state, const std::string& half) {
+void run(benchmark::State& state, const std::string& half, bool keep_out_of_unknown = false) {
   const auto& windows = campus_windows(half);
   if (windows.empty()) {
     state.SkipWithError("no campus log in ../shared");
@@ -46,6 +46,7 @@ void run(benchmark::State& state, const std::string& half) {
   }
   pfs::ExtractorOptions o;
   o.tracking = false;
+  o.keep_out_of_unknown = keep_out_of_unknown;
   pfs::Extractor ex(o);
   for (const auto& w : windows) ex.extract(w.view, w.ego);  // warm-up: buffers sized once
   std::size_t k = 0;
@@ -56,13 +57,29 @@ void run(benchmark::State& state, const std::string& half) {
   }
 }
 
+// The extractor's defaults, and with extractor.keep_out_of_unknown (issue #19 part 2), in the
+// same run for the comparison.
 void BM_ExtractRealCampusTuning(benchmark::State& state) { run(state, "tuning"); }
 void BM_ExtractRealCampusHeldOut(benchmark::State& state) { run(state, "held_out"); }
+void BM_ExtractRealCampusTuningKeptOutOfUnknown(benchmark::State& state) {
+  run(state, "tuning", true);
+}
+void BM_ExtractRealCampusHeldOutKeptOutOfUnknown(benchmark::State& state) {
+  run(state, "held_out", true);
+}
 BENCHMARK(BM_ExtractRealCampusTuning)
     ->Unit(benchmark::kMicrosecond)
     ->Repetitions(5)
     ->ReportAggregatesOnly(true);
 BENCHMARK(BM_ExtractRealCampusHeldOut)
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_ExtractRealCampusTuningKeptOutOfUnknown)
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_ExtractRealCampusHeldOutKeptOutOfUnknown)
     ->Unit(benchmark::kMicrosecond)
     ->Repetitions(5)
     ->ReportAggregatesOnly(true);
