@@ -41,6 +41,23 @@ TEST(ExtractAlloc, NoAllocationPerFrameOnceWarmedUp) {
   EXPECT_EQ(pfs_test::allocation_count() - changed, 0) << "allocations after a control-point change";
 }
 
+// keep_out_of_unknown makes every unknown-backed edge a hard check: the check buffer is sized
+// for all edges of the grid, so the frames still allocate nothing (issue #19).
+TEST(ExtractAlloc, NoAllocationPerFrameKeptOutOfUnknown) {
+  TestGrid city = testgrids::city_grid();
+  city.noise(0.05, 3);  // random probabilities: many unknown-backed edges (and the blocks' rims)
+  ExtractorOptions o;
+  o.keep_out_of_unknown = true;
+  Extractor ex(o);
+  const Pose2 ego{0.0, -10.0, M_PI / 2};
+  ex.extract(city.view(), ego);
+  ex.extract(city.view(), ego);
+  const long long before = pfs_test::allocation_count();
+  for (int k = 0; k < 5; ++k)
+    ASSERT_TRUE(ex.extract(city.view(), Pose2{0.1 * k, -10.0, M_PI / 2}, Pose2{}).segment_found);
+  EXPECT_EQ(pfs_test::allocation_count() - before, 0) << "allocations during warmed-up extraction";
+}
+
 TEST(ExtractAlloc, CounterSeesAllocations) {
   const long long before = pfs_test::allocation_count();
   auto* v = new std::vector<int>(100);
