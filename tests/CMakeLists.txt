@@ -38,6 +38,23 @@ if(PFS_BUILD_SERVICE)
                        PROPERTIES LABELS network TIMEOUT 120 SKIP_RETURN_CODE 77)
 endif()
 
+# The consumer library from outside: `cmake --install` into a temporary prefix, then an outside
+# project (examples/acc_consumer) finds it with find_package(pfs), builds and runs.
+add_test(NAME install.FindPackageFromOutside
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test -DSANITIZE=${PFS_SANITIZE}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install/find_package_test.cmake)
+set_tests_properties(install.FindPackageFromOutside PROPERTIES LABELS install TIMEOUT 120)
+if(PFS_BUILD_EXAMPLES)
+  # The demo road: the car 30 m ahead limits the lane; on a 100 m left curve the kerb does.
+  add_test(NAME examples.AccConsumer COMMAND acc_consumer)
+  set_tests_properties(examples.AccConsumer PROPERTIES LABELS examples PASS_REGULAR_EXPRESSION
+                       "free distance along the lane ahead: 29\\.[0-9]+ m, limited by an object")
+  add_test(NAME examples.AccConsumerCurve COMMAND acc_consumer - 0.01)
+  set_tests_properties(examples.AccConsumerCurve PROPERTIES LABELS examples PASS_REGULAR_EXPRESSION
+                       "limited by an obstacle")
+endif()
+
 if(PFS_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   file(GLOB benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cpp)

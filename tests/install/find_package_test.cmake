@@ -1,0 +1,40 @@
+# cmake -P script: installs the consumer library (component pfs_dev) into a fresh prefix, then
+# configures, builds and runs examples/acc_consumer as an outside project against it, with no
+# path into the source tree. Variables: BUILD_DIR, SOURCE_DIR, WORK_DIR, SANITIZE.
+cmake_minimum_required(VERSION 3.25)
+file(REMOVE_RECURSE ${WORK_DIR})
+set(prefix ${WORK_DIR}/prefix)
+function(run)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "failed (${rc}): ${ARGN}\n${out}\n${err}")
+  endif()
+  set(out "${out}" PARENT_SCOPE)
+endfunction()
+
+run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix} --component pfs_dev)
+file(GLOB_RECURSE installed RELATIVE ${prefix} ${prefix}/*)
+foreach(f include/pfs/map_query.hpp include/pfs/v2v_codec.hpp)
+  if(NOT f IN_LIST installed)
+    message(FATAL_ERROR "${f} not installed: ${installed}")
+  endif()
+endforeach()
+foreach(f ${installed})
+  if(f MATCHES "pfs_core|pfsd|/extract/|/mapping/|/sim/")
+    message(FATAL_ERROR "the consumer component installs more than the library: ${f}")
+  endif()
+endforeach()
+
+set(flags)
+if(SANITIZE)
+  set(flags -DCMAKE_CXX_FLAGS=-fsanitize=address,undefined
+            -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined)
+endif()
+run(${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/acc_consumer -B ${WORK_DIR}/build
+    -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=Release ${flags})
+run(${CMAKE_COMMAND} --build ${WORK_DIR}/build)
+run(${WORK_DIR}/build/acc_consumer)
+message(STATUS "${out}")
+if(NOT out MATCHES "free distance along the lane ahead: 29\\.[0-9]+ m, limited by an object")
+  message(FATAL_ERROR "unexpected output of the outside build:\n${out}")
+endif()
