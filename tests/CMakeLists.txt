@@ -53,6 +53,12 @@ if(PFS_BUILD_EXAMPLES)
   add_test(NAME examples.AccConsumerCurve COMMAND acc_consumer - 0.01)
   set_tests_properties(examples.AccConsumerCurve PROPERTIES LABELS examples PASS_REGULAR_EXPRESSION
                        "limited by an obstacle")
+  if(PFS_BUILD_SERVICE)
+    # Over DDS on loopback, publishing the demo road itself (domain 208).
+    add_test(NAME examples.AccDds COMMAND acc_dds --domain 208 --maps 2 --timeout 20 --publish-demo)
+    set_tests_properties(examples.AccDds PROPERTIES LABELS examples TIMEOUT 30 PASS_REGULAR_EXPRESSION
+                         "frame odom.*limited by an object.*2 maps, 0 rejected")
+  endif()
 endif()
 
 if(PFS_BUILD_BENCHMARKS)
