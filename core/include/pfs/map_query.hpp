@@ -157,6 +157,8 @@ class MapQuery {
 
   void build_grid();
   bool parity_in_cell(int i, int j, const Vec2& p) const;
+  /// Sorted x of the crossings of the line y (inside grid row `row`) with the boundary pieces.
+  void row_crossings(int row, double y, std::vector<double>& xs) const;
   template <class Path>
   Clearance trace(const Path& path, double max_length_m) const;
 

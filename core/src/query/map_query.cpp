@@ -454,20 +454,7 @@ void MapQuery::build_grid() {
   corner_parity_.assign(static_cast<std::size_t>(cx) * (ny_ + 1), 0);
   std::vector<double> xs;
   for (int j = 0; j <= ny_; ++j) {
-    const int row = std::min(j, ny_ - 1);
-    const double y = lo_m_.y() + j * h;
-    xs.clear();
-    for (int i = 0; i < nx_; ++i) {
-      const double xa = lo_m_.x() + i * h, xb = i + 1 < nx_ ? xa + h : kInf;
-      const std::size_t c = static_cast<std::size_t>(row) * nx_ + i;
-      for (std::uint32_t s = cell_start_[c]; s < cell_start_[c + 1]; ++s) {
-        const BoundaryEdge& e = edges_[cell_edges_[s]];
-        if ((e.a_m.y() > y) == (e.b_m.y() > y)) continue;
-        const double x = e.a_m.x() + (y - e.a_m.y()) * (e.b_m.x() - e.a_m.x()) / (e.b_m.y() - e.a_m.y());
-        if (x >= xa && x < xb) xs.push_back(x);
-      }
-    }
-    std::sort(xs.begin(), xs.end());
+    row_crossings(std::min(j, ny_ - 1), lo_m_.y() + j * h, xs);
     std::size_t below = 0;
     for (int i = 0; i <= nx_; ++i) {
       const double x = lo_m_.x() + i * h;
@@ -513,6 +500,22 @@ void MapQuery::build_grid() {
       relax(i, j, -1, 1);
     }
   }
+}
+
+void MapQuery::row_crossings(int row, double y, std::vector<double>& xs) const {
+  xs.clear();
+  for (int i = 0; i < nx_; ++i) {
+    const double xa = lo_m_.x() + i * cell_m_, xb = i + 1 < nx_ ? xa + cell_m_ : kInf;
+    const std::size_t c = static_cast<std::size_t>(row) * nx_ + i;
+    for (std::uint32_t s = cell_start_[c]; s < cell_start_[c + 1]; ++s) {
+      const BoundaryEdge& e = edges_[cell_edges_[s]];
+      if ((e.a_m.y() > y) == (e.b_m.y() > y)) continue;
+      const double x = e.a_m.x() + (y - e.a_m.y()) * (e.b_m.x() - e.a_m.x()) / (e.b_m.y() - e.a_m.y());
+      // A piece spans several cells: the one whose x range holds the crossing claims it.
+      if (x >= xa && x < xb) xs.push_back(x);
+    }
+  }
+  std::sort(xs.begin(), xs.end());
 }
 
 bool MapQuery::parity_in_cell(int i, int j, const Vec2& p) const {
@@ -764,19 +767,7 @@ void MapQuery::rasterize(const RasterGeometry& g, std::span<std::uint8_t> cells,
     const double y = g.origin_m.y() + (row + 0.5) * g.resolution_m;
     const double fy = (y - lo_m_.y()) * inv_cell_;
     if (!(fy >= 0.0 && fy < ny_)) continue;
-    const int j = static_cast<int>(fy);
-    xs.clear();
-    for (int i = 0; i < nx_; ++i) {
-      const double xa = lo_m_.x() + i * cell_m_, xb = i + 1 < nx_ ? xa + cell_m_ : kInf;
-      const std::size_t c = static_cast<std::size_t>(j) * nx_ + i;
-      for (std::uint32_t s = cell_start_[c]; s < cell_start_[c + 1]; ++s) {
-        const BoundaryEdge& e = edges_[cell_edges_[s]];
-        if ((e.a_m.y() > y) == (e.b_m.y() > y)) continue;
-        const double x = e.a_m.x() + (y - e.a_m.y()) * (e.b_m.x() - e.a_m.x()) / (e.b_m.y() - e.a_m.y());
-        if (x >= xa && x < xb) xs.push_back(x);
-      }
-    }
-    std::sort(xs.begin(), xs.end());
+    row_crossings(static_cast<int>(fy), y, xs);
     // Cells whose centre has an odd number of crossings to its left.
     for (std::size_t k = 0; k + 1 < xs.size(); k += 2) {
       const double c0 = (xs[k] - g.origin_m.x()) / g.resolution_m - 0.5;

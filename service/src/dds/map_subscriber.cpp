@@ -58,18 +58,23 @@ void MapSubscriber::deliver(MapUpdate&& update) {
   if (callback_) callback_(*shared);
 }
 
+bool MapSubscriber::build_query(MapUpdate& u) {
+  try {
+    u.query = std::make_shared<const pfs::MapQuery>(scratch_, options_.query);
+    return true;
+  } catch (const std::invalid_argument&) {  // a map the checks let through but MapQuery refuses
+    rejected_.fetch_add(1);
+    return false;
+  }
+}
+
 void MapSubscriber::on_full(const pfs_msgs::msg::PfsMap& msg) {
   if (from_msg(msg, scratch_).has_value()) {
     rejected_.fetch_add(1);
     return;
   }
   MapUpdate u;
-  try {
-    u.query = std::make_shared<const pfs::MapQuery>(scratch_, options_.query);
-  } catch (const std::invalid_argument&) {
-    rejected_.fetch_add(1);
-    return;
-  }
+  if (!build_query(u)) return;
   u.stamp_ns = scratch_.stamp_ns;
   u.frame_id = msg.header().frame_id();
   u.map_pose_in_world = scratch_.map_pose_in_world;
@@ -84,12 +89,7 @@ void MapSubscriber::on_v2v(const pfs_msgs::msg::PfsMapV2V& msg) {
     return;
   }
   MapUpdate u;
-  try {
-    u.query = std::make_shared<const pfs::MapQuery>(scratch_, options_.query);
-  } catch (const std::invalid_argument&) {
-    rejected_.fetch_add(1);
-    return;
-  }
+  if (!build_query(u)) return;
   u.stamp_ns = header.stamp_ns;
   u.frame_id = options_.v2v_frame_id;
   u.map_pose_in_world = header.reference_pose_in_world;

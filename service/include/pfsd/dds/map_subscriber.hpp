@@ -69,6 +69,7 @@ class MapSubscriber {
   bool wait_for_writers(int n, std::chrono::milliseconds timeout) const;
 
  private:
+  bool build_query(MapUpdate& u);  ///< from scratch_; false (counted) when MapQuery refuses it
   void deliver(MapUpdate&& update);
   void on_full(const pfs_msgs::msg::PfsMap& msg);
   void on_v2v(const pfs_msgs::msg::PfsMapV2V& msg);
