@@ -206,6 +206,13 @@ struct Reference {
   }
 };
 
+// Sanitizer builds run about 10x slower: they check every 4th map of the corpus.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr std::size_t kMapStride = 4;
+#else
+constexpr std::size_t kMapStride = 1;
+#endif
+
 struct NamedMap {
   std::string name;
   PfsMap map;
@@ -219,7 +226,9 @@ std::vector<NamedMap> corpus() {
     out.push_back({"road" + std::to_string(i), v2v_test::road_map(rng, v2v_test::Spacing::kCurvature, 0.05)});
   }
   for (const v2v_test::RealMap& r : v2v_test::real_extractor_maps(16)) out.push_back({r.name, r.map});
-  return out;
+  std::vector<NamedMap> kept;
+  for (std::size_t i = 0; i < out.size(); i += kMapStride) kept.push_back(std::move(out[i]));
+  return kept;
 }
 
 const std::vector<NamedMap>& maps() {
@@ -233,7 +242,7 @@ void bbox(const PfsMap& m, Vec2& lo, Vec2& hi) {
 }
 
 TEST(MapQueryReference, IsFreeAndSignedDistance) {
-  ASSERT_GE(maps().size(), 12u);
+  ASSERT_GE(maps().size(), 12u / kMapStride);
   std::mt19937_64 rng(7);
   int checked = 0, near_boundary = 0;
   for (const NamedMap& nm : maps()) {
