@@ -1,17 +1,20 @@
 # pfs_map: what a process that subscribes to the map needs, and nothing else (Eigen only): the
-# map type, B-spline evaluation, the V2V codec and the queries (pfs/map_query.hpp). Installed
-# with its headers and a CMake package (find_package(pfs), target pfs::map; cmake/Install.cmake).
+# map type, B-spline evaluation, the V2V codec, the queries (pfs/map_query.hpp) and the CPM
+# perception region (pfs/cpm_region.hpp). Installed with its headers and a CMake package
+# (find_package(pfs), target pfs::map; cmake/InstallLibrary.cmake).
 set(PFS_MAP_SOURCES
     ${CMAKE_CURRENT_SOURCE_DIR}/src/bspline.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/types.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/v2v_codec.cpp
-    ${CMAKE_CURRENT_SOURCE_DIR}/src/query/map_query.cpp)
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/query/map_query.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/query/cpm_region.cpp)
 set(PFS_MAP_HEADERS
     ${CMAKE_CURRENT_SOURCE_DIR}/include/pfs/types.hpp
     ${CMAKE_CURRENT_SOURCE_DIR}/include/pfs/pfs_map.hpp
     ${CMAKE_CURRENT_SOURCE_DIR}/include/pfs/bspline.hpp
     ${CMAKE_CURRENT_SOURCE_DIR}/include/pfs/v2v_codec.hpp
-    ${CMAKE_CURRENT_SOURCE_DIR}/include/pfs/map_query.hpp)
+    ${CMAKE_CURRENT_SOURCE_DIR}/include/pfs/map_query.hpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/include/pfs/cpm_region.hpp)
 set(PFS_MAP_HEADERS ${PFS_MAP_HEADERS} PARENT_SCOPE)
 add_library(pfs_map STATIC ${PFS_MAP_SOURCES})
 add_library(pfs::map ALIAS pfs_map)

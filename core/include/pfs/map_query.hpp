@@ -135,15 +135,19 @@ class MapQuery {
   /// the flattened curve simplified (Douglas-Peucker, never across a change of attribute, so
   /// every edge has one), primitives as their own rings (rectangles exactly, circles as the
   /// fewest-sided polygon within the tolerance). `with_primitives` = false leaves the holes out.
-  RegionPolygon polygon(double tolerance_m, bool with_primitives = true) const;
+  /// `split_at_attributes` = false lets an edge span a change of attribute (fewer vertices when
+  /// attributes change often); such an edge is kUnknown when any of its stretch is.
+  RegionPolygon polygon(double tolerance_m, bool with_primitives = true,
+                        bool split_at_attributes = true) const;
 
   /// The polygon with at most `max_vertices` vertices (all rings together) at the smallest
   /// tolerance that allows it (bisection to 1 %, up to `max_tolerance_m`). nullopt when even
-  /// max_tolerance_m needs more (every attribute change costs a vertex, a circle 3, a
-  /// rectangle 4) or for an empty map.
+  /// max_tolerance_m needs more (with split_at_attributes every attribute change costs a
+  /// vertex; a circle 3, a rectangle 4) or for an empty map.
   std::optional<RegionPolygon> polygon_with_at_most(std::size_t max_vertices,
                                                     double max_tolerance_m,
-                                                    bool with_primitives = true) const;
+                                                    bool with_primitives = true,
+                                                    bool split_at_attributes = true) const;
 
   /// Writes `free_value` into every cell of `cells` whose centre is free, `other_value` into the
   /// rest: the same answer as is_free at each centre, by scanlines. `cells` must hold

@@ -666,7 +666,8 @@ Clearance MapQuery::arc_clearance(const Pose2& start, double curvature_1pm,
   return trace(ArcPath{c, start.yaw_rad, k, r}, std::min(max_length_m, 2.0 * M_PI * r));
 }
 
-RegionPolygon MapQuery::polygon(double tolerance_m, bool with_primitives) const {
+RegionPolygon MapQuery::polygon(double tolerance_m, bool with_primitives,
+                                bool split_at_attributes) const {
   const double tol = options_.flatten_tolerance_m;
   if (!(tolerance_m > tol) || !std::isfinite(tolerance_m)) {
     throw std::invalid_argument("MapQuery: polygon tolerance must exceed the flatten tolerance");
@@ -678,7 +679,7 @@ RegionPolygon MapQuery::polygon(double tolerance_m, bool with_primitives) const 
   const double dp_sq = (tolerance_m - tol) * (tolerance_m - tol);
   std::vector<std::uint8_t> keep(n, 0);
   std::vector<std::size_t> breaks;
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; split_at_attributes && i < n; ++i) {
     if (curve_ref_[i].source != curve_ref_[(i + n - 1) % n].source) breaks.push_back(i);
   }
   if (breaks.empty()) {
@@ -698,7 +699,12 @@ RegionPolygon MapQuery::polygon(double tolerance_m, bool with_primitives) const 
   for (std::size_t i = 0; i < n; ++i) {
     if (!keep[i]) continue;
     out.outer.vertices.push_back(curve_[i]);
-    out.outer.edges.push_back(curve_ref_[i]);
+    BoundaryRef ref = curve_ref_[i];
+    // The edge spans pieces i .. up to the next kept vertex: unknown if any of them is.
+    for (std::size_t k = (i + 1) % n; !keep[k] && ref.source != BoundarySource::kUnknown; k = (k + 1) % n) {
+      if (curve_ref_[k].source == BoundarySource::kUnknown) ref = curve_ref_[k];
+    }
+    out.outer.edges.push_back(ref);
   }
   if (!with_primitives) return out;
   for (std::size_t pi = 0; pi < map_.primitives.size(); ++pi) {
@@ -728,18 +734,19 @@ RegionPolygon MapQuery::polygon(double tolerance_m, bool with_primitives) const 
 
 std::optional<RegionPolygon> MapQuery::polygon_with_at_most(std::size_t max_vertices,
                                                             double max_tolerance_m,
-                                                            bool with_primitives) const {
+                                                            bool with_primitives,
+                                                            bool split_at_attributes) const {
   if (curve_.empty()) return std::nullopt;
-  RegionPolygon best = polygon(max_tolerance_m, with_primitives);
+  RegionPolygon best = polygon(max_tolerance_m, with_primitives, split_at_attributes);
   if (best.vertex_count() > max_vertices) return std::nullopt;
   double lo = options_.flatten_tolerance_m * 1.01, hi = max_tolerance_m;
   {
-    RegionPolygon fine = polygon(lo, with_primitives);
+    RegionPolygon fine = polygon(lo, with_primitives, split_at_attributes);
     if (fine.vertex_count() <= max_vertices) return fine;
   }
   while (hi > lo * 1.01) {
     const double mid = std::sqrt(lo * hi);
-    RegionPolygon p = polygon(mid, with_primitives);
+    RegionPolygon p = polygon(mid, with_primitives, split_at_attributes);
     if (p.vertex_count() <= max_vertices) {
       hi = mid;
       best = std::move(p);
