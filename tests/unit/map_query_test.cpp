@@ -206,11 +206,14 @@ struct Reference {
   }
 };
 
-// Sanitizer builds run about 10x slower: they check every 4th map of the corpus.
+// Sanitizer builds run about 10x slower (and extracting the real maps is most of it there):
+// they check every 2nd random map only.
 #if defined(__SANITIZE_ADDRESS__)
-constexpr std::size_t kMapStride = 4;
+constexpr std::size_t kMapStride = 2;
+constexpr bool kRealMaps = false;
 #else
 constexpr std::size_t kMapStride = 1;
+constexpr bool kRealMaps = true;
 #endif
 
 struct NamedMap {
@@ -225,7 +228,9 @@ std::vector<NamedMap> corpus() {
     out.push_back({"star" + std::to_string(i), v2v_test::star_map(rng, v2v_test::Spacing::kCurvature, 0.05)});
     out.push_back({"road" + std::to_string(i), v2v_test::road_map(rng, v2v_test::Spacing::kCurvature, 0.05)});
   }
-  for (const v2v_test::RealMap& r : v2v_test::real_extractor_maps(16)) out.push_back({r.name, r.map});
+  if (kRealMaps) {
+    for (const v2v_test::RealMap& r : v2v_test::real_extractor_maps(16)) out.push_back({r.name, r.map});
+  }
   std::vector<NamedMap> kept;
   for (std::size_t i = 0; i < out.size(); i += kMapStride) kept.push_back(std::move(out[i]));
   return kept;
@@ -242,7 +247,7 @@ void bbox(const PfsMap& m, Vec2& lo, Vec2& hi) {
 }
 
 TEST(MapQueryReference, IsFreeAndSignedDistance) {
-  ASSERT_GE(maps().size(), 12u / kMapStride);
+  ASSERT_GE(maps().size(), kRealMaps ? 12u : 4u);
   std::mt19937_64 rng(7);
   int checked = 0, near_boundary = 0;
   for (const NamedMap& nm : maps()) {
