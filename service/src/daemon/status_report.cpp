@@ -151,7 +151,7 @@ std::string StatusReport::summary(std::int64_t now, const Snapshot& s) {
   char buf[320];
   std::snprintf(buf, sizeof buf,
                 "%s: map %.1f Hz, pipeline p50 %.2f ms p99 %.2f ms, latency p50 %.2f ms, "
-                "V2V %zu B%s%s, rejected %llu, overruns %llu%s%s%s",
+                "V2V %zu B%s%s, rejected %llu, overruns %llu%s%s%s%s",
                 degraded(now, s) ? "degraded" : "ok", last_map_rate_hz_,
                 pipeline_ms_.percentile(0.5), pipeline_ms_.percentile(0.99),
                 latency_ms_.percentile(0.5), s.v2v ? s.v2v->last_bytes() : std::size_t{0},
