@@ -1,7 +1,9 @@
 # N vehicles on one host exchanging V2V PFS map samples (docs/deployment.md, "Several vehicles").
 #
-#   docker build -f docker/Dockerfile -t pfsd .          # from the repository root
-#   docker compose -f docker/compose.yaml up
+#   docker/image build                                   # from the repository root (or docker build)
+#   docker compose -p pfsd-v2v -f docker/compose.yaml up -d
+#   (podman: docker-compose against `podman system service`, docs/deployment.md; Debian 12's
+#   podman-compose 1.0.3 cannot run it, it does not know network_mode "service:...")
 #
 # Each vehicle is two containers in one network namespace: its pfsd and a `pfs sim` that plays
 # its sensors. The in-vehicle topics use the vehicle's own DDS domain (PFSD_DOMAIN_ID = vehicle
@@ -9,7 +11,8 @@
 # other vehicles over the shared network `v2v`, so shaping a vehicle's eth0 with tc shapes its
 # V2V link alone. All vehicles drive the same inner-city street from their own start pose.
 # Add a vehicle: copy a pfsd-N / sim-N pair with a new id, domain and start (or see the docs).
-name: pfsd-v2v
+# No top-level `name:` (the project name is -p pfsd-v2v): docker-compose 1.29, the Compose that
+# Debian 12 has, refuses the key.
 
 x-pfsd: &pfsd
   image: ${PFSD_IMAGE:-pfsd:latest}

@@ -36,6 +36,37 @@ if(PFS_BUILD_SERVICE)
                    $<TARGET_FILE:pfs> ${PROJECT_SOURCE_DIR} 194 195)
   set_tests_properties(network.V2vLinkBetweenTwoVehicles
                        PROPERTIES LABELS network TIMEOUT 120 SKIP_RETURN_CODE 77)
+  # The container image (docker/image runtime), built from a plain build tree and run with
+  # podman or Docker: this tree, or build/ of the source tree when this is the sanitizer build
+  # (CI runs the tests in build-asan/ after building build/). Needs root; skipped without.
+  # COST: starts first, beside the other tests (a cold run makes the base image, ~1-4 min).
+  if(PFS_SANITIZE)
+    set(pfs_image_build_dir_default ${PROJECT_SOURCE_DIR}/build)
+  else()
+    set(pfs_image_build_dir_default ${PROJECT_BINARY_DIR})
+  endif()
+  set(PFS_IMAGE_BUILD_DIR ${pfs_image_build_dir_default} CACHE PATH
+      "Plain (non-sanitizer) build tree whose install the container image test packs")
+  add_test(NAME container.ImageRunsPfsd
+           COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/container/image_test.py ${PROJECT_SOURCE_DIR}
+                   ${PFS_IMAGE_BUILD_DIR} $<TARGET_FILE:pfs> 214 215)
+  set_tests_properties(container.ImageRunsPfsd
+                       PROPERTIES LABELS container TIMEOUT 900 SKIP_RETURN_CODE 77 COST 8000)
+  # docker/compose.yaml run for real: three vehicles exchange V2V samples (on domains 214-217).
+  add_test(NAME container.ComposeThreeVehicles
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/container/compose_test.sh ${PROJECT_SOURCE_DIR}
+                   ${PFS_IMAGE_BUILD_DIR} 214 215 216 217)
+  # After the image test (which uses 214/215 itself and builds the layers this one reuses).
+  set_tests_properties(container.ComposeThreeVehicles
+                       PROPERTIES LABELS container TIMEOUT 600 SKIP_RETURN_CODE 77
+                                  DEPENDS container.ImageRunsPfsd RESOURCE_LOCK pfs_domains_214_217)
+  set_tests_properties(container.ImageRunsPfsd PROPERTIES RESOURCE_LOCK pfs_domains_214_217)
+  # The full multi-stage build of docker/Dockerfile (it compiles pfsd inside the image): only
+  # when something under docker/ or scripts/ changed (the script says how it decides).
+  add_test(NAME container.FullImageBuild
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/container/full_build_test.sh ${PROJECT_SOURCE_DIR})
+  set_tests_properties(container.FullImageBuild
+                       PROPERTIES LABELS container TIMEOUT 3600 SKIP_RETURN_CODE 77 COST 9000)
 endif()
 
 if(PFS_BUILD_BENCHMARKS)
