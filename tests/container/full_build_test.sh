@@ -5,13 +5,13 @@
 #
 #   full_build_test.sh SOURCE_DIR
 #
-# It costs far more than the rest of CI can afford on every run (docs/deployment.md has the
-# numbers), so it runs only when what it tests changed: any file under docker/ or scripts/
-# differs between HEAD (plus uncommitted changes) and the base, which is $PFS_CI_BASE when set,
-# else the merge base with main (origin/main, then main) when HEAD is not on main, else HEAD^.
-# PFS_FULL_IMAGE_BUILD=1 forces the build, =0 skips it. When git cannot tell (no history, a
-# shallow clone without the base), it builds. Skips (exit 77) say why; so do a missing engine
-# or not being root.
+# It takes about an hour on 2 cores (docs/deployment.md has the numbers), more than CI's whole
+# 45-minute budget, so by default it is skipped (exit 77, saying so). PFS_FULL_IMAGE_BUILD=1
+# builds; PFS_FULL_IMAGE_BUILD=auto builds only when what it tests changed: any file under
+# docker/ or scripts/ differs between HEAD (plus uncommitted changes) and the base, which is
+# $PFS_CI_BASE when set, else the merge base with main (origin/main, then main) when HEAD is not
+# on main, else HEAD^; when git cannot tell (no history, a shallow clone without the base), it
+# builds. Skips say why; so do a missing engine or not being root.
 set -euo pipefail
 src=$1
 cd "$src"
@@ -25,9 +25,10 @@ skip() {
 docker/image engine >/dev/null || skip "no container engine (podman + runc: scripts/install-deps; or a Docker daemon)"
 
 decide() {
-  case "${PFS_FULL_IMAGE_BUILD:-}" in
+  case "${PFS_FULL_IMAGE_BUILD:-0}" in
     1) echo "PFS_FULL_IMAGE_BUILD=1: building"; return 0 ;;
-    0) skip "PFS_FULL_IMAGE_BUILD=0" ;;
+    auto) ;;
+    *) skip "the full build takes about an hour on 2 cores, beyond CI's 45 minutes: PFS_FULL_IMAGE_BUILD=1 builds, =auto builds when docker/ or scripts/ changed" ;;
   esac
   local base="${PFS_CI_BASE:-}" head main
   if ! head=$(git rev-parse -q --verify HEAD 2>/dev/null); then
