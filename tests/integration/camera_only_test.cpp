@@ -47,6 +47,9 @@ std::string write_config(const std::string& name, const std::string& pipeline_ex
                       << "pipeline:\n  check_future_stamps: false\n  cycle_budget_ms: 1000\n"
                       << "  stereo_required: true\n  stereo_expected_rate_hz: 20\n"
                       << "  rate_window_s: 1\n"
+                      // Low below 12 Hz: a loaded test machine publishes the full feed late
+                      // now and then, while a third of it (6.7 Hz) is well below.
+                      << "  min_rate_fraction: 0.6\n"
                       << pipeline_extra;
   return path.string();
 }
