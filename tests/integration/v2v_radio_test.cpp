@@ -132,6 +132,15 @@ class Peer {
   }
 
  private:
+  // The state the readers' callbacks touch comes first: a reader may call back (pfsd's
+  // transient-local Status) before the members declared after it exist.
+  std::atomic<int> map_count_{0};
+  std::atomic<int> v2v_count_{0};
+  std::mutex mutex_;
+  std::optional<pfs_msgs::msg::Status> last_status_;
+  pfs_msgs::msg::RadarScan radar_msg_;
+  pfs_msgs::msg::DisparityImage disparity_msg_;
+  pfs_msgs::msg::EgoMotion ego_msg_;
   dds::Participant vehicle_;
   dds::Writer<pfs_msgs::msg::RadarScan, pfs_msgs::msg::RadarScanPubSubType> radar_;
   dds::Writer<pfs_msgs::msg::DisparityImage, pfs_msgs::msg::DisparityImagePubSubType> disparity_;
@@ -140,13 +149,6 @@ class Peer {
   dds::Reader<pfs_msgs::msg::Status, pfs_msgs::msg::StatusPubSubType> status_;
   dds::Participant fleet_;
   dds::RawReader v2v_;
-  std::atomic<int> map_count_{0};
-  std::atomic<int> v2v_count_{0};
-  std::mutex mutex_;
-  std::optional<pfs_msgs::msg::Status> last_status_;
-  pfs_msgs::msg::RadarScan radar_msg_;
-  pfs_msgs::msg::DisparityImage disparity_msg_;
-  pfs_msgs::msg::EgoMotion ego_msg_;
 };
 
 /// Plays the scene in real time on a thread of its own until stopped.
