@@ -141,14 +141,15 @@ class Peer {
   int maps() const { return map_count_.load(); }
 
  private:
+  // What the readers' callbacks touch first: a reader may call back while it is being made.
+  std::atomic<int> map_count_{0};
+  std::mutex mutex_;
+  std::optional<pfs_msgs::msg::Status> last_status_;
   dds::Participant participant_;
   dds::Writer<pfs_msgs::msg::RadarScan, pfs_msgs::msg::RadarScanPubSubType> radar_;
   dds::Writer<pfs_msgs::msg::EgoMotion, pfs_msgs::msg::EgoMotionPubSubType> ego_;
   dds::Reader<pfs_msgs::msg::PfsMap, pfs_msgs::msg::PfsMapPubSubType> maps_;
   dds::Reader<pfs_msgs::msg::Status, pfs_msgs::msg::StatusPubSubType> status_;
-  std::atomic<int> map_count_{0};
-  std::mutex mutex_;
-  std::optional<pfs_msgs::msg::Status> last_status_;
   pfs_msgs::msg::RadarScan radar_msg_;
   pfs_msgs::msg::EgoMotion ego_msg_;
 };

@@ -142,6 +142,11 @@ class Peer {
   }
 
  private:
+  // The state the readers' callbacks touch comes first: pfsd's transient-local Status may
+  // arrive while the reader is being made, before members declared after it exist.
+  std::mutex mutex_;
+  int maps_ = 0;
+  std::optional<pfs_msgs::msg::Status> status_;
   dds::Participant participant_;
   dds::Writer<pfs_msgs::msg::RadarScan, pfs_msgs::msg::RadarScanPubSubType> radar_;
   dds::Writer<pfs_msgs::msg::DisparityImage, pfs_msgs::msg::DisparityImagePubSubType> disparity_;
@@ -149,9 +154,6 @@ class Peer {
   EgoWriter intruder_;
   dds::Reader<pfs_msgs::msg::PfsMap, pfs_msgs::msg::PfsMapPubSubType> map_reader_;
   dds::Reader<pfs_msgs::msg::Status, pfs_msgs::msg::StatusPubSubType> status_reader_;
-  std::mutex mutex_;
-  int maps_ = 0;
-  std::optional<pfs_msgs::msg::Status> status_;
   pfs_msgs::msg::RadarScan radar_msg_;
   pfs_msgs::msg::DisparityImage disparity_msg_;
   pfs_msgs::msg::EgoMotion ego_msg_;

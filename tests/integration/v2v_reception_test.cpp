@@ -314,10 +314,11 @@ class StatusListener {
   static dds::ParticipantOptions options(int domain) {
     return pfs_test::loopback_participant(domain, "status listener");
   }
-  dds::Participant participant_;
-  dds::Reader<pfs_msgs::msg::Status, pfs_msgs::msg::StatusPubSubType> reader_;
+  // What the reader's callback touches first: it may call back while it is being made.
   std::mutex mutex_;
   pfs_msgs::msg::Status last_;
+  dds::Participant participant_;
+  dds::Reader<pfs_msgs::msg::Status, pfs_msgs::msg::StatusPubSubType> reader_;
 };
 
 std::uint64_t rejected(const pfs_msgs::msg::InputStatus& in, const std::string& reason) {
