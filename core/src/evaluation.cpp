@@ -110,9 +110,15 @@ RegionScore score_region(const PfsMap& map, const GridView& grid, const cv::Mat&
   return s;
 }
 
-PfsMap least_squares_baseline(const cv::Mat& relevant, const GridView& grid, int control_points,
-                              int primitives, int samples) {
-  PfsMap map;
+Vec2 cell_centre_m(const GridView& grid, cv::Point2f cell) {
+  return Vec2(grid.origin_m.x() + (cell.x + 0.5) * grid.resolution_m,
+              grid.origin_m.y() + (cell.y + 0.5) * grid.resolution_m);
+}
+
+ContourSplineFit least_squares_contour_fit(const cv::Mat& relevant, const GridView& grid,
+                                           int control_points, int samples) {
+  ContourSplineFit fit;
+  PfsMap& map = fit.map;
   map.degree = 2;
   std::vector<std::vector<cv::Point>> contours;
   std::vector<cv::Vec4i> hierarchy;
@@ -125,11 +131,8 @@ PfsMap least_squares_baseline(const cv::Mat& relevant, const GridView& grid, int
     const double a = std::fabs(cv::contourArea(contours[i]));
     if (a > outer_area) outer_area = a, outer = static_cast<int>(i);
   }
-  if (outer < 0) return map;
-  const double res = grid.resolution_m;
-  auto metres = [&](cv::Point2f p) {
-    return Vec2(grid.origin_m.x() + (p.x + 0.5) * res, grid.origin_m.y() + (p.y + 0.5) * res);
-  };
+  if (outer < 0) return fit;
+  auto metres = [&](cv::Point2f p) { return cell_centre_m(grid, p); };
   const std::vector<cv::Point>& c = contours[static_cast<std::size_t>(outer)];
   std::vector<double> arc(c.size() + 1, 0.0);
   for (std::size_t i = 1; i <= c.size(); ++i)
@@ -161,12 +164,21 @@ PfsMap least_squares_baseline(const cv::Mat& relevant, const GridView& grid, int
       holes.emplace_back(
           std::fabs(cv::contourArea(contours[i])) + static_cast<double>(contours[i].size()), i);
   std::sort(holes.rbegin(), holes.rend());
-  for (std::size_t q = 0; q < holes.size() && static_cast<int>(q) < primitives; ++q) {
-    const cv::RotatedRect rr = cv::minAreaRect(contours[holes[q].second]);
-    map.primitives.push_back(Primitive::rectangle(metres(rr.center), rr.size.width * res,
-                                                  rr.size.height * res, rr.angle * M_PI / 180.0));
+  for (const auto& h : holes) fit.holes.push_back(std::move(contours[h.second]));
+  return fit;
+}
+
+PfsMap least_squares_baseline(const cv::Mat& relevant, const GridView& grid, int control_points,
+                              int primitives, int samples) {
+  ContourSplineFit fit = least_squares_contour_fit(relevant, grid, control_points, samples);
+  const double res = grid.resolution_m;
+  for (std::size_t q = 0; q < fit.holes.size() && static_cast<int>(q) < primitives; ++q) {
+    const cv::RotatedRect rr = cv::minAreaRect(fit.holes[q]);
+    fit.map.primitives.push_back(Primitive::rectangle(cell_centre_m(grid, rr.center),
+                                                      rr.size.width * res, rr.size.height * res,
+                                                      rr.angle * M_PI / 180.0));
   }
-  return map;
+  return std::move(fit.map);
 }
 
 }  // namespace pfs::eval

@@ -5,6 +5,8 @@
 // Test and tool code (allocates freely); not for the pipeline thread.
 #pragma once
 
+#include <vector>
+
 #include <opencv2/core/mat.hpp>
 
 #include "pfs/grid_view.hpp"
@@ -56,6 +58,20 @@ struct RegionScore {
 /// grid does not call occupied (unobserved cells, the gaps between sparse rays).
 RegionScore score_region(const PfsMap& map, const GridView& grid, const cv::Mat& relevant,
                          const RelevantFreeSpaceOptions& options);
+
+/// The centre of `cell` (grid column and row, OpenCV's x and y) in the grid's frame [m].
+Vec2 cell_centre_m(const GridView& grid, cv::Point2f cell);
+
+/// What the least-squares baselines share: the outer contour of `relevant` through cell
+/// centres, `samples` points by arc length, one least-squares solve for a closed uniform
+/// degree-2 B-spline of `control_points` (parameter = arc length, every stretch "obstacle"), and
+/// the outer contour's holes, largest first (area plus perimeter in cells).
+struct ContourSplineFit {
+  PfsMap map;
+  std::vector<std::vector<cv::Point>> holes;
+};
+ContourSplineFit least_squares_contour_fit(const cv::Mat& relevant, const GridView& grid,
+                                           int control_points, int samples);
 
 /// The bar: the outer contour of `relevant` through cell centres, `samples` points by
 /// arc length, one least-squares solve for a closed uniform degree-2 B-spline of
