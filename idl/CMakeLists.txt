@@ -7,6 +7,8 @@
 # <tmp>/<Name>.idl.cc, by default in /tmp, so two runs that preprocess the same file at once (a
 # parallel build: every file that includes Header.idl) deleted each other's and one generated
 # no PubSubTypes ("Error copying file ...PubSubTypes.h" on a first build at -j2).
+# -cs: identifiers are case sensitive, as in ROS 2's own IDL; without it fastddsgen rejects the
+# member `pose` of PoseWithCovariance as a second definition of the type Pose.
 find_package(fastcdr REQUIRED)
 find_package(fastrtps 2.9 REQUIRED)
 find_program(FASTDDSGEN fastddsgen REQUIRED)
@@ -28,7 +30,7 @@ foreach(idl ${PFS_IDL_FILES})
     OUTPUT ${outputs}
     COMMAND ${CMAKE_COMMAND} -E rm -rf ${scratch} ${scratch}.tmp
     COMMAND ${CMAKE_COMMAND} -E make_directory ${scratch} ${scratch}.tmp ${out_dir}
-    COMMAND ${FASTDDSGEN} -typeros2 -replace -d ${scratch} -t ${scratch}.tmp
+    COMMAND ${FASTDDSGEN} -typeros2 -cs -replace -d ${scratch} -t ${scratch}.tmp
             -I ${CMAKE_CURRENT_SOURCE_DIR}
             ${CMAKE_CURRENT_SOURCE_DIR}/${idl} > ${scratch}.log 2>&1
     COMMAND ${CMAKE_COMMAND} -E copy ${scratch}/${name}.h ${scratch}/${name}.cxx

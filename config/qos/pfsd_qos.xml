@@ -105,6 +105,23 @@
       </qos>
     </data_reader>
 
+    <!-- Global pose (GNSS/INS, 1-100 Hz): like ego-motion, best effort, a lost sample is
+         replaced by the next one. -->
+    <data_writer profile_name="pfsd.global_pose.writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>20</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="pfsd.global_pose.reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>20</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+
     <!-- Full map: reliable + transient local, keep last 1, so a late joiner gets the latest map
          at once. Deadline 200 ms (three radar cycles of 65 ms): a missed deadline is counted. -->
     <data_writer profile_name="pfsd.map.writer">

@@ -132,6 +132,46 @@ TEST(Conversions, EgoMotionRejectsNonFiniteValues) {
   EXPECT_FALSE(from_msg(msg, out).has_value());
 }
 
+TEST(Conversions, GlobalPoseRoundTripsAndRejectsBadCovariances) {
+  pfs::GlobalPose in;
+  in.stamp_ns = 1'700'000'000'000'000'000LL;
+  in.pose_in_shared = {1234.5, -678.25, 2.5};
+  in.var_x_m2 = 0.25;
+  in.cov_xy_m2 = 0.05;
+  in.var_y_m2 = 0.16;
+  in.var_yaw_rad2 = 1e-4;
+  geometry_msgs::msg::PoseWithCovarianceStamped msg;
+  to_msg(in, "enu", msg);
+  EXPECT_EQ(msg.header().frame_id(), "enu");
+  EXPECT_EQ(msg.pose().covariance()[14], -1.0);  // z: not estimated
+  pfs::GlobalPose out;
+  ASSERT_FALSE(from_msg(msg, out).has_value());
+  EXPECT_EQ(out.stamp_ns, in.stamp_ns);
+  EXPECT_NEAR(out.pose_in_shared.x_m, 1234.5, 1e-9);
+  EXPECT_NEAR(out.pose_in_shared.y_m, -678.25, 1e-9);
+  EXPECT_NEAR(out.pose_in_shared.yaw_rad, 2.5, 1e-9);
+  EXPECT_EQ(out.var_x_m2, 0.25);
+  EXPECT_EQ(out.cov_xy_m2, 0.05);
+  EXPECT_EQ(out.var_y_m2, 0.16);
+  EXPECT_EQ(out.var_yaw_rad2, 1e-4);
+
+  auto bad = msg;
+  bad.pose().covariance()[0] = -1.0;
+  EXPECT_EQ(from_msg(bad, out)->reason, RejectReason::kOutOfRange);
+  bad = msg;
+  bad.pose().covariance()[1] = bad.pose().covariance()[6] = 1.0;  // |cov| > sqrt(0.25 * 0.16)
+  EXPECT_EQ(from_msg(bad, out)->reason, RejectReason::kOutOfRange);
+  bad = msg;
+  bad.pose().covariance()[6] = 0.0;  // not symmetric
+  EXPECT_EQ(from_msg(bad, out)->reason, RejectReason::kOutOfRange);
+  bad = msg;
+  bad.pose().covariance()[35] = kNan;
+  EXPECT_EQ(from_msg(bad, out)->reason, RejectReason::kNonFinite);
+  bad = msg;
+  bad.pose().pose().orientation().w(2.0);
+  EXPECT_EQ(from_msg(bad, out)->reason, RejectReason::kBadPose);
+}
+
 // A 270-degree scanner at 0.25 degrees with REP 117's special readings.
 pfs::LaserScan laser_scan() {
   pfs::LaserScan s;

@@ -77,4 +77,17 @@ struct EgoMotion {
   double acceleration_mps2 = 0.0;
 };
 
+/// One global pose sample (GNSS/INS): the vehicle frame's pose in the shared frame, a local ENU
+/// plane around a configured origin (x east, y north, yaw counter-clockwise from east), with
+/// the covariance of (x, y, yaw) in m^2 and rad^2. What the shared frame is and how the origin
+/// is set: docs/v2v.md.
+struct GlobalPose {
+  StampNs stamp_ns = 0;
+  Pose2 pose_in_shared;
+  double var_x_m2 = 0.0;
+  double cov_xy_m2 = 0.0;
+  double var_y_m2 = 0.0;
+  double var_yaw_rad2 = 0.0;
+};
+
 }  // namespace pfs

@@ -1,6 +1,7 @@
 #include "pfsd/dds/conversions.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -253,6 +254,50 @@ CheckResult from_msg(const pfs_msgs::msg::EgoMotion& in, pfs::EgoMotion& out) {
   out.yaw_rate_radps = in.yaw_rate_radps();
   out.has_acceleration = in.has_acceleration();
   out.acceleration_mps2 = in.has_acceleration() ? in.acceleration_mps2() : 0.0;
+  return std::nullopt;
+}
+
+// --- global pose -----------------------------------------------------------------------------
+
+void to_msg(const pfs::GlobalPose& in, std::string_view frame_id,
+            geometry_msgs::msg::PoseWithCovarianceStamped& out) {
+  fill_header(out.header(), in.stamp_ns, frame_id);
+  pfs::MountingPose p;
+  p.x_m = in.pose_in_shared.x_m;
+  p.y_m = in.pose_in_shared.y_m;
+  p.yaw_rad = in.pose_in_shared.yaw_rad;
+  to_msg_pose(p, out.pose().pose());
+  std::array<double, 36> c{};
+  c[2 * 6 + 2] = c[3 * 6 + 3] = c[4 * 6 + 4] = -1.0;
+  c[0] = in.var_x_m2;
+  c[1] = c[6] = in.cov_xy_m2;
+  c[7] = in.var_y_m2;
+  c[35] = in.var_yaw_rad2;
+  out.pose().covariance(c);
+}
+
+CheckResult from_msg(const geometry_msgs::msg::PoseWithCovarianceStamped& in,
+                     pfs::GlobalPose& out) {
+  if (auto r = read_header(in.header(), out.stamp_ns)) return r;
+  pfs::MountingPose p;
+  if (auto r = from_msg_pose(in.pose().pose(), p)) return r;
+  const auto& c = in.pose().covariance();
+  const double vx = c[0], vy = c[7], cxy = c[1], vyaw = c[35];
+  if (!finite_all({vx, vy, cxy, c[6], vyaw})) {
+    return reject(RejectReason::kNonFinite, "non-finite global pose covariance");
+  }
+  if (vx < 0.0 || vy < 0.0 || vyaw < 0.0) {
+    return reject(RejectReason::kOutOfRange, "negative variance in the global pose covariance");
+  }
+  if (cxy * cxy > vx * vy * (1.0 + 1e-9) || std::abs(cxy - c[6]) > 1e-9 * (1.0 + std::abs(cxy))) {
+    return reject(RejectReason::kOutOfRange,
+                  "global pose covariance (x, y) block is not symmetric positive semi-definite");
+  }
+  out.pose_in_shared = {p.x_m, p.y_m, p.yaw_rad};
+  out.var_x_m2 = vx;
+  out.cov_xy_m2 = cxy;
+  out.var_y_m2 = vy;
+  out.var_yaw_rad2 = vyaw;
   return std::nullopt;
 }
 

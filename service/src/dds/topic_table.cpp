@@ -1,5 +1,6 @@
 #include "pfsd/dds/topic_table.hpp"
 
+#include "geometry_msgs/msg/PoseWithCovarianceStampedPubSubTypes.h"
 #include "nav_msgs/msg/OccupancyGridPubSubTypes.h"
 #include "pfs_msgs/msg/DisparityImagePubSubTypes.h"
 #include "pfs_msgs/msg/EgoMotionPubSubTypes.h"
@@ -27,6 +28,9 @@ const TopicInfo kTopics[] = {
      make<pfs_msgs::msg::DisparityImagePubSubType>},
     {kEgoMotion, "pfs_msgs/msg/EgoMotion", profiles::kEgoMotionReader, profiles::kEgoMotionWriter,
      Direction::kInput, Domain::kVehicle, make<pfs_msgs::msg::EgoMotionPubSubType>},
+    {kGlobalPose, "geometry_msgs/msg/PoseWithCovarianceStamped", profiles::kGlobalPoseReader,
+     profiles::kGlobalPoseWriter, Direction::kInput, Domain::kVehicle,
+     make<geometry_msgs::msg::PoseWithCovarianceStampedPubSubType>},
     {kLaserScan, "sensor_msgs/msg/LaserScan", profiles::kSensorLaserReader,
      profiles::kSensorLaserWriter, Direction::kInput, Domain::kVehicle,
      make<sensor_msgs::msg::LaserScanPubSubType>},

@@ -22,6 +22,7 @@
 #include "pfs/v2v_codec.hpp"
 #include "pfs_msgs/msg/DisparityImage.h"
 #include "pfs_msgs/msg/EgoMotion.h"
+#include "geometry_msgs/msg/PoseWithCovarianceStamped.h"
 #include "pfs_msgs/msg/PfsMap.h"
 #include "pfs_msgs/msg/PfsMapV2V.h"
 #include "pfs_msgs/msg/RadarScan.h"
@@ -70,6 +71,16 @@ CheckResult from_msg(const pfs_msgs::msg::DisparityImage& in, pfs::DisparityImag
 
 void to_msg(const pfs::EgoMotion& in, std::string_view frame_id, pfs_msgs::msg::EgoMotion& out);
 CheckResult from_msg(const pfs_msgs::msg::EgoMotion& in, pfs::EgoMotion& out);
+
+/// The global pose: position x, y and the yaw of the orientation (z and the tilt are not used),
+/// the covariance's (x, y, yaw) entries (rows/columns 0, 1, 5; the rest is written 0, z and the
+/// tilts with -1 on the diagonal: "not estimated"). from_msg rejects non-finite values, a
+/// quaternion whose norm is not within 1e-3 of one, a negative variance and a (x, y) block that
+/// is not positive semi-definite; how large a variance pfsd accepts is the daemon's check.
+void to_msg(const pfs::GlobalPose& in, std::string_view frame_id,
+            geometry_msgs::msg::PoseWithCovarianceStamped& out);
+CheckResult from_msg(const geometry_msgs::msg::PoseWithCovarianceStamped& in,
+                     pfs::GlobalPose& out);
 
 /// A laser scan as ROS 2 publishes it. frame_id names the sensor (pfsd reads one laser, whose
 /// mounting is configured: in.mounting is not written). angle_max is set to angle_min + (n - 1)

@@ -9,10 +9,16 @@ inline constexpr const char* kDisparity = "rt/sensors/stereo/disparity";
 /// sensor_msgs/msg/LaserScan, as ROS 2 laser drivers publish it (ROS topic /sensors/laser/scan).
 inline constexpr const char* kLaserScan = "rt/sensors/laser/scan";
 inline constexpr const char* kEgoMotion = "rt/vehicle/ego_motion";
+/// geometry_msgs/msg/PoseWithCovarianceStamped: the vehicle's pose in the shared ENU frame.
+inline constexpr const char* kGlobalPose = "rt/vehicle/global_pose";
 inline constexpr const char* kPfsMap = "rt/pfs/map";
 inline constexpr const char* kPfsV2v = "rt/pfs/v2v";
 inline constexpr const char* kStatus = "rt/pfs/status";
 inline constexpr const char* kGrid = "rt/pfs/grid";
+/// Maps received from other vehicles, placed in pfsd's map frame (keyed by vehicle), and the
+/// cooperative map (ego + received; cooperative.enabled).
+inline constexpr const char* kV2vReceived = "rt/pfs/v2v/received";
+inline constexpr const char* kPfsMapCooperative = "rt/pfs/map/cooperative";
 /// v2v.radio: separate. pfsd's V2V sample, to its radio process (in the vehicle), and the radio
 /// process' own Status (what it sent and heard).
 inline constexpr const char* kV2vOutbox = "rt/pfs/v2v/outbox";
@@ -34,6 +40,8 @@ inline constexpr const char* kSensorLaserWriter = "pfsd.laser.writer";
 inline constexpr const char* kSensorLaserReader = "pfsd.laser.reader";
 inline constexpr const char* kEgoMotionWriter = "pfsd.ego_motion.writer";
 inline constexpr const char* kEgoMotionReader = "pfsd.ego_motion.reader";
+inline constexpr const char* kGlobalPoseWriter = "pfsd.global_pose.writer";
+inline constexpr const char* kGlobalPoseReader = "pfsd.global_pose.reader";
 inline constexpr const char* kMapWriter = "pfsd.map.writer";
 inline constexpr const char* kMapReader = "pfsd.map.reader";
 inline constexpr const char* kV2vWriter = "pfsd.v2v.writer";
