@@ -5,6 +5,7 @@
 set(PFS_MAP_SOURCES
     ${CMAKE_CURRENT_SOURCE_DIR}/src/bspline.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/types.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/geo/geo.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/v2v_codec.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/query/map_query.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/query/cpm_region.cpp)
@@ -12,6 +13,7 @@ set(PFS_MAP_HEADERS
     ${CMAKE_CURRENT_SOURCE_DIR}/include/pfs/types.hpp
     ${CMAKE_CURRENT_SOURCE_DIR}/include/pfs/pfs_map.hpp
     ${CMAKE_CURRENT_SOURCE_DIR}/include/pfs/bspline.hpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/include/pfs/geo.hpp
     ${CMAKE_CURRENT_SOURCE_DIR}/include/pfs/v2v_codec.hpp
     ${CMAKE_CURRENT_SOURCE_DIR}/include/pfs/map_query.hpp
     ${CMAKE_CURRENT_SOURCE_DIR}/include/pfs/cpm_region.hpp)

@@ -35,6 +35,11 @@ namespace field {
 constexpr int kLength = 6;
 constexpr int kStamp = 64;    // map stamp, ns
 constexpr int kPoseYaw = 22;  // reference yaw: pi / 2^22 = 7.5e-7 rad, 0.075 mm at 100 m
+// Shared-frame reference (after a kFlag that says whether it is there): latitude + 90 deg and
+// longitude + 180 deg in 1e-7 deg, the heading in kPoseYaw bits, two confidence classes.
+constexpr int kLatitude = 31;   // 0 .. 1.8e9
+constexpr int kLongitude = 32;  // 0 .. 3.6e9
+constexpr int kConfidence = 3;
 constexpr int kStepCode = 8;  // position step code; the primitives' step code too
 constexpr int kDegree = 3;
 constexpr int kCount = 8;    // control points n, primitives m
@@ -626,16 +631,36 @@ void put_sized(Sink& s, std::uint64_t u) {
 
 std::int64_t pose_mm(double v_m) { return std::llround(v_m / kV2vPoseUnit_m); }
 
+constexpr std::int64_t kLatOffset = 900'000'000;    // 90 deg in 1e-7 deg
+constexpr std::int64_t kLonOffset = 1'800'000'000;  // 180 deg
+std::uint64_t lat_code(double deg) {
+  return static_cast<std::uint64_t>(std::llround(deg / kV2vLatLonUnit_deg) + kLatOffset);
+}
+std::uint64_t lon_code(double deg) {
+  return static_cast<std::uint64_t>(std::llround(deg / kV2vLatLonUnit_deg) + kLonOffset);
+}
+
 // Writes (or counts) the header fields after the format byte.
 template <class Sink>
 void put_header(Sink& s, std::uint32_t vehicle_id, StampNs stamp_ns, const Pose2& pose,
-                std::int64_t step_code) {
+                const V2vSharedPose& shared, std::int64_t step_code) {
   using v2v_detail::zigzag;
   put_sized(s, vehicle_id);
   s.put(static_cast<std::uint64_t>(stamp_ns), field::kStamp);
-  put_sized(s, zigzag(pose_mm(pose.x_m)));
-  put_sized(s, zigzag(pose_mm(pose.y_m)));
-  s.put(angle_code(pose.yaw_rad, field::kPoseYaw), field::kPoseYaw);
+  s.put(shared.valid ? 1u : 0u, field::kFlag);
+  if (shared.valid) {
+    s.put(lat_code(shared.latitude_deg), field::kLatitude);
+    s.put(lon_code(shared.longitude_deg), field::kLongitude);
+    s.put(angle_code(shared.heading_rad, field::kPoseYaw), field::kPoseYaw);
+    s.put(static_cast<std::uint64_t>(v2v_position_class(shared.sigma_position_m)),
+          field::kConfidence);
+    s.put(static_cast<std::uint64_t>(v2v_heading_class(shared.sigma_heading_rad)),
+          field::kConfidence);
+  } else {
+    put_sized(s, zigzag(pose_mm(pose.x_m)));
+    put_sized(s, zigzag(pose_mm(pose.y_m)));
+    s.put(angle_code(pose.yaw_rad, field::kPoseYaw), field::kPoseYaw);
+  }
   s.put(static_cast<std::uint64_t>(step_code), field::kStepCode);
 }
 
@@ -860,9 +885,16 @@ double choose_primitive_precision(const PfsMap& map, const V2vEncodeOptions& o, 
   return err;
 }
 
-std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
+std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id, const V2vSharedPose& shared,
                         const V2vEncodeOptions& options, std::vector<std::uint8_t>& out,
                         V2vEncodeReport* report) {
+  require(!shared.valid || (std::isfinite(shared.latitude_deg) &&
+                            std::abs(shared.latitude_deg) <= 90.0 &&
+                            std::isfinite(shared.longitude_deg) &&
+                            std::abs(shared.longitude_deg) <= 180.0 &&
+                            std::isfinite(shared.heading_rad)),
+          "shared pose: latitude outside [-90, 90], longitude outside [-180, 180] or heading "
+          "not finite");
   require(std::isfinite(options.position_step_m) && options.position_step_m >= kV2vMinStep_m &&
               options.position_step_m <= kV2vMaxStep_m,
           "position_step_m outside [0.001, 3.936] m");
@@ -913,7 +945,7 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
     searched = search;
     params = choose_params(q, quick);
     BitCounter counter;
-    put_header(counter, vehicle_id, map.stamp_ns, map.map_pose_in_world, c);
+    put_header(counter, vehicle_id, map.stamp_ns, map.map_pose_in_world, shared, c);
     put_body(counter, q, map.degree, params);
     measured_total = kV2vFixedBytes + (counter.bits() + 7) / 8 + kV2vCrcBytes;
     return measured_total;
@@ -1018,7 +1050,7 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
   std::uint8_t* b = out.data();
   b[0] = kV2vFormatByte;
   BitWriter writer(std::span<std::uint8_t>(b + kV2vFixedBytes, total - kV2vFixedBytes - kV2vCrcBytes));
-  put_header(writer, vehicle_id, map.stamp_ns, map.map_pose_in_world, code);
+  put_header(writer, vehicle_id, map.stamp_ns, map.map_pose_in_world, shared, code);
   put_body(writer, q, map.degree, params);
   const std::uint16_t crc =
       v2v_detail::crc16(std::span<const std::uint8_t>(b, total - kV2vCrcBytes));
@@ -1048,6 +1080,19 @@ std::size_t encode_impl(const PfsMap& map, std::uint32_t vehicle_id,
 
 V2vDecodeResult fail(V2vDecodeError e, std::string_view message) { return {e, message}; }
 
+// Static texts, so that a result's message needs no storage.
+constexpr std::string_view kOtherVersion[16] = {
+    "format version 0; this decoder reads version 5", "format version 1; this decoder reads version 5",
+    "format version 2; this decoder reads version 5", "format version 3; this decoder reads version 5",
+    "format version 4 (odometry-frame pose only); this decoder reads version 5",
+    "format version 5", "format version 6; this decoder reads version 5",
+    "format version 7; this decoder reads version 5", "format version 8; this decoder reads version 5",
+    "format version 9; this decoder reads version 5", "format version 10; this decoder reads version 5",
+    "format version 11; this decoder reads version 5", "format version 12; this decoder reads version 5",
+    "format version 13; this decoder reads version 5", "format version 14; this decoder reads version 5",
+    "format version 15; this decoder reads version 5"};
+static_assert(kV2vVersion == 5, "update kOtherVersion");
+
 void clear_map(PfsMap& m) {
   m.stamp_ns = 0;
   m.map_pose_in_world = Pose2{};
@@ -1071,27 +1116,56 @@ bool get_sized(BitReader& r, int max_bits, std::uint64_t& u) {
   return r.get(static_cast<int>(len), u);
 }
 
+V2vDecodeResult decode_shared_pose(BitReader& r, V2vSharedPose& p) {
+  std::uint64_t lat = 0, lon = 0, heading = 0, pos_class = 0, heading_class = 0;
+  if (!r.get(field::kLatitude, lat) || !r.get(field::kLongitude, lon) ||
+      !r.get(field::kPoseYaw, heading) || !r.get(field::kConfidence, pos_class) ||
+      !r.get(field::kConfidence, heading_class))
+    return fail(V2vDecodeError::kTruncated, "bit stream ends in the shared-frame pose");
+  if (lat > static_cast<std::uint64_t>(2 * kLatOffset))
+    return fail(V2vDecodeError::kOutOfRange, "latitude beyond 90 degrees");
+  if (lon > static_cast<std::uint64_t>(2 * kLonOffset))
+    return fail(V2vDecodeError::kOutOfRange, "longitude beyond 180 degrees");
+  p.valid = true;
+  p.latitude_deg =
+      static_cast<double>(static_cast<std::int64_t>(lat) - kLatOffset) * kV2vLatLonUnit_deg;
+  p.longitude_deg =
+      static_cast<double>(static_cast<std::int64_t>(lon) - kLonOffset) * kV2vLatLonUnit_deg;
+  p.heading_rad = angle_of_code(heading, field::kPoseYaw);
+  p.sigma_position_m = v2v_position_of_class(static_cast<int>(pos_class));
+  p.sigma_heading_rad = v2v_heading_of_class(static_cast<int>(heading_class));
+  return {};
+}
+
 V2vDecodeResult decode_header(BitReader& r, V2vHeader& h) {
   using v2v_detail::unzigzag;
   std::uint64_t id = 0, stamp = 0, x = 0, y = 0, yaw = 0, step = 0;
   if (!get_sized(r, kMaxIdBits, id)) return read_failure(r, "vehicle id");
   if (!r.get(field::kStamp, stamp))
     return fail(V2vDecodeError::kTruncated, "bit stream ends in the stamp");
-  if (!get_sized(r, kMaxPoseBits, x) || !get_sized(r, kMaxPoseBits, y))
-    return read_failure(r, "reference pose position");
-  if (!r.get(field::kPoseYaw, yaw) || !r.get(field::kStepCode, step))
+  unsigned shared = 0;
+  if (!r.get_bit(shared)) return fail(V2vDecodeError::kTruncated, "bit stream ends in the header");
+  if (shared != 0) {
+    if (const V2vDecodeResult p = decode_shared_pose(r, h.shared); !p.ok()) return p;
+  } else {
+    if (!get_sized(r, kMaxPoseBits, x) || !get_sized(r, kMaxPoseBits, y))
+      return read_failure(r, "reference pose position");
+    if (!r.get(field::kPoseYaw, yaw))
+      return fail(V2vDecodeError::kTruncated, "bit stream ends in the header");
+    const std::int64_t x_mm = unzigzag(x), y_mm = unzigzag(y);
+    constexpr std::int64_t kMin = std::numeric_limits<std::int32_t>::min();
+    constexpr std::int64_t kMax = std::numeric_limits<std::int32_t>::max();
+    if (x_mm < kMin || x_mm > kMax || y_mm < kMin || y_mm > kMax)
+      return fail(V2vDecodeError::kOutOfRange, "reference pose beyond 2147 km");
+    h.reference_pose_in_world.x_m = static_cast<double>(x_mm) * kV2vPoseUnit_m;
+    h.reference_pose_in_world.y_m = static_cast<double>(y_mm) * kV2vPoseUnit_m;
+    h.reference_pose_in_world.yaw_rad = angle_of_code(yaw, field::kPoseYaw);
+  }
+  if (!r.get(field::kStepCode, step))
     return fail(V2vDecodeError::kTruncated, "bit stream ends in the header");
-  const std::int64_t x_mm = unzigzag(x), y_mm = unzigzag(y);
-  constexpr std::int64_t kMin = std::numeric_limits<std::int32_t>::min();
-  constexpr std::int64_t kMax = std::numeric_limits<std::int32_t>::max();
-  if (x_mm < kMin || x_mm > kMax || y_mm < kMin || y_mm > kMax)
-    return fail(V2vDecodeError::kOutOfRange, "reference pose beyond 2147 km");
   if (step == 0) return fail(V2vDecodeError::kInvalidField, "position step 0");
   h.vehicle_id = static_cast<std::uint32_t>(id);
   h.stamp_ns = static_cast<StampNs>(stamp);
-  h.reference_pose_in_world.x_m = static_cast<double>(x_mm) * kV2vPoseUnit_m;
-  h.reference_pose_in_world.y_m = static_cast<double>(y_mm) * kV2vPoseUnit_m;
-  h.reference_pose_in_world.yaw_rad = angle_of_code(yaw, field::kPoseYaw);
   h.position_step_m = step_of(static_cast<std::int64_t>(step));
   return {};
 }
@@ -1277,15 +1351,65 @@ std::string_view to_string(V2vDecodeError e) {
   return "unknown";
 }
 
-std::size_t encode_v2v(const PfsMap& map, std::uint32_t vehicle_id,
+std::size_t encode_v2v(const PfsMap& map, std::uint32_t vehicle_id, const V2vSharedPose& shared,
                        const V2vEncodeOptions& options, std::vector<std::uint8_t>& out,
                        V2vEncodeReport* report) {
   try {
-    return encode_impl(map, vehicle_id, options, out, report);
+    return encode_impl(map, vehicle_id, shared, options, out, report);
   } catch (...) {
     out.clear();
     throw;
   }
+}
+
+std::size_t encode_v2v(const PfsMap& map, std::uint32_t vehicle_id,
+                       const V2vEncodeOptions& options, std::vector<std::uint8_t>& out,
+                       V2vEncodeReport* report) {
+  return encode_v2v(map, vehicle_id, V2vSharedPose{}, options, out, report);
+}
+
+int v2v_position_class(double sigma_m) {
+  // Larger, infinite or NaN, and 0 or less (not set: nobody knows a position exactly).
+  if (!(sigma_m <= kV2vPositionClass_m[6]) || !(sigma_m > 0.0)) return 7;
+  int c = 0;
+  while (kV2vPositionClass_m[c] < sigma_m) ++c;
+  return c;
+}
+
+int v2v_heading_class(double sigma_rad) {
+  const double deg = sigma_rad * 180.0 / M_PI;
+  if (!(deg <= kV2vHeadingClass_deg[6]) || !(deg > 0.0)) return 7;
+  int c = 0;
+  while (kV2vHeadingClass_deg[c] < deg * (1.0 - 1e-12)) ++c;
+  return c;
+}
+
+double v2v_position_of_class(int c) {
+  return c >= 0 && c < 7 ? kV2vPositionClass_m[c] : std::numeric_limits<double>::infinity();
+}
+
+double v2v_heading_of_class(int c) {
+  return c >= 0 && c < 7 ? kV2vHeadingClass_deg[c] * M_PI / 180.0
+                         : std::numeric_limits<double>::infinity();
+}
+
+V2vSharedPose shared_pose_of(const geo::EnuFrame& frame, const Pose2& map_pose_in_enu,
+                             double sigma_position_m, double sigma_heading_rad) {
+  V2vSharedPose p;
+  p.valid = true;
+  const geo::Wgs84 g = frame.to_wgs84(map_pose_in_enu.position());
+  p.latitude_deg = g.latitude_deg;
+  p.longitude_deg = g.longitude_deg;
+  p.heading_rad = frame.heading_at(map_pose_in_enu.position(), map_pose_in_enu.yaw_rad);
+  p.sigma_position_m = sigma_position_m;
+  p.sigma_heading_rad = sigma_heading_rad;
+  return p;
+}
+
+Pose2 pose_in_enu(const geo::EnuFrame& frame, const V2vSharedPose& shared) {
+  const Vec2 xy = frame.to_enu(shared.latitude_deg, shared.longitude_deg);
+  return {xy.x(), xy.y(),
+          frame.yaw_in_frame(shared.latitude_deg, shared.longitude_deg, shared.heading_rad)};
 }
 
 V2vDecodeResult decode_v2v(std::span<const std::uint8_t> bytes, PfsMap& out, V2vHeader& header) {
@@ -1294,7 +1418,7 @@ V2vDecodeResult decode_v2v(std::span<const std::uint8_t> bytes, PfsMap& out, V2v
   if (bytes.size() < kV2vMinBytes) return fail(V2vDecodeError::kTooShort, "shorter than 20 bytes");
   if ((bytes[0] >> 4) != kV2vMagic) return fail(V2vDecodeError::kBadMagic, "first byte is not 0xB_");
   if ((bytes[0] & 0x0Fu) != kV2vVersion)
-    return fail(V2vDecodeError::kUnsupportedVersion, "format version is not 4");
+    return fail(V2vDecodeError::kUnsupportedVersion, kOtherVersion[bytes[0] & 0x0Fu]);
   const std::size_t size = bytes.size();
   const std::uint16_t crc = v2v_detail::crc16(bytes.first(size - kV2vCrcBytes));
   const auto stored = static_cast<std::uint16_t>((bytes[size - 2] << 8) | bytes[size - 1]);

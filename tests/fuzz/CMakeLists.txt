@@ -24,8 +24,9 @@ if(fuzzer)
     COMMAND ${PFS_CLANGXX} -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined
             -fno-sanitize-recover=undefined -I${PROJECT_SOURCE_DIR}/core/include -I${eigen_inc}
             ${CMAKE_CURRENT_SOURCE_DIR}/v2v_decode_fuzz.cpp ${PROJECT_SOURCE_DIR}/core/src/v2v_codec.cpp
-            -o ${fuzzer}
+            ${PROJECT_SOURCE_DIR}/core/src/geo/geo.cpp -o ${fuzzer}
     DEPENDS v2v_decode_fuzz.cpp ${codec_sources} ${PROJECT_SOURCE_DIR}/core/include/pfs/v2v_codec.hpp
+            ${PROJECT_SOURCE_DIR}/core/src/geo/geo.cpp ${PROJECT_SOURCE_DIR}/core/include/pfs/geo.hpp
     COMMENT "Building the V2V decoder's fuzz target with clang (libFuzzer, ASan, UBSan)"
     VERBATIM)
   add_custom_target(v2v_decode_fuzz ALL DEPENDS ${fuzzer})

@@ -47,7 +47,7 @@ void decode_and_check(const std::vector<std::uint8_t>& bytes) {
   check(map.control_points.size() <= 255 && map.primitives.size() <= 255);
   check(map.attributes.size() == map.control_points.size());
   for (const auto& p : map.control_points) check(std::isfinite(p.x()) && std::isfinite(p.y()));
-  // Steps are 8-bit codes (format 4): what the header says is exactly a code's step.
+  // Steps are 8-bit codes (format 4 on): what the header says is exactly a code's step.
   check(header.position_step_m > 0.0 &&
         pfs::v2v_step_of_code(pfs::v2v_step_code_of(header.position_step_m)) == header.position_step_m);
   check(map.primitives.empty() ||
@@ -61,12 +61,18 @@ void decode_and_check(const std::vector<std::uint8_t>& bytes) {
   opt.yaw_bits = header.yaw_bits;
   opt.curve_search = pfs::V2vEncodeOptions::CurveSearch::kNever;
   std::vector<std::uint8_t> again;
-  pfs::encode_v2v(map, header.vehicle_id, opt, again);  // must not throw for a decoded map
+  pfs::encode_v2v(map, header.vehicle_id, header.shared, opt, again);  // must not throw
   pfs::PfsMap map2;
   pfs::V2vHeader header2;
   check(pfs::decode_v2v(again, map2, header2).ok());
   check(map2.control_points == map.control_points && map2.attributes == map.attributes);
   check(map2.primitives.size() == map.primitives.size() && map2.stamp_ns == map.stamp_ns);
+  check(header2.shared.valid == header.shared.valid &&
+        header2.shared.latitude_deg == header.shared.latitude_deg &&
+        header2.shared.longitude_deg == header.shared.longitude_deg &&
+        header2.shared.heading_rad == header.shared.heading_rad &&
+        header2.shared.sigma_position_m == header.shared.sigma_position_m &&
+        header2.shared.sigma_heading_rad == header.shared.sigma_heading_rad);
 }
 
 }  // namespace

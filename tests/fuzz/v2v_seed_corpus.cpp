@@ -2,7 +2,8 @@
 // V2V samples as pfsd sends them, one file each, into the folder given. Generated at test time
 // (no binary files in the repository): the empty map, extractor maps of the synthetic campus and
 // city grids (sent at the default step, coarsened when they do not fit 188 B), the same maps at a
-// coarse step and without primitives, and hand-made maps of every degree the format allows.
+// coarse step and without primitives, and hand-made maps of every degree the format allows;
+// every other one with a shared-frame pose.
 //
 //   v2v_seed_corpus OUT_DIR     (prints how many samples it wrote)
 #include <cmath>
@@ -24,7 +25,15 @@ void write_sample(const std::filesystem::path& dir, const pfs::PfsMap& map,
                   const pfs::V2vEncodeOptions& opt) {
   std::vector<std::uint8_t> bytes;
   try {
-    pfs::encode_v2v(map, 7u + static_cast<std::uint32_t>(written), opt, bytes);
+    // Every other sample with a shared-frame pose (format 5), the rest with the odometry pose.
+    pfs::V2vSharedPose shared;
+    shared.valid = written % 2 == 1;
+    shared.latitude_deg = 49.01 + 1e-4 * written;
+    shared.longitude_deg = 8.41;
+    shared.heading_rad = 0.1 * written - 2.0;
+    shared.sigma_position_m = 0.4;
+    shared.sigma_heading_rad = 0.004;
+    pfs::encode_v2v(map, 7u + static_cast<std::uint32_t>(written), shared, opt, bytes);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "v2v_seed_corpus: map %d not encodable (%s), skipped\n", written, e.what());
     return;

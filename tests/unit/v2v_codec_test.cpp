@@ -33,7 +33,9 @@ using pfs_test::outline_deviation;
 using v2v_test::random_attributes;
 using v2v_test::random_header;
 using v2v_test::random_primitives;
+using v2v_test::fix_crc;
 using v2v_test::road_map;
+using v2v_test::set_bits;
 using v2v_test::star_map;
 
 constexpr double kStep = 0.033;  // the default lattice step
@@ -261,7 +263,7 @@ TEST(V2vCodec, HeaderLayout) {
   std::vector<std::uint8_t> b;
   encode_v2v(map, 0xA1B2C3D4u, {}, b);
   ASSERT_GE(b.size(), kV2vMinBytes);
-  EXPECT_EQ(b[0], 0xB4);  // magic nibble 0xB, version 4
+  EXPECT_EQ(b[0], 0xB5);  // magic nibble 0xB, version 5
   std::size_t pos = 8;
   const auto bits = [&](int n) {
     std::uint64_t v = 0;
@@ -271,6 +273,7 @@ TEST(V2vCodec, HeaderLayout) {
   EXPECT_EQ(bits(6), 32u);  // vehicle id: bit length, then the bits
   EXPECT_EQ(bits(32), 0xA1B2C3D4u);
   EXPECT_EQ(bits(64), 0x0102030405060708u);  // stamp, int64 ns
+  EXPECT_EQ(bits(1), 0u);  // no shared frame: the odometry pose follows
   EXPECT_EQ(bits(6), 11u);  // x = 1000 mm, zigzag 2000: 11 bits
   EXPECT_EQ(bits(11), 2000u);
   EXPECT_EQ(bits(6), 2u);  // y = -2 mm, zigzag 3
@@ -329,8 +332,8 @@ TEST(V2vCodec, StepCodesAreMonotoneExactBelow192mmAndRoundTrip) {
   EXPECT_EQ(v2v_step_code_of(100.0), kV2vMaxStepCode);
   EXPECT_EQ(v2v_step_code_of(std::numeric_limits<double>::quiet_NaN()), 1);
 
-  // What goes on the wire: the step byte after the header (id 5, stamp 0 and pose 0 put it at
-  // bits 115..122) is the code; the decoder restores its step and the lattice at that step.
+  // What goes on the wire: the step byte after the header (id 5, stamp 0, no shared frame and
+  // pose 0 put it at bits 116..123) is the code; the decoder restores its step and the lattice at that step.
   PfsMap map;
   for (int i = 0; i < 12; ++i)
     map.control_points.emplace_back(30.0 * std::cos(0.5 * i), 25.0 * std::sin(0.5 * i));
@@ -347,7 +350,7 @@ TEST(V2vCodec, StepCodesAreMonotoneExactBelow192mmAndRoundTrip) {
     V2vEncodeReport rep;
     encode_v2v(map, 5, opt, b, &rep);
     std::uint64_t field = 0;
-    for (std::size_t pos = 115; pos < 123; ++pos) field = (field << 1) | ((b[pos >> 3] >> (7 - (pos & 7))) & 1u);
+    for (std::size_t pos = 116; pos < 124; ++pos) field = (field << 1) | ((b[pos >> 3] >> (7 - (pos & 7))) & 1u);
     EXPECT_EQ(field, static_cast<std::uint64_t>(c));
     PfsMap out;
     V2vHeader h;
@@ -695,11 +698,17 @@ void expect_reencodes(const PfsMap& m, const V2vHeader& h) {
   opt.yaw_bits = h.yaw_bits;
   opt.curve_search = V2vEncodeOptions::CurveSearch::kNever;
   std::vector<std::uint8_t> b;
-  encode_v2v(m, h.vehicle_id, opt, b);
+  encode_v2v(m, h.vehicle_id, h.shared, opt, b);
   PfsMap again;
   V2vHeader h2;
   ASSERT_TRUE(decode_v2v(b, again, h2).ok());
   EXPECT_EQ(h2.vehicle_id, h.vehicle_id);
+  EXPECT_EQ(h2.shared.valid, h.shared.valid);
+  EXPECT_EQ(h2.shared.latitude_deg, h.shared.latitude_deg);
+  EXPECT_EQ(h2.shared.longitude_deg, h.shared.longitude_deg);
+  EXPECT_EQ(h2.shared.heading_rad, h.shared.heading_rad);
+  EXPECT_EQ(h2.shared.sigma_position_m, h.shared.sigma_position_m);
+  EXPECT_EQ(h2.shared.sigma_heading_rad, h.shared.sigma_heading_rad);
   EXPECT_EQ(again.stamp_ns, m.stamp_ns);
   EXPECT_EQ(again.control_points, m.control_points);
   EXPECT_EQ(again.attributes, m.attributes);
@@ -710,7 +719,6 @@ void expect_reencodes(const PfsMap& m, const V2vHeader& h) {
   }
 }
 
-void fix_crc(std::vector<std::uint8_t>& b);
 
 TEST(V2vCodec, EveryBitFlipAndTruncationIsRejected) {
   std::mt19937_64 rng(21);
@@ -740,24 +748,13 @@ TEST(V2vCodec, EveryBitFlipAndTruncationIsRejected) {
   }
 }
 
-// Overwrites n bits at bit position pos (MSB first), as the codec's bit stream lays them out.
-void set_bits(std::vector<std::uint8_t>& b, std::size_t pos, int n, std::uint64_t v) {
-  for (int i = n - 1; i >= 0; --i, ++pos) {
-    const auto mask = static_cast<std::uint8_t>(0x80u >> (pos & 7));
-    if ((v >> i) & 1u)
-      b[pos >> 3] = static_cast<std::uint8_t>(b[pos >> 3] | mask);
-    else
-      b[pos >> 3] = static_cast<std::uint8_t>(b[pos >> 3] & ~mask);
-  }
-}
-
 TEST(V2vCodec, ReasonsNameTheFailedCheck) {
   std::mt19937_64 rng(5);
   std::vector<std::uint8_t> b;
   PfsMap map = road_map(rng, Spacing::kCurvature, 0.02);
   // Header at known bit positions: format byte (0..7), id 5 (8..16: length 3, then 3 bits),
-  // stamp 0 (17..80), x = 0 and y = 0 (81..92: lengths 0), yaw (93..114), step (115..122),
-  // degree (123..125).
+  // stamp 0 (17..80), shared-frame flag 0 (81), x = 0 and y = 0 (82..93: lengths 0), yaw
+  // (94..115), step (116..123), degree (124..126).
   map.stamp_ns = 0;
   map.map_pose_in_world = Pose2{};
   encode_v2v(map, 5, {}, b);
@@ -770,8 +767,11 @@ TEST(V2vCodec, ReasonsNameTheFailedCheck) {
   c = b;
   c[0] = 0xB1;  // version 1 (the old fixed-layout header) is not decoded
   EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kUnsupportedVersion);
-  for (const std::uint8_t old : {std::uint8_t{0xB2}, std::uint8_t{0xB3}, std::uint8_t{0xB5}}) {
-    c = b;  // versions 2 and 3 (1 mm step fields) and any later one neither, CRC repaired or not
+  for (const std::uint8_t old : {std::uint8_t{0xB2}, std::uint8_t{0xB3}, std::uint8_t{0xB4},
+                                 std::uint8_t{0xB6}}) {
+    // versions 2 and 3 (1 mm step fields), 4 (odometry pose only) and any later one neither,
+    // CRC repaired or not
+    c = b;
     c[0] = old;
     EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kUnsupportedVersion);
     fix_crc(c);
@@ -781,7 +781,7 @@ TEST(V2vCodec, ReasonsNameTheFailedCheck) {
   c[31] ^= 0x10;
   EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kCrcMismatch);
   c = b;
-  set_bits(c, 115, 8, 0);  // step 0
+  set_bits(c, 116, 8, 0);  // step 0
   fix_crc(c);
   EXPECT_EQ(decode_v2v(c, out, id).error, V2vDecodeError::kInvalidField);
   c = b;
@@ -799,23 +799,13 @@ TEST(V2vCodec, ReasonsNameTheFailedCheck) {
   EXPECT_EQ(to_string(V2vDecodeError::kCrcMismatch), "crc_mismatch");
   // Degree 0 in the first three bits after the header.
   c = b;
-  set_bits(c, 123, 3, 0);
+  set_bits(c, 124, 3, 0);
   fix_crc(c);
   const V2vDecodeResult r = decode_v2v(c, out, id);
   EXPECT_EQ(r.error, V2vDecodeError::kInvalidField);
   EXPECT_EQ(r.message, "degree 0");
 }
 
-void fix_crc(std::vector<std::uint8_t>& b) {
-  // CRC-16/CCITT-FALSE, computed independently of the codec's table.
-  unsigned crc = 0xFFFF;
-  for (std::size_t i = 0; i + 2 < b.size(); ++i) {
-    crc ^= static_cast<unsigned>(b[i]) << 8;
-    for (int k = 0; k < 8; ++k) crc = (crc & 0x8000u) ? ((crc << 1) ^ 0x1021u) & 0xFFFFu : (crc << 1) & 0xFFFFu;
-  }
-  b[b.size() - 2] = static_cast<std::uint8_t>(crc >> 8);
-  b[b.size() - 1] = static_cast<std::uint8_t>(crc & 0xFF);
-}
 
 TEST(V2vCodec, CrcIsCcittFalse) {
   // Check value of CRC-16/CCITT-FALSE for "123456789" is 0x29B1; the empty map's sample ends in
@@ -839,7 +829,15 @@ TEST(V2vCodec, RandomAndMutatedInputsNeverCrash) {
   std::vector<std::vector<std::uint8_t>> seeds;
   std::vector<std::uint8_t> b;
   for (int t = 0; t < 8; ++t) {
-    encode_v2v(t % 2 ? star_map(rng, kSpacings[static_cast<std::size_t>(t % 4)], 0.02) : road_map(rng, Spacing::kCurvature, 0.02), 77, {}, b);
+    // Half of them with a shared-frame pose (format 5), so its fields are attacked too.
+    V2vSharedPose shared;
+    shared.valid = t % 4 >= 2;
+    shared.latitude_deg = 49.0 + 0.01 * t;
+    shared.longitude_deg = -8.4 - 0.01 * t;
+    shared.heading_rad = 0.3 * t - 1.0;
+    shared.sigma_position_m = 0.3 * t;
+    shared.sigma_heading_rad = 0.002 * t;
+    encode_v2v(t % 2 ? star_map(rng, kSpacings[static_cast<std::size_t>(t % 4)], 0.02) : road_map(rng, Spacing::kCurvature, 0.02), 77, shared, {}, b);
     seeds.push_back(b);
   }
   encode_v2v(PfsMap{}, 1, {}, b);

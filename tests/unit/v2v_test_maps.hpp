@@ -160,4 +160,28 @@ inline PfsMap road_map(std::mt19937_64& rng, Spacing spacing, double noise_m) {
   return map;
 }
 
+// Overwrites n bits at bit position pos (MSB first), as the codec's bit stream lays them out.
+inline void set_bits(std::vector<std::uint8_t>& b, std::size_t pos, int n, std::uint64_t v) {
+  for (int i = n - 1; i >= 0; --i, ++pos) {
+    const auto mask = static_cast<std::uint8_t>(0x80u >> (pos & 7));
+    if ((v >> i) & 1u)
+      b[pos >> 3] = static_cast<std::uint8_t>(b[pos >> 3] | mask);
+    else
+      b[pos >> 3] = static_cast<std::uint8_t>(b[pos >> 3] & ~mask);
+  }
+}
+
+// Rewrites a sample's CRC after a test changed its bytes.
+inline void fix_crc(std::vector<std::uint8_t>& b) {
+  if (b.size() < 2) return;
+  // CRC-16/CCITT-FALSE, computed independently of the codec's table.
+  unsigned crc = 0xFFFF;
+  for (std::size_t i = 0; i + 2 < b.size(); ++i) {
+    crc ^= static_cast<unsigned>(b[i]) << 8;
+    for (int k = 0; k < 8; ++k) crc = (crc & 0x8000u) ? ((crc << 1) ^ 0x1021u) & 0xFFFFu : (crc << 1) & 0xFFFFu;
+  }
+  b[b.size() - 2] = static_cast<std::uint8_t>(crc >> 8);
+  b[b.size() - 1] = static_cast<std::uint8_t>(crc & 0xFF);
+}
+
 }  // namespace pfs::v2v_test

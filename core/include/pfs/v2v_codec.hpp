@@ -16,6 +16,7 @@
 #include <string_view>
 #include <vector>
 
+#include "pfs/geo.hpp"
 #include "pfs/pfs_map.hpp"
 #include "pfs/types.hpp"
 
@@ -23,8 +24,11 @@ namespace pfs {
 
 /// First byte of every sample: magic in the high nibble, format version in the low one.
 inline constexpr std::uint8_t kV2vMagic = 0xB;
-inline constexpr std::uint8_t kV2vVersion = 4;  ///< the only version this decoder knows
-inline constexpr std::uint8_t kV2vFormatByte = (kV2vMagic << 4) | kV2vVersion;  ///< 0xB4
+/// The only version this decoder knows. 5: the reference pose is the map frame's pose in the
+/// shared frame (WGS84 and a heading, with confidence classes) or, flagged, the sender's
+/// odometry pose; 4 carried the odometry pose only.
+inline constexpr std::uint8_t kV2vVersion = 5;
+inline constexpr std::uint8_t kV2vFormatByte = (kV2vMagic << 4) | kV2vVersion;  ///< 0xB5
 inline constexpr std::size_t kV2vMaxControlPoints = 255;  ///< 8-bit count field
 inline constexpr std::size_t kV2vMaxPrimitives = 255;     ///< 8-bit count field
 inline constexpr int kV2vMinDegree = 1;
@@ -68,8 +72,8 @@ inline constexpr double kV2vPoseUnit_m = 1e-3;
 /// followed by a CRC-16.
 inline constexpr std::size_t kV2vFixedBytes = 1;
 inline constexpr std::size_t kV2vCrcBytes = 2;
-/// Smallest valid sample: an empty map with vehicle id 0 at the world origin (112 header bits +
-/// 19 bits of counts -> 17 bytes): 20 bytes.
+/// Smallest valid sample: an empty map with vehicle id 0 at the odometry origin (113 header bits
+/// + 19 bits of counts -> 17 bytes): 20 bytes.
 inline constexpr std::size_t kV2vMinBytes = kV2vFixedBytes + 17 + kV2vCrcBytes;
 /// Rectangle yaw is carried in kV2vMinYawBits..kV2vMaxYawBits bits over [-pi, pi) (chosen per
 /// sample so that long rectangles keep their corners): |error| <= pi / 2^bits. The reference
@@ -145,12 +149,52 @@ struct V2vEncodeReport {
   bool error_within_target = false;
 };
 
+/// Shared-frame reference: latitude and longitude in 1e-7 degree (ETSI's unit; |error| <= 5.6 mm
+/// north, <= 5.6 mm * cos(latitude) east), the heading in 22 bits (|error| <= pi / 2^22 rad),
+/// each uncertainty as a 3-bit confidence class whose upper bound the decoder returns.
+inline constexpr double kV2vLatLonUnit_deg = 1e-7;
+/// Upper bounds of the position classes 0..6 (1-sigma, larger semi-axis) in metres; class 7 is
+/// "more, or unknown" (decoded as +infinity).
+inline constexpr double kV2vPositionClass_m[7] = {0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0};
+/// Upper bounds of the heading classes 0..6 in degrees; class 7 likewise.
+inline constexpr double kV2vHeadingClass_deg[7] = {0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0};
+
+/// The map frame's pose in the shared frame (docs/v2v.md, frames).
+struct V2vSharedPose {
+  /// false: the sender has no shared frame; the sample's reference pose is then the map frame's
+  /// pose in the sender's own odometry frame, which no other vehicle can place.
+  bool valid = false;
+  double latitude_deg = 0.0;
+  double longitude_deg = 0.0;
+  double heading_rad = 0.0;  ///< of the map frame's x axis, ccw from the local east at that point
+  double sigma_position_m = 0.0;   ///< decoded: its class's upper bound (inf = unknown)
+  double sigma_heading_rad = 0.0;  ///< decoded: its class's upper bound (inf = unknown)
+};
+
+/// The class (0..7) of a position or heading uncertainty: the first whose bound is >= sigma; 7
+/// ("unknown") for larger, infinite or NaN values and for 0 or less (an uncertainty not set).
+int v2v_position_class(double sigma_m);
+int v2v_heading_class(double sigma_rad);
+/// A class's upper bound (+inf for class 7).
+double v2v_position_of_class(int c);
+double v2v_heading_of_class(int c);
+
+/// The shared pose of a map frame at `map_pose_in_enu` in `frame` (heading converted to the local
+/// east at that point), with its uncertainties.
+V2vSharedPose shared_pose_of(const geo::EnuFrame& frame, const Pose2& map_pose_in_enu,
+                             double sigma_position_m, double sigma_heading_rad);
+/// The map frame's pose in `frame` (a receiver's own ENU plane). `shared` must be valid.
+Pose2 pose_in_enu(const geo::EnuFrame& frame, const V2vSharedPose& shared);
+
 /// The self-contained header of a sample.
 struct V2vHeader {
   std::uint8_t version = kV2vVersion;
   std::uint32_t vehicle_id = 0;
   StampNs stamp_ns = 0;
-  Pose2 reference_pose_in_world;  ///< the map frame's pose (= PfsMap::map_pose_in_world)
+  /// The map frame's pose in the sender's odometry frame; only carried when shared.valid is
+  /// false, otherwise zero.
+  Pose2 reference_pose_in_world;
+  V2vSharedPose shared;           ///< the map frame's pose in the shared frame, when valid
   double position_step_m = 0.0;   ///< control points' lattice step
   double primitive_step_m = 0.0;  ///< primitives' lattice step (0 when there are none)
   int yaw_bits = 0;               ///< rectangle yaw bits (0 when there are no primitives)
@@ -167,6 +211,12 @@ struct V2vHeader {
 /// std::length_error when the sample cannot be made to fit into options.max_bytes (coarsening
 /// off, or still too large at max_position_step_m). `out` is empty after a throw.
 std::size_t encode_v2v(const PfsMap& map, std::uint32_t vehicle_id,
+                       const V2vEncodeOptions& options, std::vector<std::uint8_t>& out,
+                       V2vEncodeReport* report = nullptr);
+/// The same with the map frame's pose in the shared frame: when `shared.valid`, the sample
+/// carries it instead of map.map_pose_in_world (std::invalid_argument for a latitude outside
+/// [-90, 90], a longitude outside [-180, 180] or a non-finite heading).
+std::size_t encode_v2v(const PfsMap& map, std::uint32_t vehicle_id, const V2vSharedPose& shared,
                        const V2vEncodeOptions& options, std::vector<std::uint8_t>& out,
                        V2vEncodeReport* report = nullptr);
 
@@ -192,7 +242,8 @@ struct V2vDecodeResult {
 };
 
 /// Decodes any byte string. On success `out` holds the map (map frame coordinates, stamp,
-/// map_pose_in_world = the reference pose) and `header` the header; on failure `out` is an empty
+/// map_pose_in_world = the odometry reference pose, zero for a shared-frame sample: place it with
+/// pose_in_enu(frame, header.shared)) and `header` the header; on failure `out` is an empty
 /// map and the result names the reason. Never reads outside `bytes`; vectors of `out` reuse
 /// their capacity (at most 255 elements each).
 V2vDecodeResult decode_v2v(std::span<const std::uint8_t> bytes, PfsMap& out, V2vHeader& header);
