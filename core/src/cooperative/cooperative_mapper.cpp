@@ -128,15 +128,19 @@ bool CooperativeMapper::fuse(const GridView& ego, const Pose2& ego_pose,
     // Free: inside the region by the placement margin (a distance transform of the mask).
     const int bw = c1 - c0, bh = r1 - r0;
     mask_.create(bh, bw, CV_8U);
+    // Cell centres into the received map frame: one rotation, then steps along rows and columns.
+    const Vec2 step_col = Pose2{0.0, 0.0, -t.yaw_rad}.transform(Vec2(res, 0.0));
+    const Vec2 step_row = Pose2{0.0, 0.0, -t.yaw_rad}.transform(Vec2(0.0, res));
+    const Vec2 first = t.inverse_transform(ego.cell_center(c0, r0));
     for (int r = 0; r < bh; ++r) {
       std::uint8_t* m = mask_.ptr<std::uint8_t>(r);
-      for (int c = 0; c < bw; ++c)
-        m[c] = query.is_free(t.inverse_transform(ego.cell_center(c0 + c, r0 + r))) ? 255 : 0;
+      Vec2 p = first + static_cast<double>(r) * step_row;
+      for (int c = 0; c < bw; ++c, p += step_col) m[c] = query.is_free(p) ? 255 : 0;
     }
     const double margin_cells =
         o.margin_sigmas * (sigma + in->sigma_yaw_rad * extent) / res;
     const bool erode = margin_cells > 0.0;
-    if (erode) cv::distanceTransform(mask_, dist_, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+    if (erode) cv::distanceTransform(mask_, dist_, cv::DIST_L2, cv::DIST_MASK_3);
     const float free_gain = static_cast<float>(weight * o.free_log_odds);
     for (int r = 0; r < bh; ++r) {
       const std::uint8_t* m = mask_.ptr<std::uint8_t>(r);
