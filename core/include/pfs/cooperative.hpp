@@ -32,8 +32,8 @@ namespace pfs {
 
 struct CooperativeOptions {
   /// Log-odds a fresh, exactly placed received free cell adds: 1.4 makes an unknown cell 0.80
-  /// free, and still 0.71 (above the extractor's 0.7) at a placement sigma of 0.5 m and an age
-  /// of 0.3 s, so one received map of a plain GNSS vehicle opens space the ego has not seen.
+  /// free, 0.75 at a placement sigma of 0.5 m and still 0.72 (above the extractor's 0.7) at an
+  /// age of 0.3 s, so one received map of a plain GNSS vehicle opens space the ego has not seen.
   double free_log_odds = 1.4;
   /// Log-odds of occupied evidence a fresh received obstacle cell adds.
   double obstacle_log_odds = 1.4;
