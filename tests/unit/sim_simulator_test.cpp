@@ -130,6 +130,9 @@ TEST(SimSimulator, EventsComeInStampOrderAtTheConfiguredRates) {
         ASSERT_NE(e.disparity, nullptr);
         EXPECT_EQ(e.disparity->stamp_ns, e.stamp_ns);
         break;
+      case SimEventKind::kGlobalPose:
+        ADD_FAILURE() << "a scene without global_pose.enabled produced a global pose";
+        break;
     }
   }
   EXPECT_EQ(last, StampNs{3'000'000'000});  // the ego stream hits the end exactly

@@ -201,6 +201,8 @@ FidelityResult evaluate_scene(const Scenario& scenario, const FidelityOptions& o
           ++result.rejected;
         }
         break;
+      case SimEventKind::kGlobalPose:  // the ego-only pipeline has no use for it
+        break;
     }
     pipeline.process(e.stamp_ns, scorer);
   }

@@ -146,6 +146,11 @@ void occupancy_mask(const SceneGeometry& geometry_at_t, const GridGeometry& grid
     const Pose2& p = geometry_at_t.mover_states()[m].pose;
     fill_box(p.position(), world.movers[m].length_m, world.movers[m].width_m, p.yaw_rad);
   }
+  for (std::size_t v = 0; v < geometry_at_t.vehicles().size(); ++v) {
+    const Pose2& p = geometry_at_t.mover_states()[world.movers.size() + v].pose;
+    const VehicleFootprint& f = geometry_at_t.vehicles()[v].footprint;
+    fill_box(p.position(), f.length_m, f.width_m, p.yaw_rad);
+  }
 }
 
 void reachable_free_space(const SceneGeometry& geometry_at_t, const CoverageMap& coverage,

@@ -1,6 +1,7 @@
 #include "pfs/sim/scenario.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 
@@ -33,16 +34,10 @@ void mounting(const std::string& field, const MountingPose& m) {
 }
 std::string at(const std::string& list, std::size_t i) { return list + "[" + std::to_string(i) + "]"; }
 
-}  // namespace
+constexpr std::size_t kMaxVehicles = 16;
 
-void validate(const Scenario& sc) {
-  if (!(sc.duration_s > 0.0 && sc.duration_s <= 3600.0)) fail("duration_s", "must be within (0, 3600]");
-  positive("vehicle.length_m", sc.vehicle.length_m);
-  positive("vehicle.width_m", sc.vehicle.width_m);
-  non_negative("vehicle.rear_overhang_m", sc.vehicle.rear_overhang_m);
-  if (sc.radars.size() + sc.cameras.size() > 64) fail("sensors", "at most 64 radars and cameras");
 
-  const World& w = sc.world;
+void validate_world(const World& w) {
   for (std::size_t i = 0; i < w.polylines.size(); ++i) {
     const auto& p = w.polylines[i];
     points(at("world.polylines", i) + ".points", p.points_m, 2);
@@ -86,18 +81,41 @@ void validate(const Scenario& sc) {
     positive(f + ".height_m", m.height_m);
     finite(f + ".rcs_dbsm", m.rcs_dbsm);
   }
+}
+
+// `p`: the prefix of every field name ("" for the top-level vehicle, "vehicles[k]." else).
+void validate_vehicle(const std::string& p, const VehicleSpec& sc) {
+  positive(p + "vehicle.length_m", sc.footprint.length_m);
+  positive(p + "vehicle.width_m", sc.footprint.width_m);
+  non_negative(p + "vehicle.rear_overhang_m", sc.footprint.rear_overhang_m);
+  positive(p + "vehicle.height_m", sc.body_height_m);
+  finite(p + "vehicle.rcs_dbsm", sc.rcs_dbsm);
+  if (sc.radars.size() + sc.cameras.size() > 64) fail(p + "sensors", "at most 64 radars and cameras");
 
   const auto& e = sc.ego_motion;
-  positive("sensors.ego_motion.period_ns", static_cast<double>(e.period_ns));
-  non_negative("sensors.ego_motion.phase_ns", static_cast<double>(e.phase_ns));
-  non_negative("sensors.ego_motion.speed_sigma_mps", e.speed_sigma_mps);
-  non_negative("sensors.ego_motion.yaw_rate_sigma", e.yaw_rate_sigma_radps);
-  finite("sensors.ego_motion.yaw_rate_bias", e.yaw_rate_bias_radps);
-  non_negative("sensors.ego_motion.acceleration_sigma_mps2", e.acceleration_sigma_mps2);
+  positive(p + "sensors.ego_motion.period_ns", static_cast<double>(e.period_ns));
+  non_negative(p + "sensors.ego_motion.phase_ns", static_cast<double>(e.phase_ns));
+  non_negative(p + "sensors.ego_motion.speed_sigma_mps", e.speed_sigma_mps);
+  non_negative(p + "sensors.ego_motion.yaw_rate_sigma", e.yaw_rate_sigma_radps);
+  finite(p + "sensors.ego_motion.yaw_rate_bias", e.yaw_rate_bias_radps);
+  non_negative(p + "sensors.ego_motion.acceleration_sigma_mps2", e.acceleration_sigma_mps2);
+  if (!(e.speed_scale_error > -0.5 && e.speed_scale_error < 0.5))
+    fail(p + "sensors.ego_motion.speed_scale_error", "must be within (-0.5, 0.5)");
+  if (!(std::abs(e.yaw_drift_rad_per_m) <= 0.01))
+    fail(p + "sensors.ego_motion.yaw_drift", "must be within +-0.01 rad/m (57 deg per 100 m)");
+
+  const auto& g = sc.global_pose;
+  positive(p + "global_pose.period_ns", static_cast<double>(g.period_ns));
+  non_negative(p + "global_pose.phase_ns", static_cast<double>(g.phase_ns));
+  non_negative(p + "global_pose.sigma_xy_m", g.sigma_xy_m);
+  non_negative(p + "global_pose.sigma_yaw", g.sigma_yaw_rad);
+  non_negative(p + "global_pose.bias_sigma_xy_m", g.bias_sigma_xy_m);
+  non_negative(p + "global_pose.bias_sigma_yaw", g.bias_sigma_yaw_rad);
+  positive(p + "global_pose.bias_correlation_time_s", g.bias_correlation_time_s);
 
   for (std::size_t i = 0; i < sc.radars.size(); ++i) {
     const auto& r = sc.radars[i];
-    const std::string f = at("sensors.radars", i);
+    const std::string f = p + at("sensors.radars", i);
     mounting(f + ".mounting", r.mounting);
     if (!(r.fov_azimuth_rad > 0.0 && r.fov_azimuth_rad < 2.0 * M_PI)) fail(f + ".fov_azimuth", "must be within (0, 360) deg");
     if (!(r.fov_elevation_rad > 0.0 && r.fov_elevation_rad < M_PI)) fail(f + ".fov_elevation", "must be within (0, 180) deg");
@@ -122,7 +140,7 @@ void validate(const Scenario& sc) {
   }
   for (std::size_t i = 0; i < sc.cameras.size(); ++i) {
     const auto& c = sc.cameras[i];
-    const std::string f = at("sensors.stereo", i);
+    const std::string f = p + at("sensors.stereo", i);
     mounting(f + ".mounting", c.mounting);
     if (c.width_px < 8 || c.width_px > 4096) fail(f + ".width_px", "must be within [8, 4096]");
     if (c.height_px < 8 || c.height_px > 4096) fail(f + ".height_px", "must be within [8, 4096]");
@@ -139,8 +157,101 @@ void validate(const Scenario& sc) {
     non_negative(f + ".phase_ns", static_cast<double>(c.phase_ns));
   }
   // The trajectory checks its own profile (EgoTrajectory's constructor).
-  finite("ego.start", sc.ego.start_pose_in_world.x_m + sc.ego.start_pose_in_world.y_m +
-                          sc.ego.start_pose_in_world.yaw_rad);
+  const Pose2& start = sc.trajectory.start_pose_in_world;
+  finite(p + "ego.start", start.x_m + start.y_m + start.yaw_rad);
+  if (!p.empty()) {
+    // The profile's own messages name "ego...": say which vehicle's.
+    try {
+      const EgoTrajectory check(sc.trajectory);
+    } catch (const std::invalid_argument& ex) {
+      throw std::invalid_argument(p + ex.what());
+    }
+  }
+}
+
+}  // namespace
+
+void validate(const Scenario& sc) {
+  if (!(sc.duration_s > 0.0 && sc.duration_s <= 3600.0)) fail("duration_s", "must be within (0, 3600]");
+  validate_world(sc.world);
+  if (sc.vehicles.empty()) {
+    validate_vehicle("", ego_vehicle(sc));
+  } else {
+    if (sc.vehicles.size() > kMaxVehicles)
+      fail("vehicles", "at most " + std::to_string(kMaxVehicles) + " vehicles");
+    for (std::size_t k = 0; k < sc.vehicles.size(); ++k) {
+      const std::string f = at("vehicles", k);
+      if (sc.vehicles[k].name.empty()) fail(f + ".name", "must not be empty");
+      for (std::size_t j = 0; j < k; ++j) {
+        if (sc.vehicles[j].name == sc.vehicles[k].name)
+          fail(f + ".name", "repeats vehicles[" + std::to_string(j) + "]'s name '" + sc.vehicles[k].name + "'");
+        if (sc.vehicles[j].vehicle_id == sc.vehicles[k].vehicle_id)
+          fail(f + ".vehicle_id", "repeats vehicles[" + std::to_string(j) + "]'s id " +
+                                      std::to_string(sc.vehicles[k].vehicle_id));
+      }
+      validate_vehicle(f + ".", sc.vehicles[k]);
+    }
+  }
+  if (sc.shared_frame_origin) {
+    const GeodeticOrigin& o = *sc.shared_frame_origin;
+    if (!(std::abs(o.latitude_deg) <= 90.0)) fail("shared_frame.origin.latitude_deg", "must be within [-90, 90]");
+    if (!(std::abs(o.longitude_deg) <= 180.0)) fail("shared_frame.origin.longitude_deg", "must be within [-180, 180]");
+    if (!(std::abs(o.altitude_m) <= 1e5)) fail("shared_frame.origin.altitude_m", "must be within +-100 km");
+  }
+}
+
+std::size_t vehicle_count(const Scenario& s) { return s.vehicles.empty() ? 1 : s.vehicles.size(); }
+
+VehicleSpec ego_vehicle(const Scenario& s) {
+  VehicleSpec v;
+  v.name = s.vehicle_name;
+  v.vehicle_id = s.vehicle_id;
+  v.trajectory = s.ego;
+  v.footprint = s.vehicle;
+  v.body_height_m = s.body_height_m;
+  v.rcs_dbsm = s.rcs_dbsm;
+  v.ego_motion = s.ego_motion;
+  v.radars = s.radars;
+  v.cameras = s.cameras;
+  v.global_pose = s.global_pose;
+  return v;
+}
+
+VehicleSpec vehicle_spec(const Scenario& s, std::size_t k) {
+  if (k >= vehicle_count(s))
+    throw std::out_of_range("vehicle " + std::to_string(k) + ": the scene has " +
+                            std::to_string(vehicle_count(s)) + " vehicle(s)");
+  return s.vehicles.empty() ? ego_vehicle(s) : s.vehicles[k];
+}
+
+Scenario as_seen_by(const Scenario& s, std::size_t k) {
+  const VehicleSpec v = vehicle_spec(s, k);
+  Scenario out = s;
+  out.vehicle_name = v.name;
+  out.vehicle_id = v.vehicle_id;
+  out.ego = v.trajectory;
+  out.vehicle = v.footprint;
+  out.body_height_m = v.body_height_m;
+  out.rcs_dbsm = v.rcs_dbsm;
+  out.ego_motion = v.ego_motion;
+  out.radars = v.radars;
+  out.cameras = v.cameras;
+  out.global_pose = v.global_pose;
+  return out;
+}
+
+std::optional<std::size_t> find_vehicle(const Scenario& s, const std::string& name_or_index) {
+  const std::size_t n = vehicle_count(s);
+  for (std::size_t k = 0; k < n; ++k)
+    if ((s.vehicles.empty() ? s.vehicle_name : s.vehicles[k].name) == name_or_index) return k;
+  if (name_or_index.empty() || name_or_index.size() > 6) return std::nullopt;
+  std::size_t k = 0;
+  for (const char c : name_or_index) {
+    if (c < '0' || c > '9') return std::nullopt;
+    k = 10 * k + static_cast<std::size_t>(c - '0');
+  }
+  if (k >= n) return std::nullopt;
+  return k;
 }
 
 }  // namespace pfs::sim

@@ -1,6 +1,7 @@
 #include "pfs/sim/scene_geometry.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
 namespace pfs::sim {
 
@@ -43,7 +44,10 @@ double exit_circle(const Vec2& origin, const Vec2& dir, const Vec2& center, doub
   return (-half_b + std::sqrt(disc)) / a;
 }
 
-SceneGeometry::SceneGeometry(const World& world) : world_(world) {
+SceneGeometry::SceneGeometry(const World& world, std::vector<VehicleBody> vehicles)
+    : world_(world), vehicles_(std::move(vehicles)) {
+  for (const auto& v : vehicles_)
+    if (!v.trajectory) throw std::invalid_argument("SceneGeometry: a vehicle body without a trajectory");
   for (const auto& p : world.polylines) {
     const std::size_t n = p.points_m.size();
     const std::size_t count = p.closed ? n : (n == 0 ? 0 : n - 1);
@@ -67,7 +71,11 @@ SceneGeometry::SceneGeometry(const World& world) : world_(world) {
     for (int i = 0; i < 4; ++i)
       segments_.push_back({Vec2::Zero(), Vec2::Zero(), world.movers[m].height_m,
                            world.movers[m].rcs_dbsm, static_cast<int>(m)});
-  mover_states_.resize(world.movers.size());
+  for (std::size_t v = 0; v < vehicles_.size(); ++v)
+    for (int i = 0; i < 4; ++i)
+      segments_.push_back({Vec2::Zero(), Vec2::Zero(), vehicles_[v].height_m, vehicles_[v].rcs_dbsm,
+                           vehicle_mover(v)});
+  mover_states_.resize(world.movers.size() + vehicles_.size());
   set_time(0.0);
 }
 
@@ -81,6 +89,26 @@ void SceneGeometry::set_time(double t_s) {
     box_corners(p.position(), o.length_m, o.width_m, p.yaw_rad, c);
     for (std::size_t i = 0; i < 4; ++i) {
       WallSegment& s = segments_[first_mover_segment_ + 4 * m + i];
+      s.a_m = c[i];
+      s.b_m = c[(i + 1) % 4];
+    }
+  }
+  const std::size_t n_movers = world_.movers.size();
+  for (std::size_t v = 0; v < vehicles_.size(); ++v) {
+    const VehicleBody& body = vehicles_[v];
+    const EgoState st = body.trajectory->state_at(t_s);
+    const Pose2& rear = st.pose_in_world;
+    const Vec2 center = rear.transform(Vec2(0.5 * body.footprint.length_m - body.footprint.rear_overhang_m, 0.0));
+    // Velocity of the box centre: the rear axle's plus the turn's, omega x r.
+    const Vec2 r = center - rear.position();
+    MovingState& ms = mover_states_[n_movers + v];
+    ms.pose = Pose2{center.x(), center.y(), rear.yaw_rad};
+    ms.velocity_mps = Vec2(st.speed_mps * std::cos(rear.yaw_rad), st.speed_mps * std::sin(rear.yaw_rad)) +
+                      st.yaw_rate_radps * Vec2(-r.y(), r.x());
+    Vec2 c[4];
+    box_corners(center, body.footprint.length_m, body.footprint.width_m, rear.yaw_rad, c);
+    for (std::size_t i = 0; i < 4; ++i) {
+      WallSegment& s = segments_[first_mover_segment_ + 4 * (n_movers + v) + i];
       s.a_m = c[i];
       s.b_m = c[(i + 1) % 4];
     }

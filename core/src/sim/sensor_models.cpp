@@ -355,12 +355,50 @@ EgoMotionModel::EgoMotionModel(const EgoMotionSimOptions& options, std::uint64_t
 
 void EgoMotionModel::simulate(const EgoState& ego, StampNs stamp_ns, EgoMotion& out) {
   out.stamp_ns = stamp_ns;
-  out.speed_mps = std::max(0.0, random_.normal(ego.speed_mps, options_.speed_sigma_mps));
-  out.yaw_rate_radps =
-      random_.normal(ego.yaw_rate_radps + options_.yaw_rate_bias_radps, options_.yaw_rate_sigma_radps);
+  out.speed_mps = std::max(
+      0.0, random_.normal(ego.speed_mps * (1.0 + options_.speed_scale_error), options_.speed_sigma_mps));
+  const double drift_radps = options_.yaw_drift_rad_per_m * ego.speed_mps;
+  out.yaw_rate_radps = random_.normal(ego.yaw_rate_radps + options_.yaw_rate_bias_radps + drift_radps,
+                                      options_.yaw_rate_sigma_radps);
   out.has_acceleration = options_.has_acceleration;
   out.acceleration_mps2 =
       options_.has_acceleration ? random_.normal(ego.acceleration_mps2, options_.acceleration_sigma_mps2) : 0.0;
+}
+
+
+// ------------------------------------------------------------------------------- global pose
+
+GlobalPoseModel::GlobalPoseModel(const GlobalPoseSimOptions& options, std::uint64_t seed)
+    : options_(options), random_(seed) {
+  if (!(options.bias_correlation_time_s > 0.0))
+    throw std::invalid_argument("global_pose: bias_correlation_time_s must be > 0");
+  // The bias starts in its stationary distribution, so the first fix is as wrong as any later.
+  bias_ = Vec3(random_.normal(0.0, options.bias_sigma_xy_m), random_.normal(0.0, options.bias_sigma_xy_m),
+               random_.normal(0.0, options.bias_sigma_yaw_rad));
+}
+
+void GlobalPoseModel::simulate(const EgoState& ego, StampNs stamp_ns, GlobalPose& out) {
+  const GlobalPoseSimOptions& o = options_;
+  if (has_last_) {
+    // Exact discretisation of the Gauss-Markov process over the elapsed time.
+    const double dt_s = std::max(0.0, static_cast<double>(stamp_ns - last_stamp_ns_) * 1e-9);
+    const double a = std::exp(-dt_s / o.bias_correlation_time_s);
+    const double q = std::sqrt(std::max(0.0, 1.0 - a * a));
+    bias_.x() = a * bias_.x() + q * random_.normal(0.0, o.bias_sigma_xy_m);
+    bias_.y() = a * bias_.y() + q * random_.normal(0.0, o.bias_sigma_xy_m);
+    bias_.z() = a * bias_.z() + q * random_.normal(0.0, o.bias_sigma_yaw_rad);
+  }
+  has_last_ = true;
+  last_stamp_ns_ = stamp_ns;
+  const Pose2& p = ego.pose_in_world;
+  out.stamp_ns = stamp_ns;
+  out.pose_in_shared.x_m = p.x_m + bias_.x() + random_.normal(0.0, o.sigma_xy_m);
+  out.pose_in_shared.y_m = p.y_m + bias_.y() + random_.normal(0.0, o.sigma_xy_m);
+  out.pose_in_shared.yaw_rad = Pose2::wrap_angle(p.yaw_rad + bias_.z() + random_.normal(0.0, o.sigma_yaw_rad));
+  out.var_x_m2 = o.sigma_xy_m * o.sigma_xy_m + o.bias_sigma_xy_m * o.bias_sigma_xy_m;
+  out.var_y_m2 = out.var_x_m2;
+  out.cov_xy_m2 = 0.0;
+  out.var_yaw_rad2 = o.sigma_yaw_rad * o.sigma_yaw_rad + o.bias_sigma_yaw_rad * o.bias_sigma_yaw_rad;
 }
 
 }  // namespace pfs::sim

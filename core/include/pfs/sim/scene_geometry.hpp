@@ -5,12 +5,24 @@
 
 #include <cstddef>
 #include <limits>
+#include <memory>
 #include <vector>
 
+#include "pfs/sim/trajectory.hpp"
 #include "pfs/sim/world.hpp"
 #include "pfs/types.hpp"
 
 namespace pfs::sim {
+
+/// Another vehicle of a multi-vehicle scene as the simulated vehicle's sensors see it: a box over
+/// its footprint that follows its true trajectory, like a MovingObject.
+struct VehicleBody {
+  std::shared_ptr<const EgoTrajectory> trajectory;  ///< not null
+  VehicleFootprint footprint;
+  double height_m = 1.5;
+  double rcs_dbsm = 10.0;
+  std::size_t vehicle_index = 0;  ///< its index in Scenario::vehicles
+};
 
 /// A vertical wall piece from a to b, from the ground up to height_m.
 struct WallSegment {
@@ -18,7 +30,9 @@ struct WallSegment {
   Vec2 b_m = Vec2::Zero();
   double height_m = 0.0;
   double rcs_dbsm = 0.0;
-  int mover = -1;  ///< index into World::movers, -1 for static objects
+  /// Index into World::movers, or World::movers.size() + i for vehicle body i; -1 for static
+  /// objects.
+  int mover = -1;
 };
 
 /// A vertical cylinder from the ground up to height_m.
@@ -44,9 +58,10 @@ struct RayHit {
 /// Thread-compatible. After construction, set_time() allocates nothing.
 class SceneGeometry {
  public:
-  explicit SceneGeometry(const World& world);
+  /// `vehicles`: the other vehicles of the scene, boxes after the world's movers.
+  explicit SceneGeometry(const World& world, std::vector<VehicleBody> vehicles = {});
 
-  /// Moves the moving boxes to scenario time t_s.
+  /// Moves the moving boxes (and vehicle bodies) to scenario time t_s.
   void set_time(double t_s);
   double time_s() const { return time_s_; }
 
@@ -63,11 +78,16 @@ class SceneGeometry {
   const std::vector<WallSegment>& segments() const { return segments_; }
   const std::vector<WallCircle>& circles() const { return circles_; }
   const World& world() const { return world_; }
+  /// World::movers first, then one per vehicle body (its box centre and velocity).
   const std::vector<MovingState>& mover_states() const { return mover_states_; }
+  const std::vector<VehicleBody>& vehicles() const { return vehicles_; }
+  /// The mover index of vehicle body `i` (as in RayHit::mover).
+  int vehicle_mover(std::size_t i) const { return static_cast<int>(world_.movers.size() + i); }
 
  private:
   World world_;
-  std::vector<WallSegment> segments_;  // static first, then 4 per mover
+  std::vector<VehicleBody> vehicles_;
+  std::vector<WallSegment> segments_;  // static first, then 4 per mover, then 4 per vehicle
   std::vector<WallCircle> circles_;
   std::size_t first_mover_segment_ = 0;
   std::vector<MovingState> mover_states_;

@@ -88,7 +88,8 @@ class StereoModel {
   std::vector<Vec2> band_near_, band_far_;  // coverage beyond a low object's ground shadow
 };
 
-/// Odometry: the true speed, yaw rate and acceleration plus Gaussian noise (and a gyro bias).
+/// Odometry: the true speed, yaw rate and acceleration plus Gaussian noise, a gyro bias and the
+/// configured drift (EgoMotionSimOptions::speed_scale_error, yaw_drift_rad_per_m).
 class EgoMotionModel {
  public:
   EgoMotionModel(const EgoMotionSimOptions& options, std::uint64_t seed);
@@ -97,6 +98,22 @@ class EgoMotionModel {
  private:
   EgoMotionSimOptions options_;
   SimRandom random_;
+};
+
+/// GNSS: the true pose plus a Gauss-Markov bias and white noise (GlobalPoseSimOptions).
+class GlobalPoseModel {
+ public:
+  /// Throws std::invalid_argument for a non-positive bias correlation time.
+  GlobalPoseModel(const GlobalPoseSimOptions& options, std::uint64_t seed);
+  void simulate(const EgoState& ego, StampNs stamp_ns, GlobalPose& out);
+
+ private:
+  using Vec3 = Eigen::Vector3d;
+  GlobalPoseSimOptions options_;
+  SimRandom random_;
+  Vec3 bias_ = Vec3::Zero();  // x, y [m], yaw [rad]
+  StampNs last_stamp_ns_ = 0;
+  bool has_last_ = false;
 };
 
 }  // namespace pfs::sim

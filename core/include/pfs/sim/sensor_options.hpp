@@ -65,6 +65,32 @@ struct EgoMotionSimOptions {
   double yaw_rate_bias_radps = 0.0;   ///< constant gyro offset
   double acceleration_sigma_mps2 = 0.05;
   bool has_acceleration = true;
+  /// Odometry drift from the truth (0 = none). The speed reads (1 + speed_scale_error) times the
+  /// true speed, so dead reckoning overshoots the distance by that fraction (0.01 = 1 % of the
+  /// distance). yaw_drift_rad_per_m adds a yaw-rate bias of drift * true speed, so the heading
+  /// drifts by that much per metre driven (0.5 deg per 100 m = 8.7e-5 rad/m); it stands still
+  /// with the car, unlike yaw_rate_bias_radps.
+  double speed_scale_error = 0.0;
+  double yaw_drift_rad_per_m = 0.0;
+};
+
+/// A plain GNSS receiver: the pose of the vehicle frame (rear axle) in the shared frame, which is
+/// the simulator's world frame (ENU). Each fix = truth + a slowly varying bias + white noise. The
+/// bias is first-order Gauss-Markov (exponentially correlated over bias_correlation_time_s,
+/// stationary sigma bias_sigma_*), as real GNSS errors (multipath, atmosphere) are correlated over
+/// tens of seconds; default off. The reported covariance is the total:
+/// var = sigma^2 + bias_sigma^2 (x and y independent, cov_xy = 0).
+struct GlobalPoseSimOptions {
+  bool enabled = false;                  ///< single-vehicle scenes have no GNSS unless asked
+  std::int64_t period_ns = 100'000'000;  ///< 10 Hz
+  std::int64_t phase_ns = 0;
+  double sigma_xy_m = 0.5;               ///< white noise per axis (east, north)
+  /// Heading noise: 0.5 deg, a dual-antenna automotive receiver's heading (course over ground
+  /// would be worse at low speed and undefined standing still).
+  double sigma_yaw_rad = 0.5 * kDegToRad;
+  double bias_sigma_xy_m = 0.0;          ///< stationary sigma of the correlated bias per axis
+  double bias_sigma_yaw_rad = 0.0;
+  double bias_correlation_time_s = 30.0;  ///< > 0
 };
 
 }  // namespace pfs::sim

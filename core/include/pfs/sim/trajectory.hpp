@@ -8,6 +8,13 @@
 
 namespace pfs::sim {
 
+/// A vehicle's outline in its own frame (x forward from the rear axle).
+struct VehicleFootprint {
+  double length_m = 4.6;
+  double width_m = 1.85;
+  double rear_overhang_m = 1.0;  ///< from the rear axle back to the rear bumper
+};
+
 /// One piece of the profile. Over `duration_s` the speed ramps linearly from the previous
 /// segment's end speed (or the initial speed) to `speed_mps`; the yaw rate is constant.
 struct EgoProfileSegment {
