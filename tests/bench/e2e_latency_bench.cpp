@@ -177,6 +177,8 @@ void BM_EndToEndLatency(benchmark::State& state) {
             pfsd::to_msg(*e.disparity, "stereo", dmsg);
             disparity.write(dmsg);
             break;
+          case pfs::sim::SimEventKind::kGlobalPose:  // the bench scene has no GNSS
+            break;
         }
         if (Clock::now() >= next_rss) {  // after the warm-up, then every 10 s
           const double rss = rss_mb();

@@ -119,6 +119,8 @@ class Peer {
         to_msg(*e.disparity, "stereo", disparity_msg_);
         disparity_.write(disparity_msg_);
         break;
+      case pfs::sim::SimEventKind::kGlobalPose:  // this test's scene has no GNSS
+        break;
     }
   }
 

@@ -249,6 +249,9 @@ void read_sensors(YamlMap s, pfs::sim::Scenario& sc) {
     o.yaw_rate_bias_radps = m.get_double("yaw_rate_bias_dps", 0.0, -90.0, 90.0) * kDegToRad;
     o.acceleration_sigma_mps2 = m.get_double("acceleration_sigma_mps2", o.acceleration_sigma_mps2, 0.0, 50.0);
     o.has_acceleration = m.get_bool("has_acceleration", o.has_acceleration);
+    o.speed_scale_error = m.get_double("speed_scale_error", 0.0, -0.2, 0.2);
+    // deg per 100 m -> rad per m
+    o.yaw_drift_rad_per_m = m.get_double("yaw_drift_deg_per_100m", 0.0, -10.0, 10.0) * kDegToRad / 100.0;
     m.finish();
   }
   auto radars = s.get_map_list("radars");
@@ -303,6 +306,60 @@ void read_sensors(YamlMap s, pfs::sim::Scenario& sc) {
   s.finish();
 }
 
+void read_vehicle_body(YamlMap v, pfs::sim::Scenario& sc) {
+  sc.vehicle.length_m = v.get_double("length_m", sc.vehicle.length_m, 0.5, 30.0);
+  sc.vehicle.width_m = v.get_double("width_m", sc.vehicle.width_m, 0.3, 5.0);
+  sc.vehicle.rear_overhang_m = v.get_double("rear_overhang_m", sc.vehicle.rear_overhang_m, 0.0, sc.vehicle.length_m);
+  sc.body_height_m = v.get_double("height_m", sc.body_height_m, 0.1, 10.0);
+  sc.rcs_dbsm = v.get_double("rcs_dbsm", sc.rcs_dbsm, -50.0, 80.0);
+  v.finish();
+}
+
+void read_global_pose(YamlMap g, pfs::sim::GlobalPoseSimOptions& o, bool enabled_by_default) {
+  o.enabled = g.get_bool("enabled", enabled_by_default);
+  o.period_ns = seconds_to_ns(g.get_double("period_s", 0.1, 0.001, 10.0));
+  o.phase_ns = seconds_to_ns(g.get_double("phase_s", 0.0, 0.0, 10.0));
+  o.sigma_xy_m = g.get_double("sigma_xy_m", o.sigma_xy_m, 0.0, 100.0);
+  o.sigma_yaw_rad = g.get_double("sigma_yaw_deg", o.sigma_yaw_rad / kDegToRad, 0.0, 90.0) * kDegToRad;
+  o.bias_sigma_xy_m = g.get_double("bias_sigma_xy_m", o.bias_sigma_xy_m, 0.0, 100.0);
+  o.bias_sigma_yaw_rad = g.get_double("bias_sigma_yaw_deg", o.bias_sigma_yaw_rad / kDegToRad, 0.0, 90.0) * kDegToRad;
+  o.bias_correlation_time_s = g.get_double("bias_correlation_time_s", o.bias_correlation_time_s, 0.1, 1e5);
+  g.finish();
+}
+
+// One entry of `vehicles:`. Keys it does not give (vehicle, sensors, global_pose) come from the
+// file's top level, so a platoon of identical cars names its sensors once.
+pfs::sim::VehicleSpec read_vehicle(YamlMap v, const YAML::Node& root, const std::string& file,
+                                   std::size_t index) {
+  pfs::sim::Scenario sc;  // its top-level ego fields carry the vehicle being read
+  sc.vehicle_name = v.get_string("name", "vehicle" + std::to_string(index));
+  if (sc.vehicle_name.empty()) throw v.error("name", "must not be empty");
+  sc.vehicle_id = static_cast<std::uint32_t>(
+      v.get_int("vehicle_id", static_cast<long long>(index) + 1, 0, std::numeric_limits<std::uint32_t>::max()));
+  const auto section = [&](const char* key) {
+    if (v.has(key)) return v.get_map(key);
+    YAML::Node shared;  // null (an empty section) unless the file's top level gives it
+    for (const auto& kv : root)
+      if (kv.first.Scalar() == key) shared = kv.second;
+    return YamlMap(shared, file, key);
+  };
+  read_vehicle_body(section("vehicle"), sc);
+  if (!v.has("ego")) throw v.error("ego", "is required but missing (each vehicle has its own trajectory)");
+  read_ego(v.get_map("ego"), sc.ego);
+  read_sensors(section("sensors"), sc);
+  if (v.has("odometry")) {  // this vehicle's drift, over the (shared) sensors' ego_motion
+    YamlMap o = v.get_map("odometry");
+    sc.ego_motion.speed_scale_error = o.get_double("speed_scale_error", sc.ego_motion.speed_scale_error, -0.2, 0.2);
+    sc.ego_motion.yaw_drift_rad_per_m =
+        o.get_double("yaw_drift_deg_per_100m", sc.ego_motion.yaw_drift_rad_per_m / kDegToRad * 100.0, -10.0, 10.0) *
+        kDegToRad / 100.0;
+    o.finish();
+  }
+  read_global_pose(section("global_pose"), sc.global_pose, true);
+  v.finish();
+  return pfs::sim::ego_vehicle(sc);
+}
+
 }  // namespace
 
 pfs::sim::Scenario scenario_from_yaml(const YAML::Node& root, const std::string& file) {
@@ -313,22 +370,53 @@ pfs::sim::Scenario scenario_from_yaml(const YAML::Node& root, const std::string&
   sc.description = m.get_string("description", "");
   sc.duration_s = m.require_double("duration_s", 0.001, 3600.0);
   sc.start_stamp_ns = m.get_int("start_stamp_ns", 0, 0, std::numeric_limits<std::int64_t>::max() / 2);
-  {
-    YamlMap v = m.get_map("vehicle");
-    sc.vehicle.length_m = v.get_double("length_m", sc.vehicle.length_m, 0.5, 30.0);
-    sc.vehicle.width_m = v.get_double("width_m", sc.vehicle.width_m, 0.3, 5.0);
-    sc.vehicle.rear_overhang_m = v.get_double("rear_overhang_m", sc.vehicle.rear_overhang_m, 0.0, sc.vehicle.length_m);
-    v.finish();
+  if (m.has("shared_frame")) {
+    YamlMap f = m.get_map("shared_frame");
+    if (!f.has("origin")) throw f.error("origin", "is required but missing");
+    YamlMap o = f.get_map("origin");
+    pfs::sim::GeodeticOrigin g;
+    g.latitude_deg = o.require_double("latitude_deg", -90.0, 90.0);
+    g.longitude_deg = o.require_double("longitude_deg", -180.0, 180.0);
+    g.altitude_m = o.get_double("altitude_m", 0.0, -1000.0, 1e4);
+    o.finish();
+    f.finish();
+    sc.shared_frame_origin = g;
   }
-  if (!m.has("ego")) throw m.error("ego", "is required but missing");
-  read_ego(m.get_map("ego"), sc.ego);
-  read_sensors(m.get_map("sensors"), sc);
+  if (m.has("vehicles")) {
+    if (m.has("ego")) throw m.error("ego", "give each vehicle its own 'ego' under 'vehicles', not one at the top");
+    auto list = m.get_map_list("vehicles");
+    if (list.empty()) throw m.error("vehicles", "needs at least one vehicle");
+    if (list.size() > 16) throw m.error("vehicles", "at most 16 vehicles");
+    std::vector<int> lines;
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      lines.push_back(list[k].line());
+      sc.vehicles.push_back(read_vehicle(std::move(list[k]), root, file, k));
+      for (std::size_t j = 0; j < k; ++j) {
+        const std::string key = "vehicles[" + std::to_string(k) + "]";
+        if (sc.vehicles[j].name == sc.vehicles[k].name)
+          throw ConfigError(file, lines[k], key + ".name", "repeats the name of vehicles[" + std::to_string(j) + "]");
+        if (sc.vehicles[j].vehicle_id == sc.vehicles[k].vehicle_id)
+          throw ConfigError(file, lines[k], key + ".vehicle_id",
+                            "repeats the id of vehicles[" + std::to_string(j) + "]");
+      }
+    }
+    // The shared sections were read per vehicle; mark them read here.
+    for (const char* key : {"vehicle", "sensors", "global_pose"})
+      if (m.has(key)) (void)m.raw(key);
+    sc = pfs::sim::as_seen_by(sc, 0);
+  } else {
+    read_vehicle_body(m.get_map("vehicle"), sc);
+    if (!m.has("ego")) throw m.error("ego", "is required but missing");
+    read_ego(m.get_map("ego"), sc.ego);
+    read_sensors(m.get_map("sensors"), sc);
+    read_global_pose(m.get_map("global_pose"), sc.global_pose, false);
+  }
   read_world(m.get_map("world"), sc.world);
   m.finish();
   // Cross-field checks the reader cannot see key by key; report against the whole file.
   try {
     pfs::sim::validate(sc);
-    pfs::sim::EgoTrajectory check(sc.ego);
+    pfs::sim::EgoTrajectory check(sc.ego);  // vehicles[k]'s are checked by validate
   } catch (const std::invalid_argument& e) {
     throw ConfigError(file, 0, "", e.what());
   }
@@ -372,6 +460,8 @@ std::vector<ScenarioInfo> list_scenarios() {
         const auto sc = load_scenario(info.path);
         info.description = sc.description;
         info.duration_s = sc.duration_s;
+        for (std::size_t k = 0; k < pfs::sim::vehicle_count(sc); ++k)
+          info.vehicles.push_back(pfs::sim::vehicle_spec(sc, k).name);
       } catch (const ConfigError& e) {
         info.description = std::string("(does not load: ") + e.what() + ")";
       }

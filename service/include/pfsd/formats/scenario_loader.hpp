@@ -31,6 +31,7 @@ struct ScenarioInfo {
   std::string path;
   std::string description;
   double duration_s = 0.0;
+  std::vector<std::string> vehicles;  ///< names (one for a single-vehicle scene)
 };
 
 /// The shipped scenes (first directory wins for a name), sorted by name. Files that fail to load
