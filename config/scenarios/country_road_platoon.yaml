@@ -1,9 +1,10 @@
 # The country road of country_road.yaml driven by a platoon of three, 22 m apart at 20 m/s
 # (1.1 s headway): "lead" starts at x = 22, the ego at x = 0 (as in country_road), "tail" at
 # x = -22. Each drives the same path: 100 m - x0 straight, then the 400 m right-hand bend. The
-# ego's narrow front radar is mostly filled by the lead car's back (a moving object, Doppler ~0
-# relative to the ego), so ahead of the lead car only the lead's own map can tell; the tail sees
-# both. The drifts differ per car (about 1 % of distance and 0.5 deg per 100 m), GNSS 0.5 m.
+# lead car's back fills the middle third of the ego's 17 deg beam (a moving object, raw Doppler
+# ~0 as both drive 20 m/s) and shadows the lane ahead of it, which only the lead's map shows; the
+# tail sees the ego's back the same way. The drifts differ per car (about 1 % of distance and
+# 0.5 deg per 100 m), GNSS 0.5 m.
 name: country_road_platoon
 description: "Platoon of three on the country road, 22 m apart at 20 m/s, front radar each (3 vehicles, V2V)"
 duration_s: 30

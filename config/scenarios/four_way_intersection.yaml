@@ -2,8 +2,8 @@
 # all four corners) with four cars arriving from the four directions at 10 m/s. Each stops with
 # its rear axle 12 m from the centre at t = 7.8 s, then they cross straight over in turn: the ego
 # (from the west) after 1 s, "south" (heading north) after 5 s, "north" (heading south) after
-# 9 s, "east" (heading west) after 11 s, so every car sees the others standing, starting and
-# crossing in front of it (moving objects with their Doppler), and no two meet. The buildings
+# 9 s, "east" (heading west) after 11 s, so the cars see each other standing, starting and
+# crossing when in view (moving objects with their Doppler), and no two meet. The buildings
 # hide each approach road from the others until the corner: each car's map shows its own arm;
 # together they cover the whole intersection. Odometry drift about 1 % and 0.5 deg per 100 m,
 # GNSS 0.5 m. Sensors kept small for four at once: a 56 deg front radar, two corner radars and a

@@ -339,6 +339,10 @@ void add_sim_command(CLI::App& app, int& exit_code) {
                   "Which vehicle of a multi-vehicle scene to publish: index or name (on --domain), or 'all' "
                   "(vehicle k on domain D + k); --list shows each scene's vehicle count")
       ->capture_default_str();
+  sub->footer(
+      "Shipped scenes with several vehicles (V2V): left_turn_v2v (2), country_road_platoon (3),\n"
+      "four_way_intersection (4); --list gives every scene's vehicle count. Each vehicle of --vehicle all\n"
+      "publishes on its own domain (D + k), with its global pose on rt/vehicle/global_pose (frame \"enu\").");
   sub->callback([args, &exit_code] { exit_code = run(*args); });
 }
 
