@@ -39,6 +39,13 @@ const char* to_string(SampleError error) {
     case SampleError::kStampJump: return "stamp_jump";
     case SampleError::kGeometryMismatch: return "geometry_mismatch";
     case SampleError::kUnknownSensor: return "unknown_sensor";
+    case SampleError::kFrameMismatch: return "frame_mismatch";
+    case SampleError::kUncertain: return "uncertain";
+    case SampleError::kOutlier: return "outlier";
+    case SampleError::kTooOld: return "too_old";
+    case SampleError::kNoSharedFrame: return "no_shared_frame";
+    case SampleError::kNoOwnSharedFrame: return "no_own_shared_frame";
+    case SampleError::kTooFar: return "too_far";
     case SampleError::kCount: break;
   }
   return "unknown";

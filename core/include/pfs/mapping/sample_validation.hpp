@@ -45,6 +45,14 @@ enum class SampleError : std::uint8_t {
   kStampJump,               ///< ego-motion jump above EgoMotionOptions::max_jump_s, unconfirmed
   kGeometryMismatch,        ///< a scan's mounting, FOV or range limits disagree with its sensor's
   kUnknownSensor,           ///< a scan from a sensor (frame_id) the configuration does not list
+  // The shared frame (global pose input) and other vehicles' maps (issue #20):
+  kFrameMismatch,           ///< a global pose in another frame than shared_frame.frame_id
+  kUncertain,               ///< a global pose, or a received map's pose, beyond the sigma limit
+  kOutlier,                 ///< a global pose that disagrees with the shared-frame fit (gated)
+  kTooOld,                  ///< a received map older than its age limit on the shared clock
+  kNoSharedFrame,           ///< a received map whose sender has no shared frame
+  kNoOwnSharedFrame,        ///< a received map while this vehicle has no (fresh) shared frame
+  kTooFar,                  ///< a received map whose pose is beyond the configured radius
   kCount
 };
 
