@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <deque>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -59,6 +60,7 @@ struct Log : PipelineSink {
   std::vector<Pose2> map_poses;
   std::vector<Pose2> ego_poses;
   std::vector<StampNs> map_stamps;
+  std::vector<std::optional<SharedPlacement>> shared;
   static std::string name(const Measurement& m) {
     return std::string(to_string(m.sensor())) + "@" + std::to_string(m.stamp_ns() / kMs);
   }
@@ -71,6 +73,7 @@ struct Log : PipelineSink {
     map_poses.push_back(out.map.map_pose_in_world);
     ego_poses.push_back(out.pose.pose_in_world);
     map_stamps.push_back(out.map.stamp_ns);
+    shared.push_back(out.shared);
   }
   void done(const Measurement& m) override { events.push_back("done " + name(m)); }
   void inserted(const Measurement& m, const MapperUpdate&) override {
@@ -185,6 +188,45 @@ TEST(MapPipeline, TheMapIsPlacedWithTheEgoPoseAtItsStamp) {
   // 10 m/s for 0.555 s on a gentle arc.
   EXPECT_NEAR(log.map_poses[0].x_m, 5.55, 0.05);
   EXPECT_NEAR(log.map_poses[0].yaw_rad, 0.0555, 1e-6);
+}
+
+TEST(MapPipeline, MapsCarryTheirPoseInTheSharedFrameOnceGlobalPosesCame) {
+  MapPipeline p(MapPipelineOptions{});
+  drive(p, 0, 1000 * kMs);
+  const RadarScan before = scan_at(100 * kMs);
+  p.push(Measurement::of(before, 0));
+  Log log;
+  p.process(0, log);
+  ASSERT_EQ(log.shared.size(), 1u);
+  EXPECT_FALSE(log.shared[0]);  // no global pose yet: no shared frame
+  // Noise-free global poses at 10 Hz: T_shared_odom = truth exactly.
+  const Pose2 truth{500.0, -200.0, 1.0};
+  for (StampNs t = 0; t <= 1000 * kMs; t += 100 * kMs) {
+    GlobalPose g;
+    g.stamp_ns = t;
+    g.pose_in_shared = truth.compose(p.mapper().ego_motion().pose_at(t).pose_in_world);
+    g.var_x_m2 = g.var_y_m2 = 0.25;
+    g.var_yaw_rad2 = 0.01;
+    ASSERT_EQ(p.add_global_pose(g, 1000 * kMs), SampleError::kNone) << t;
+  }
+  GlobalPose future;
+  future.stamp_ns = 2000 * kMs;
+  EXPECT_EQ(p.add_global_pose(future, 1000 * kMs), SampleError::kStampInFuture);
+  EXPECT_EQ(p.add_global_pose(future), SampleError::kStampAfterEgoMotion);
+  const RadarScan r = scan_at(955 * kMs);
+  p.push(Measurement::of(r, 0));
+  p.process(0, log);
+  ASSERT_EQ(log.shared.size(), 2u);
+  ASSERT_TRUE(log.shared[1]);
+  const Pose2 expected = truth.compose(log.map_poses[1]);
+  EXPECT_NEAR(log.shared[1]->map_pose_in_shared.x_m, expected.x_m, 1e-6);
+  EXPECT_NEAR(log.shared[1]->map_pose_in_shared.y_m, expected.y_m, 1e-6);
+  EXPECT_NEAR(log.shared[1]->map_pose_in_shared.yaw_rad, expected.yaw_rad, 1e-6);
+  EXPECT_NEAR(log.shared[1]->age_s, 0.045, 1e-9);
+  EXPECT_GT(log.shared[1]->sigma_position_m, 0.0);
+  EXPECT_LT(log.shared[1]->sigma_position_m, 0.5);
+  // Beyond max_age_s from the fit's newest pair, a map has no shared frame.
+  EXPECT_FALSE(p.shared_placement(1000 * kMs + 2001 * kMs, log.map_poses[1]));
 }
 
 TEST(MapPipeline, RefusesMoreThanMaxPending) {

@@ -47,6 +47,7 @@ void MapPipelineOptions::validate() const {
     throw std::invalid_argument("max_pending must be within 1..100000");
   if (!(max_map_rate_hz >= 0.0) || !std::isfinite(max_map_rate_hz))
     throw std::invalid_argument("max_map_rate_hz must be finite and >= 0");
+  shared_frame.validate();
 }
 
 namespace {
@@ -57,7 +58,10 @@ const MapPipelineOptions& validated(const MapPipelineOptions& o) {
 }  // namespace
 
 MapPipeline::MapPipeline(const MapPipelineOptions& options)
-    : options_(validated(options)), mapper_(options_.mapping), extractor_(options_.extractor) {
+    : options_(validated(options)),
+      mapper_(options_.mapping),
+      extractor_(options_.extractor),
+      shared_frame_(options_.shared_frame) {
   pending_.reserve(options_.max_pending);
   // 1 ms of slack, so that a 100 Hz limit does not skip a map stamped 9.999 ms after the last.
   constexpr std::int64_t kRateSlackNs = 1'000'000;
@@ -72,6 +76,31 @@ MapPipeline::MapPipeline(const MapPipelineOptions& options)
 
 SampleError MapPipeline::add_ego_motion(const EgoMotion& sample, std::optional<StampNs> now_ns) {
   return mapper_.add_ego_motion(sample, now_ns);
+}
+
+SampleError MapPipeline::add_global_pose(const GlobalPose& sample,
+                                         std::optional<StampNs> now_ns) {
+  if (now_ns && seconds_between(*now_ns, sample.stamp_ns) >
+                    options_.mapping.ego_motion.max_future_s) {
+    return SampleError::kStampInFuture;
+  }
+  const EgoPoseResult odom = mapper_.ego_motion().pose_at(sample.stamp_ns);
+  if (!odom.ok()) return odom.error;
+  return shared_frame_.add(sample, odom.pose_in_world);
+}
+
+std::optional<SharedPlacement> MapPipeline::shared_placement(StampNs stamp_ns,
+                                                             const Pose2& map_pose_in_world) const {
+  const std::optional<SharedFrameEstimate>& e = shared_frame_.estimate();
+  if (!e) return std::nullopt;
+  const double age_s = std::abs(seconds_between(e->stamp_ns, stamp_ns));
+  if (age_s > options_.shared_frame.max_age_s) return std::nullopt;
+  SharedPlacement p;
+  p.map_pose_in_shared = e->shared_from_odom.compose(map_pose_in_world);
+  p.sigma_position_m = shared_frame_.sigma_position_at(map_pose_in_world.position());
+  p.sigma_yaw_rad = e->sigma_yaw_rad;
+  p.age_s = age_s;
+  return p;
 }
 
 bool MapPipeline::push(const Measurement& m) {
@@ -175,7 +204,8 @@ void MapPipeline::handle(const Measurement& m, std::int64_t now_ns, PipelineSink
         transform_map(result->map, pose.pose_in_world.inverse(), map_out_);
         map_out_.stamp_ns = stamp;
         map_out_.map_pose_in_world = pose.pose_in_world;
-        sink.map(m, PipelineMap{map_out_, pose, *result, view});
+        sink.map(m, PipelineMap{map_out_, pose, *result, view,
+                                shared_placement(stamp, pose.pose_in_world)});
       }
     }
   }

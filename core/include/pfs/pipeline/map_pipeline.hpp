@@ -37,6 +37,7 @@
 #include "pfs/extract/extractor.hpp"
 #include "pfs/grid_view.hpp"
 #include "pfs/mapping/grid_mapper.hpp"
+#include "pfs/mapping/shared_frame.hpp"
 #include "pfs/pfs_map.hpp"
 #include "pfs/sensor_data.hpp"
 
@@ -88,9 +89,21 @@ struct MapPipelineOptions {
   /// map. Bounds the extraction work any writer can cause. 0 = no limit. 100 Hz keeps every map
   /// of the simulator's scenes (up to four radars and a camera) and of the recordings.
   double max_map_rate_hz = 100.0;
+  /// The shared-frame fit of the global pose input (add_global_pose).
+  SharedFrameOptions shared_frame;
 
   /// Throws std::invalid_argument naming the field.
   void validate() const;
+};
+
+/// The map frame's pose in the shared frame at a map's stamp: T_shared_odom (the fit of the
+/// global poses) composed with map_pose_in_world, and the fit's uncertainty there.
+struct SharedPlacement {
+  Pose2 map_pose_in_shared;
+  double sigma_position_m = 0.0;  ///< at the map frame's origin (the yaw's lever included)
+  double sigma_yaw_rad = 0.0;
+  /// |map stamp - the fit's newest pair| [s]: at most SharedFrameOptions::max_age_s.
+  double age_s = 0.0;
 };
 
 /// A map as the pipeline made it. References are valid during the callback only.
@@ -99,6 +112,9 @@ struct PipelineMap {
   const EgoPoseResult& pose;             ///< the ego pose at the stamp it was made with
   const ExtractionResult& extraction;    ///< in the odometry frame, with timings
   const GridView& grid;                  ///< the free probability the extractor saw
+  /// None while there is no fit, or its newest pair is more than max_age_s from the map's
+  /// stamp: the map has no shared frame (its V2V sample says so).
+  std::optional<SharedPlacement> shared;
 };
 
 /// Why an inserted measurement that would have made a map did not.
@@ -135,6 +151,19 @@ class MapPipeline {
   /// no check). Returns why it was not integrated, or kNone.
   SampleError add_ego_motion(const EgoMotion& sample, std::optional<StampNs> now_ns = std::nullopt);
 
+  /// One global pose sample: paired with the odometry pose at its stamp and fitted
+  /// (SharedFrameEstimator). Returns kNone when it entered the fit, else why not: kStampInFuture
+  /// (beyond ego_motion.max_future_s of `now_ns`), the ego-motion history's reasons
+  /// (kNoEgoMotion, kStampBeforeHistory, kStampAfterEgoMotion: the odometry pose at its stamp is
+  /// not known), or the estimator's (kUncertain, kOutlier, kStampBackwards, ...).
+  SampleError add_global_pose(const GlobalPose& sample,
+                              std::optional<StampNs> now_ns = std::nullopt);
+  const SharedFrameEstimator& shared_frame() const { return shared_frame_; }
+  /// The map frame of a map at `stamp_ns` with pose `map_pose_in_world`, in the shared frame
+  /// (none: no fit, or too old for that stamp).
+  std::optional<SharedPlacement> shared_placement(StampNs stamp_ns,
+                                                  const Pose2& map_pose_in_world) const;
+
   /// Queues a measurement. False (and nothing is referenced) when max_pending are waiting.
   bool push(const Measurement& m);
 
@@ -167,6 +196,7 @@ class MapPipeline {
   MapPipelineOptions options_;
   GridMapper mapper_;
   Extractor extractor_;
+  SharedFrameEstimator shared_frame_;
   std::vector<Measurement> pending_;
   std::optional<std::int64_t> last_scan_inserted_ns_;  ///< caller's clock
   std::optional<StampNs> last_extraction_stamp_ns_;    ///< measurement stamp of the last one
