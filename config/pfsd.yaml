@@ -49,6 +49,33 @@ v2v:
   max_vehicles: 64  # other vehicles the V2V reader keeps apart (its DDS instances: max_instances, max_samples = max_vehicles x history depth); beyond them a new vehicle is not heard until one goes away
   fit_to_sample: true  # while a sample misses its 1.91 cm target within 188 B, give the maps fewer control points (full map and sample stay one map; docs/pfsd.md)
   min_control_points: 50  # fit_to_sample goes no lower than this (at or above extractor.control_points: never lowered)
+  receive:
+    publish: true  # publish other vehicles' maps, placed in our odometry frame, on rt/pfs/v2v/received (needs shared_frame; docs/v2v.md)
+    max_vehicles: 32  # vehicles whose latest placed map is kept; when full the stalest goes (a flood of forged ids cannot grow memory or pipeline time)
+    max_age_s: 1  # [s] a sample stamped longer ago than this (wall clock = the shared GNSS clock) is rejected (too_old)
+    max_future_s: 0.2  # [s] a sample stamped further ahead of our clock is rejected (stamp_in_future)
+    max_distance_m: 500  # [m] a sender's map frame farther than this from our vehicle is rejected (too_far)
+    max_sigma_position_m: 5  # [m] a sender whose shared-frame position class is above this is rejected (uncertain)
+    max_sigma_yaw_rad: 0.1  # [rad] a sender whose heading class is above this is rejected (uncertain)
+    queue_slots: 16  # decoded samples waiting for the pipeline thread (the oldest goes when full)
+
+shared_frame:
+  enabled: false  # this vehicle has a shared frame: it reads rt/vehicle/global_pose (ENU around the origin below), sends its V2V samples in WGS84 and places received maps
+  latitude_deg: 0  # [deg] WGS84 latitude of the ENU origin (the same on every vehicle)
+  longitude_deg: 0  # [deg] WGS84 longitude of the ENU origin
+  altitude_m: 0  # [m] ellipsoidal height of the ENU origin
+  frame_id: "enu"  # header.frame_id the global poses must carry (another: frame_mismatch)
+  timeout_s: 1  # [s] global pose silent longer than this is reported stale
+  queue_slots: 32  # preallocated slots of the global pose input
+  max_sigma_m: 10  # [m] a global pose whose position sigma (larger axis) is above this is rejected (uncertain)
+  max_age_s: 2  # [s] the fit is stale once its newest global pose is older than this; maps then have no shared frame
+  window_s: 60  # [s] global poses within this of the newest enter the fit
+  max_pairs: 256  # at most this many in the fit
+  gate_sigma: 4  # a global pose off the fit by more than this many sigmas (its own and the fit's) plus gate_floor_m is rejected (outlier)
+  gate_floor_m: 1  # [m] the gate's allowance for odometry drift inside the window
+  restart_confirm_samples: 10  # this many consecutive outliers that agree with one another restart the fit (at most max_pairs)
+  drift_fraction: 0.01  # odometry position drift per metre travelled (weights older poses down)
+  yaw_drift_rad_per_m: 8.7e-05  # [rad/m] odometry yaw drift per metre travelled
 
 laser:
   enabled: false  # subscribe to rt/sensors/laser/scan (sensor_msgs/LaserScan; one laser, its mounting below: the message's frame_id is not looked up)

@@ -97,7 +97,7 @@ if(PFS_BUILD_BENCHMARKS)
   file(GLOB benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cpp)
   foreach(src ${benches})
     get_filename_component(name ${src} NAME_WE)
-    if(NOT PFS_BUILD_SERVICE AND name MATCHES "^(e2e|real)_")
+    if(NOT PFS_BUILD_SERVICE AND name MATCHES "^(e2e|real|v2v_receive)_")
       continue()  # runs pfsd over DDS, or reads real logs: needs the service
     endif()
     add_executable(${name} ${src})

@@ -140,6 +140,39 @@
       </qos>
     </data_reader>
 
+    <!-- Other vehicles' maps placed in our frame (rt/pfs/v2v/received), keyed by vehicle: like
+         the full map, reliable + transient local with the latest per vehicle, so a late joiner
+         gets every vehicle's current map. Instances are bounded by v2v.receive.max_vehicles
+         (at most 1024; pfsd unregisters a vehicle it stops tracking). -->
+    <data_writer profile_name="pfsd.v2v_received.writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>1024</max_samples>
+          <max_instances>1024</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="pfsd.v2v_received.reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>1024</max_samples>
+          <max_instances>1024</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
+
     <!-- V2V sample: best effort, volatile, keep last 1 (per vehicle: the topic is keyed), with a
          lifespan of two radar cycles, published asynchronously behind the participant's flow
          controller (added in code, with data sharing off). -->

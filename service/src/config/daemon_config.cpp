@@ -151,6 +151,81 @@ const OptionTable<V2vOptions>& v2v_table() {
   return table;
 }
 
+const OptionTable<V2vReceiveOptions>& receive_table() {
+  static const auto table = [] {
+    using R = V2vReceiveOptions;
+    OptionTable<R> t;
+    t.boolean("publish", &R::publish,
+              "publish other vehicles' maps, placed in our odometry frame, on "
+              "rt/pfs/v2v/received (needs shared_frame; docs/v2v.md)")
+        .integer("max_vehicles", &R::max_vehicles, 1, 1024, "",
+                 "vehicles whose latest placed map is kept; when full the stalest goes (a flood "
+                 "of forged ids cannot grow memory or pipeline time)")
+        .real("max_age_s", &R::max_age_s, 0, 60, "s",
+              "a sample stamped longer ago than this (wall clock = the shared GNSS clock) is "
+              "rejected (too_old)", true)
+        .real("max_future_s", &R::max_future_s, 0, 10, "s",
+              "a sample stamped further ahead of our clock is rejected (stamp_in_future)")
+        .real("max_distance_m", &R::max_distance_m, 0, 100000, "m",
+              "a sender's map frame farther than this from our vehicle is rejected (too_far)",
+              true)
+        .real("max_sigma_position_m", &R::max_sigma_position_m, 0, 1000, "m",
+              "a sender whose shared-frame position class is above this is rejected "
+              "(uncertain)", true)
+        .real("max_sigma_yaw_rad", &R::max_sigma_yaw_rad, 0, 3.2, "rad",
+              "a sender whose heading class is above this is rejected (uncertain)", true)
+        .integer("queue_slots", &R::queue_slots, 1, 256, "",
+                 "decoded samples waiting for the pipeline thread (the oldest goes when full)");
+    return t;
+  }();
+  return table;
+}
+
+const OptionTable<SharedFrameConfig>& shared_frame_table() {
+  static const auto table = [] {
+    using S = SharedFrameConfig;
+    OptionTable<S> t;
+    t.boolean("enabled", &S::enabled,
+              "this vehicle has a shared frame: it reads rt/vehicle/global_pose (ENU around the "
+              "origin below), sends its V2V samples in WGS84 and places received maps")
+        .real("latitude_deg", &S::latitude_deg, -90, 90, "deg",
+              "WGS84 latitude of the ENU origin (the same on every vehicle)")
+        .real("longitude_deg", &S::longitude_deg, -180, 180, "deg",
+              "WGS84 longitude of the ENU origin")
+        .real("altitude_m", &S::altitude_m, -1000, 10000, "m",
+              "ellipsoidal height of the ENU origin")
+        .bounded_text("frame_id", &S::frame_id, bounds::kFrameIdChars,
+                      "header.frame_id the global poses must carry (another: frame_mismatch)")
+        .real("timeout_s", &S::timeout_s, 0, 60, "s",
+              "global pose silent longer than this is reported stale", true)
+        .integer("queue_slots", &S::queue_slots, 1, 1024, "",
+                 "preallocated slots of the global pose input")
+        .real("max_sigma_m", &S::max_sigma_m, 0, 1000, "m",
+              "a global pose whose position sigma (larger axis) is above this is rejected "
+              "(uncertain)", true)
+        .real("max_age_s", &S::max_age_s, 0, 600, "s",
+              "the fit is stale once its newest global pose is older than this; maps then "
+              "have no shared frame", true)
+        .real("window_s", &S::window_s, 0, 3600, "s",
+              "global poses within this of the newest enter the fit", true)
+        .integer("max_pairs", &S::max_pairs, 1, 10000, "", "at most this many in the fit")
+        .real("gate_sigma", &S::gate_sigma, 0, 100, "",
+              "a global pose off the fit by more than this many sigmas (its own and the fit's) "
+              "plus gate_floor_m is rejected (outlier)", true)
+        .real("gate_floor_m", &S::gate_floor_m, 0, 1000, "m",
+              "the gate's allowance for odometry drift inside the window")
+        .integer("restart_confirm_samples", &S::restart_confirm_samples, 1, 10000, "",
+                 "this many consecutive outliers that agree with one another restart the fit "
+                 "(at most max_pairs)")
+        .real("drift_fraction", &S::drift_fraction, 0, 1, "",
+              "odometry position drift per metre travelled (weights older poses down)")
+        .real("yaw_drift_rad_per_m", &S::yaw_drift_rad_per_m, 0, 1, "rad/m",
+              "odometry yaw drift per metre travelled");
+    return t;
+  }();
+  return table;
+}
+
 const OptionTable<LaserInputOptions>& laser_table() {
   static const auto table = [] {
     OptionTable<LaserInputOptions> t;
@@ -440,7 +515,15 @@ DaemonConfig daemon_config_from_text(const std::string& text, const std::string&
   read_section(root, "service", service_table(), c.service);
   read_section(root, "realtime", realtime_table(), c.realtime);
   read_section(root, "pipeline", pipeline_table(), c.pipeline);
-  read_section(root, "v2v", v2v_table(), c.v2v);
+  {
+    YamlMap section = root.get_map("v2v");
+    v2v_table().read(section, c.v2v);
+    YamlMap receive = section.get_map("receive");
+    receive_table().read(receive, c.v2v.receive);
+    receive.finish();
+    section.finish();
+  }
+  read_section(root, "shared_frame", shared_frame_table(), c.shared_frame);
   {
     YamlMap section = root.get_map("laser");
     laser_table().read(section, c.laser);
@@ -472,6 +555,7 @@ DaemonConfig daemon_config_from_text(const std::string& text, const std::string&
         dds::resolve_interfaces(dds::split_list(c.v2v.interfaces), dds::host_interfaces());
   });
   check(root, "grid", [&] { c.mapping.validate(); });
+  check(root, "shared_frame", [&] { shared_frame_options(c.shared_frame).validate(); });
   check(root, "extractor", [&] { pfs::validate(c.extractor); });
   if (c.extractor.vehicle_radius_m < c.mapping.grid.resolution_m) {
     throw root.error("extractor", "vehicle_radius_m is smaller than one grid cell");
@@ -496,6 +580,8 @@ std::string config_reference_markdown() {
   append_table(s, "realtime", realtime_table().describe());
   append_table(s, "pipeline", pipeline_table().describe());
   append_table(s, "v2v", v2v_table().describe());
+  append_table(s, "v2v.receive", receive_table().describe());
+  append_table(s, "shared_frame", shared_frame_table().describe());
   append_table(s, "laser", laser_table().describe());
   append_table(s, "laser.mounting", mounting_table().describe());
   append_table(s, "radar", radar_input_table().describe());
@@ -524,6 +610,8 @@ std::string default_config_yaml() {
   append_yaml(s, "realtime", realtime_table().describe());
   append_yaml(s, "pipeline", pipeline_table().describe());
   append_yaml(s, "v2v", v2v_table().describe());
+  append_yaml(s, "receive", receive_table().describe(), 1);
+  append_yaml(s, "shared_frame", shared_frame_table().describe());
   append_yaml(s, "laser", laser_table().describe());
   append_yaml(s, "mounting", mounting_table().describe(), 1);
   append_yaml(s, "radar", radar_input_table().describe());
@@ -548,6 +636,21 @@ pfs::MapPipelineOptions pipeline_options(const DaemonConfig& c) {
   // Every slot of every sensor may be waiting at once.
   o.max_pending = static_cast<std::size_t>(c.pipeline.input_queue_slots) * 4;
   o.max_map_rate_hz = c.pipeline.max_map_rate_hz;
+  o.shared_frame = shared_frame_options(c.shared_frame);
+  return o;
+}
+
+pfs::SharedFrameOptions shared_frame_options(const SharedFrameConfig& c) {
+  pfs::SharedFrameOptions o;
+  o.window_s = c.window_s;
+  o.max_pairs = static_cast<std::size_t>(c.max_pairs);
+  o.max_sigma_m = c.max_sigma_m;
+  o.max_age_s = c.max_age_s;
+  o.gate_sigma = c.gate_sigma;
+  o.gate_floor_m = c.gate_floor_m;
+  o.restart_confirm_samples = static_cast<std::size_t>(c.restart_confirm_samples);
+  o.drift_fraction = c.drift_fraction;
+  o.yaw_drift_rad_per_m = c.yaw_drift_rad_per_m;
   return o;
 }
 

@@ -18,6 +18,8 @@
 #include "pfs_msgs/msg/PfsMapPubSubTypes.h"
 #include "pfs_msgs/msg/PfsMapV2VPubSubTypes.h"
 #include "pfs_msgs/msg/RadarScanPubSubTypes.h"
+#include "pfs_msgs/msg/ReceivedPfsMapPubSubTypes.h"
+#include "geometry_msgs/msg/PoseWithCovarianceStampedPubSubTypes.h"
 #include "pfs_msgs/msg/StatusPubSubTypes.h"
 #include "sensor_msgs/msg/LaserScanPubSubTypes.h"
 #include "pfsd/daemon/config_reloader.hpp"
@@ -26,6 +28,7 @@
 #include "pfsd/daemon/status_report.hpp"
 #include "pfsd/daemon/tuning.hpp"
 #include "pfsd/daemon/v2v_link.hpp"
+#include "pfsd/daemon/v2v_placer.hpp"
 #include "pfsd/daemon/v2v_receiver.hpp"
 #include "pfsd/daemon/v2v_sender.hpp"
 #include "pfsd/dds/cdr.hpp"
@@ -111,7 +114,9 @@ struct Daemon::Impl : pfs::PipelineSink {
   std::int64_t last_status_mono_ns = 0;
   std::int64_t last_grid_mono_ns = 0;
   std::int64_t last_watchdog_mono_ns = 0;
-  // Other vehicles' samples: read from their bytes, checked and counted (V2V DDS thread).
+  // Other vehicles' samples: read from their bytes, checked and counted (V2V DDS thread), then
+  // placed in our frame (pipeline thread).
+  V2vPlacer placer;
   V2vReceiver v2v_in;
   // v2v.radio: separate. The radio process' Status (in-vehicle DDS thread).
   RadioWatch radio_watch;
@@ -142,6 +147,12 @@ struct Daemon::Impl : pfs::PipelineSink {
       ego_reader;
   std::unique_ptr<dds::Reader<sensor_msgs::msg::LaserScan, sensor_msgs::msg::LaserScanPubSubType>>
       laser_reader;
+  std::unique_ptr<dds::Reader<geometry_msgs::msg::PoseWithCovarianceStamped,
+                              geometry_msgs::msg::PoseWithCovarianceStampedPubSubType>>
+      global_pose_reader;
+  std::unique_ptr<
+      dds::Writer<pfs_msgs::msg::ReceivedPfsMap, pfs_msgs::msg::ReceivedPfsMapPubSubType>>
+      received_writer;
 
   Impl(DaemonConfig c, SignalFlags& f)
       : config(std::move(c)),
@@ -150,11 +161,16 @@ struct Daemon::Impl : pfs::PipelineSink {
         pipeline(pipeline_options(config)),
         v2v(config),
         status(config),
+        placer(config),
         v2v_in(static_cast<std::uint32_t>(config.service.vehicle_id), tuning::kV2vTimeoutS),
         radio_watch(static_cast<std::uint32_t>(config.service.vehicle_id),
                     std::max(tuning::kRadioMinTimeoutS,
                              tuning::kRadioTimeoutPeriods * config.service.status_period_s)) {
     v2v_out.bytes.reserve(tuning::kV2vPayloadReserve);
+    if (config.v2v.enabled && config.v2v.radio == "in_process" && config.v2v.subscribe) {
+      v2v_in.enable_handoff(static_cast<std::size_t>(config.v2v.receive.queue_slots),
+                            placer.health());
+    }
     stats.control_points = v2v.control_points();
     const auto w = static_cast<std::size_t>(config.mapping.grid.width_cells());
     const auto h = static_cast<std::size_t>(config.mapping.grid.height_cells());
@@ -240,6 +256,18 @@ struct Daemon::Impl : pfs::PipelineSink {
         [this](const pfs_msgs::msg::EgoMotion& msg, const dds::fdds::SampleInfo& info) {
           inputs.ego.admit(msg, to_ns(info.source_timestamp), writer_id(info.publication_handle));
         });
+    if (config.shared_frame.enabled) {
+      global_pose_reader = std::make_unique<std::decay_t<decltype(*global_pose_reader)>>(
+          *participant, topics::kGlobalPose, profiles::kGlobalPoseReader,
+          [this](const geometry_msgs::msg::PoseWithCovarianceStamped& msg,
+                 const dds::fdds::SampleInfo& info) {
+            inputs.global_pose.admit(msg, to_ns(info.source_timestamp));
+          });
+    }
+    if (v2v_in.handoff() != nullptr && config.v2v.receive.publish) {
+      received_writer = std::make_unique<std::decay_t<decltype(*received_writer)>>(
+          *participant, topics::kV2vReceived, profiles::kV2vReceivedWriter);
+    }
     if (config.laser.enabled) {
       laser_reader = std::make_unique<std::decay_t<decltype(*laser_reader)>>(
           *participant, topics::kLaserScan, profiles::kSensorLaserReader,
@@ -266,12 +294,55 @@ struct Daemon::Impl : pfs::PipelineSink {
     }
   }
 
+  /// Global poses after the ego-motion that places them (the odometry pose at their stamp).
+  void drain_global_pose() {
+    const bool check_future = config.pipeline.check_future_stamps;
+    auto& queue = inputs.global_pose.queue();
+    while (auto* slot = queue.take()) {
+      const pfs::SampleError e = pipeline.add_global_pose(
+          slot->sample, check_future ? std::optional<pfs::StampNs>(wall_ns()) : std::nullopt);
+      if (e == pfs::SampleError::kNone) {
+        inputs.global_pose.health().accepted(wall_ns());
+      } else {
+        inputs.global_pose.rejected(e, "global pose not used for the shared frame");
+      }
+      queue.release(slot);
+    }
+  }
+
+  /// The sender's map frame in our ENU frame, as its sample says. Format v4 samples carry no
+  /// shared-frame pose: every sender has none until the codec's v5 (issue #20 part 2).
+  pfs::SenderSharedPose sender_pose_of(const pfs::V2vHeader&) const { return {}; }
+
+  /// Other vehicles' decoded samples: placed in our odometry frame, kept, published. The queue
+  /// is bounded (v2v.receive.queue_slots), so is the work per cycle.
+  void drain_received() {
+    SlotQueue<DecodedV2v>* queue = v2v_in.handoff();
+    if (queue == nullptr) return;
+    while (DecodedV2v* slot = queue->take()) {
+      const std::int64_t now = wall_ns();
+      const pfs::PlacedMap* placed =
+          placer.place(slot->map, slot->header.vehicle_id, sender_pose_of(slot->header),
+                       pipeline.shared_frame(), pipeline.mapper().ego_motion().latest_pose(),
+                       now);
+      queue->release(slot);
+      if (placed == nullptr || !received_writer) continue;
+      try {
+        if (received_writer->write(placer.to_message(*placed))) ++stats.v2v_placed_published;
+      } catch (const std::invalid_argument& e) {  // cannot happen: decoded maps are in bounds
+        spdlog::error("placed map not published: {}", e.what());
+      }
+    }
+  }
+
   void run_cycle() {
     drain_ego_motion();
+    drain_global_pose();
     take_all(inputs.radar);
     take_all(inputs.stereo);
     take_all(inputs.laser);
     pipeline.process(wall_ns(), *this);
+    drain_received();
   }
 
   /// Hands every queued sample of an input to the pipeline. The pipeline holds at most every
@@ -329,10 +400,11 @@ struct Daemon::Impl : pfs::PipelineSink {
       source_ns = slot->source_ns;
       arrival_ns = slot->arrival_ns;
     });
-    publish_map(out.map, source_ns, arrival_ns);
+    publish_map(out.map, out.shared, source_ns, arrival_ns);
   }
 
-  void publish_map(const pfs::PfsMap& map, std::int64_t source_ns, std::int64_t arrival_ns) {
+  void publish_map(const pfs::PfsMap& map, const std::optional<pfs::SharedPlacement>& shared,
+                   std::int64_t source_ns, std::int64_t arrival_ns) {
     const bool stale = inputs.stale(wall_ns());
     to_msg(map, map_parameters(config), stale, config.service.world_frame_id, map_msg);
     const std::int64_t write_start = wall_ns();
@@ -342,7 +414,7 @@ struct Daemon::Impl : pfs::PipelineSink {
       ++stats.maps_published;
       status.latency_parts(source_ns, arrival_ns, cycle_start_wall, write_start, write_end, stats);
     }
-    if (v2v_writer && v2v.due(map.stamp_ns)) send_v2v(map);
+    if (v2v_writer && v2v.due(map.stamp_ns)) send_v2v(map, shared);
     ++stats.cycles;
     v2v.map_done();
     const double cycle_ms = static_cast<double>(mono_ns() - cycle_start_mono) * 1e-6;
@@ -350,9 +422,9 @@ struct Daemon::Impl : pfs::PipelineSink {
     status.map_done(cycle_ms, source_ns, wall_ns());
   }
 
-  void send_v2v(const pfs::PfsMap& map) {
+  void send_v2v(const pfs::PfsMap& map, const std::optional<pfs::SharedPlacement>& shared) {
     try {
-      dds::serialize_reusing(v2v.encode(map), v2v_out.bytes);
+      dds::serialize_reusing(v2v.encode(map, shared), v2v_out.bytes);
       const bool written = v2v_writer->write(v2v_out);
       if (!written && v2v_out.bytes.size() > bounds::kV2vSampleBytes) {
         spdlog::error("V2V sample of {} bytes not sent: above the {}-byte bound",
@@ -382,6 +454,8 @@ struct Daemon::Impl : pfs::PipelineSink {
     if (disparity_reader) inputs.stereo.health().set_undecodable(disparity_reader->undecodable());
     if (ego_reader) inputs.ego.health().set_undecodable(ego_reader->undecodable());
     if (laser_reader) inputs.laser.health().set_undecodable(laser_reader->undecodable());
+    if (global_pose_reader)
+      inputs.global_pose.health().set_undecodable(global_pose_reader->undecodable());
   }
 
   StatusReport::Snapshot snapshot() const {
@@ -391,7 +465,9 @@ struct Daemon::Impl : pfs::PipelineSink {
             pipeline.extractor().options().control_points,
             v2v_link.reader ? &v2v_in : nullptr,
             radio_status_reader ? &radio_watch : nullptr,
-            &pipeline.mapper().ground_plane()};
+            &pipeline.mapper().ground_plane(),
+            config.shared_frame.enabled ? &pipeline.shared_frame() : nullptr,
+            v2v_in.hands_off() ? &placer : nullptr};
   }
 
   void publish_status(std::int64_t now) {

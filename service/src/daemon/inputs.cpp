@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cmath>
 
 #include "pfsd/daemon/tuning.hpp"
 #include "pfsd/dds/msg_bounds.hpp"
@@ -59,6 +60,19 @@ template class Input<pfs::RadarScan>;
 template class Input<pfs::DisparityImage>;
 template class Input<pfs::EgoMotion>;
 template class Input<pfs::LaserScan>;
+template class Input<pfs::GlobalPose>;
+
+pfs::SampleError check_global_pose(const SharedFrameConfig& config, std::string_view frame_id,
+                                   const pfs::GlobalPose& g) {
+  if (frame_id != config.frame_id) return pfs::SampleError::kFrameMismatch;
+  // The larger axis of the (x, y) covariance: a receiver claiming 1e6 m knows nothing, and
+  // would only take a slot.
+  const double half_sum = 0.5 * (g.var_x_m2 + g.var_y_m2);
+  const double half_diff = 0.5 * (g.var_x_m2 - g.var_y_m2);
+  const double var_max = half_sum + std::hypot(half_diff, g.cov_xy_m2);
+  if (!(std::sqrt(var_max) <= config.max_sigma_m)) return pfs::SampleError::kUncertain;
+  return pfs::SampleError::kNone;
+}
 
 Inputs::Inputs(const DaemonConfig& config)
     : radar(topics::kRadarScan, config.pipeline.radar_timeout_s, config.pipeline.radar_required,
@@ -79,7 +93,12 @@ Inputs::Inputs(const DaemonConfig& config)
             [&config](pfs::LaserScan& s) {
               if (config.laser.enabled) s.ranges_m.reserve(config.mapping.limits.max_laser_beams);
             }),
-      laser_enabled(config.laser.enabled) {
+      global_pose(topics::kGlobalPose, config.shared_frame.timeout_s, false,
+                  config.shared_frame.enabled
+                      ? static_cast<std::size_t>(config.shared_frame.queue_slots)
+                      : 1),
+      laser_enabled(config.laser.enabled),
+      shared_frame_enabled(config.shared_frame.enabled) {
   // A LaserScan message carries no mounting: pfsd's one laser is mounted by configuration.
   const pfs::MountingPose mounting = config.laser.mounting;
   laser.set_complete([mounting](pfs::LaserScan& s) { s.mounting = mounting; });
@@ -92,6 +111,11 @@ Inputs::Inputs(const DaemonConfig& config)
   // Ego-motion builds the pose history: one writer at a time (docs/pfsd.md, "Inputs").
   ego.set_single_writer(config.pipeline.ego_timeout_s);
   laser.set_limits(config.mapping.limits);
+  // A global pose in another frame, or too vague to use, is refused before it takes a slot.
+  global_pose.set_check([c = config.shared_frame](std::string_view frame_id,
+                                                  const pfs::GlobalPose& g) {
+    return check_global_pose(c, frame_id, g);
+  });
 }
 
 void Inputs::set_notify(const std::function<void()>& notify) {
@@ -99,6 +123,7 @@ void Inputs::set_notify(const std::function<void()>& notify) {
   stereo.queue().set_notify(notify);
   ego.queue().set_notify(notify);
   laser.queue().set_notify(notify);
+  global_pose.queue().set_notify(notify);
 }
 
 bool Inputs::stale(std::int64_t now_ns) const {
@@ -108,7 +133,8 @@ bool Inputs::stale(std::int64_t now_ns) const {
 
 std::uint64_t Inputs::rejected_total() const {
   return radar.health().rejected_total() + stereo.health().rejected_total() +
-         ego.health().rejected_total() + laser.health().rejected_total();
+         ego.health().rejected_total() + laser.health().rejected_total() +
+         global_pose.health().rejected_total();
 }
 
 }  // namespace pfsd

@@ -125,6 +125,19 @@ std::string StatusReport::summary(std::int64_t now, const Snapshot& s) {
     std::snprintf(heard_note, sizeof heard_note, ", V2V heard %llu rejected %llu",
                   static_cast<unsigned long long>(s.v2v_in->health().accepted_count()),
                   static_cast<unsigned long long>(s.v2v_in->health().rejected_total()));
+  // The shared frame: a vehicle without one says so (its V2V samples carry none).
+  char shared_note[64] = "";
+  if (s.shared_frame == nullptr) {
+    std::snprintf(shared_note, sizeof shared_note, ", no shared frame");
+  } else {
+    const pfs::SharedFrameState st = s.shared_frame->state(now);
+    if (st == pfs::SharedFrameState::kOk) {
+      std::snprintf(shared_note, sizeof shared_note, ", shared frame ok %.2f m",
+                    s.shared_frame->estimate()->sigma_position_m);
+    } else {
+      std::snprintf(shared_note, sizeof shared_note, ", shared frame %s", pfs::to_string(st));
+    }
+  }
   const char* radio_note = "";
   if (s.radio != nullptr && !s.radio->up(mono_ns())) radio_note = " [radio down]";
   if (s.radio != nullptr) {
@@ -148,14 +161,14 @@ std::string StatusReport::summary(std::int64_t now, const Snapshot& s) {
   note_rate("radar", radar_arrival_);
   note_rate("stereo", stereo_arrival_);
   note_rate("ego", ego_arrival_);
-  char buf[320];
+  char buf[400];
   std::snprintf(buf, sizeof buf,
                 "%s: map %.1f Hz, pipeline p50 %.2f ms p99 %.2f ms, latency p50 %.2f ms, "
-                "V2V %zu B%s%s, rejected %llu, overruns %llu%s%s%s%s",
+                "V2V %zu B%s%s%s, rejected %llu, overruns %llu%s%s%s%s",
                 degraded(now, s) ? "degraded" : "ok", last_map_rate_hz_,
                 pipeline_ms_.percentile(0.5), pipeline_ms_.percentile(0.99),
                 latency_ms_.percentile(0.5), s.v2v ? s.v2v->last_bytes() : std::size_t{0},
-                points_note, heard_note,
+                points_note, heard_note, shared_note,
                 static_cast<unsigned long long>(s.inputs.rejected_total()),
                 static_cast<unsigned long long>(s.stats.overruns.load()), late_note,
                 s.inputs.radar.health().stale(now) ? " [radar stale]" : "", rate_note, radio_note);
@@ -186,7 +199,9 @@ const pfs_msgs::msg::Status& StatusReport::build(std::int64_t now, const Snapsho
   // What the radio process heard, as its own Status says (while it is up).
   const std::optional<pfs_msgs::msg::InputStatus> radio_heard =
       s.radio != nullptr ? s.radio->input(mono, topics::kPfsV2v) : std::nullopt;
-  msg_.inputs().resize(sensors + (s.v2v_in != nullptr || radio_heard ? 1 : 0));
+  const std::size_t heard = s.v2v_in != nullptr || radio_heard ? 1 : 0;
+  msg_.inputs().resize(sensors + heard + (s.shared_frame != nullptr ? 1 : 0) +
+                       (s.placer != nullptr ? 1 : 0));
   const Inputs& in = s.inputs;
   fill_input_status(msg_.inputs()[0], in.radar.health(),
                     radar_rate_.update(in.radar.health().accepted_count(), now), now, &radar_arrival_);
@@ -203,6 +218,25 @@ const pfs_msgs::msg::Status& StatusReport::build(std::int64_t now, const Snapsho
                v2v_in_rate_.update(s.v2v_in->health().accepted_count(), now), now);
   else if (radio_heard)
     msg_.inputs()[sensors] = *radio_heard;
+  std::size_t next = sensors + heard;
+  if (s.shared_frame != nullptr) {
+    fill_input_status(msg_.inputs()[next++], in.global_pose.health(),
+                      global_pose_rate_.update(in.global_pose.health().accepted_count(), now), now);
+  }
+  if (s.placer != nullptr) {
+    fill_input_status(msg_.inputs()[next++], s.placer->health(),
+                      placed_rate_.update(s.placer->health().accepted_count(), now), now);
+  }
+  // The shared frame: none / ok / stale, on our (wall) clock.
+  const pfs::SharedFrameState sf =
+      s.shared_frame != nullptr ? s.shared_frame->state(now) : pfs::SharedFrameState::kNone;
+  msg_.shared_frame_state(static_cast<std::uint8_t>(sf));
+  const auto& fit = s.shared_frame != nullptr ? s.shared_frame->estimate() : std::nullopt;
+  msg_.shared_frame_sigma_m(fit ? static_cast<float>(fit->sigma_position_m) : -1.0f);
+  msg_.shared_frame_sigma_yaw_rad(fit ? static_cast<float>(fit->sigma_yaw_rad) : -1.0f);
+  msg_.shared_frame_age_s(fit ? static_cast<float>(s.shared_frame->age_s(now)) : -1.0f);
+  msg_.v2v_placed(s.placer != nullptr ? s.placer->placed() : 0);
+  msg_.v2v_vehicles(s.placer != nullptr ? static_cast<std::uint32_t>(s.placer->maps().size()) : 0);
   msg_.radio_state(s.radio == nullptr ? 0 : (s.radio->up(mono) ? 1 : 2));
   msg_.cycles(s.stats.cycles);
   msg_.overruns(s.stats.overruns);

@@ -35,6 +35,15 @@ V2vReceiver::V2vReceiver(std::uint32_t own_vehicle_id, double timeout_s)
   msg_.payload().reserve(bounds::kV2vPayloadBytes);
 }
 
+void V2vReceiver::enable_handoff(std::size_t slots, InputHealth& placement) {
+  placement_ = &placement;
+  handoff_ = std::make_unique<SlotQueue<DecodedV2v>>(slots, [](DecodedV2v& d) {
+    d.map.control_points.reserve(256);
+    d.map.attributes.reserve(256);
+    d.map.primitives.reserve(32);
+  });
+}
+
 V2vReceiver::Outcome V2vReceiver::admit(std::span<const std::uint8_t> serialized,
                                         bool from_own_writer, std::int64_t now_ns) {
   if (from_own_writer) {
@@ -53,6 +62,17 @@ V2vReceiver::Outcome V2vReceiver::admit(std::span<const std::uint8_t> serialized
                       " from another writer (forged, or two vehicles with one id)");
   }
   health_.accepted(now_ns);
+  if (handoff_) {
+    placement_->received();
+    const Admission a = handoff_->admit([&](DecodedV2v& slot) {
+      std::swap(slot.map, map_);  // buffers trade places: no allocation
+      slot.header = header_;
+      slot.arrival_ns = now_ns;
+      return true;
+    });
+    if (a == Admission::kQueuedOldestDropped || a == Admission::kNoSlot)
+      placement_->rejected(RejectCatalogue::kQueueEvicted);
+  }
   return Outcome::kAccepted;
 }
 

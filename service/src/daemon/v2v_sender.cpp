@@ -24,7 +24,8 @@ void V2vSender::configure(const DaemonConfig& config) {
                           std::max(4, config.extractor.degree + 1));
 }
 
-const pfs_msgs::msg::PfsMapV2V& V2vSender::encode(const pfs::PfsMap& map) {
+const pfs_msgs::msg::PfsMapV2V& V2vSender::encode(
+    const pfs::PfsMap& map, const std::optional<pfs::SharedPlacement>& /*shared*/) {
   pfs::V2vEncodeOptions eo;
   eo.position_step_m = position_step_m_;
   eo.max_bytes = bounds::kV2vPayloadBytes;  // the whole CDR sample within 200 bytes

@@ -391,6 +391,28 @@ void to_msg(const pfs::PfsMap& in, const pfs::PfsMapParameters& params, bool inp
   out.inputs_stale(inputs_stale);
 }
 
+void to_msg(const pfs::PlacedMap& in, const pfs::PfsMapParameters& params,
+            std::string_view world_frame_id, pfs_msgs::msg::ReceivedPfsMap& out) {
+  to_msg(in.map, params, false, world_frame_id, out.pfs_map());
+  out.vehicle_id(in.vehicle_id);
+  out.age_s(static_cast<float>(in.age_s));
+  out.placement_sigma_m(static_cast<float>(in.sigma_position_m));
+  out.placement_sigma_yaw_rad(static_cast<float>(in.sigma_yaw_rad));
+}
+
+CheckResult from_msg(const pfs_msgs::msg::ReceivedPfsMap& in, pfs::PlacedMap& out) {
+  if (auto r = from_msg(in.pfs_map(), out.map)) return r;
+  if (!finite_all({in.age_s(), in.placement_sigma_m(), in.placement_sigma_yaw_rad()}))
+    return reject(RejectReason::kNonFinite, "non-finite received map age or sigma");
+  out.vehicle_id = in.vehicle_id();
+  out.stamp_ns = out.map.stamp_ns;
+  out.age_s = in.age_s();
+  out.sigma_position_m = in.placement_sigma_m();
+  out.sigma_yaw_rad = in.placement_sigma_yaw_rad();
+  out.placed_ns = 0;
+  return std::nullopt;
+}
+
 CheckResult from_msg(const pfs_msgs::msg::PfsMap& in, pfs::PfsMap& out,
                      pfs::PfsMapParameters* params) {
   if (auto r = check_count("control_points", in.control_points().size(), bounds::kControlPoints))

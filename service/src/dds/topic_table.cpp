@@ -7,6 +7,7 @@
 #include "pfs_msgs/msg/PfsMapPubSubTypes.h"
 #include "pfs_msgs/msg/PfsMapV2VPubSubTypes.h"
 #include "pfs_msgs/msg/RadarScanPubSubTypes.h"
+#include "pfs_msgs/msg/ReceivedPfsMapPubSubTypes.h"
 #include "pfs_msgs/msg/StatusPubSubTypes.h"
 #include "pfsd/dds/topics.hpp"
 #include "sensor_msgs/msg/LaserScanPubSubTypes.h"
@@ -42,6 +43,9 @@ const TopicInfo kTopics[] = {
      Direction::kOutput, Domain::kVehicle, make<nav_msgs::msg::OccupancyGridPubSubType>},
     {kPfsV2v, "pfs_msgs/msg/PfsMapV2V", profiles::kV2vReader, profiles::kV2vWriter,
      Direction::kOutput, Domain::kV2v, make<pfs_msgs::msg::PfsMapV2VPubSubType>},
+    {kV2vReceived, "pfs_msgs/msg/ReceivedPfsMap", profiles::kV2vReceivedReader,
+     profiles::kV2vReceivedWriter, Direction::kOutput, Domain::kVehicle,
+     make<pfs_msgs::msg::ReceivedPfsMapPubSubType>},
     {kV2vOutbox, "pfs_msgs/msg/PfsMapV2V", profiles::kV2vOutboxReader,
      profiles::kV2vOutboxWriter, Direction::kOutput, Domain::kVehicle,
      make<pfs_msgs::msg::PfsMapV2VPubSubType>},

@@ -10,6 +10,8 @@
 #include "pfs_msgs/msg/PfsMapPubSubTypes.h"
 #include "pfs_msgs/msg/PfsMapV2VPubSubTypes.h"
 #include "pfs_msgs/msg/RadarScanPubSubTypes.h"
+#include "geometry_msgs/msg/PoseWithCovarianceStampedPubSubTypes.h"
+#include "pfsd/daemon/inputs.hpp"
 #include "pfsd/daemon/v2v_sender.hpp"
 #include "sensor_msgs/msg/LaserScanPubSubTypes.h"
 #include "pfsd/dds/cdr.hpp"
@@ -28,7 +30,7 @@ std::uint64_t OfflineReplayStats::rejected_total() const {
 
 namespace {
 
-enum class Kind { kNone, kRadar, kStereo, kEgo, kLaser };
+enum class Kind { kNone, kRadar, kStereo, kEgo, kLaser, kGlobalPose };
 
 /// Owns the measurements the pipeline holds and writes what it makes.
 struct Driver : pfs::PipelineSink {
@@ -68,7 +70,8 @@ struct Driver : pfs::PipelineSink {
     }
     if (config.v2v.enabled && v2v.due(made.map.stamp_ns)) {
       try {
-        const pfs_msgs::msg::PfsMapV2V& msg = v2v.encode(made.map);
+        const pfs_msgs::msg::PfsMapV2V& msg = v2v.encode(made.map, made.shared);
+        if (made.shared) ++stats.maps_with_shared_frame;
         if (out)
           out->write_msg<pfs_msgs::msg::PfsMapV2VPubSubType>(topics::kPfsV2v, msg, now_ns, now_ns);
         ++stats.v2v;
@@ -112,6 +115,8 @@ OfflineReplayStats replay_offline(const std::string& in, const std::string& out,
       if (ch.topic == topics::kDisparity) k = Kind::kStereo;
       if (ch.topic == topics::kEgoMotion) k = Kind::kEgo;
       if (ch.topic == topics::kLaserScan) k = config.laser.enabled ? Kind::kLaser : Kind::kNone;
+      if (ch.topic == topics::kGlobalPose)
+        k = config.shared_frame.enabled ? Kind::kGlobalPose : Kind::kNone;
     }
     kinds[id] = k;
   }
@@ -124,6 +129,8 @@ OfflineReplayStats replay_offline(const std::string& in, const std::string& out,
   pfs_msgs::msg::DisparityImage image_msg;
   pfs_msgs::msg::EgoMotion ego_msg;
   sensor_msgs::msg::LaserScan laser_msg;
+  geometry_msgs::msg::PoseWithCovarianceStamped global_msg;
+  pfs::GlobalPose global;
   pfs::EgoMotion ego;
   std::uint64_t seen_first = 0;
   auto next_progress = std::chrono::steady_clock::now();
@@ -139,6 +146,18 @@ OfflineReplayStats replay_offline(const std::string& in, const std::string& out,
             if (d.decode<pfs_msgs::msg::EgoMotion, pfs_msgs::msg::EgoMotionPubSubType>(m, ego_msg, ego)) {
               ++stats.inputs;
               const pfs::SampleError e = d.pipeline.add_ego_motion(ego);
+              if (e != pfs::SampleError::kNone) ++stats.rejected[pfs::to_string(e)];
+            }
+            break;
+          case Kind::kGlobalPose:
+            // As pfsd: admission's checks, then the fit (after the ego-motion logged before it).
+            if (d.decode<geometry_msgs::msg::PoseWithCovarianceStamped,
+                         geometry_msgs::msg::PoseWithCovarianceStampedPubSubType>(m, global_msg,
+                                                                                  global)) {
+              ++stats.inputs;
+              pfs::SampleError e = check_global_pose(config.shared_frame,
+                                                     global_msg.header().frame_id(), global);
+              if (e == pfs::SampleError::kNone) e = d.pipeline.add_global_pose(global);
               if (e != pfs::SampleError::kNone) ++stats.rejected[pfs::to_string(e)];
             }
             break;

@@ -54,6 +54,19 @@ struct PipelineOptions {
   double max_map_rate_hz = 100.0;     ///< MapPipelineOptions::max_map_rate_hz
 };
 
+/// What pfsd does with other vehicles' samples (v2v.receive): checked, placed in our odometry
+/// frame through both vehicles' shared-frame poses and published on rt/pfs/v2v/received.
+struct V2vReceiveOptions {
+  bool publish = true;               ///< publish placed maps on rt/pfs/v2v/received
+  int max_vehicles = 32;             ///< vehicles tracked at once; when full the stalest goes
+  double max_age_s = 1.0;            ///< a sample older than this on the shared clock: too_old
+  double max_future_s = 0.2;         ///< a sample stamped further ahead: stamp_in_future
+  double max_distance_m = 500.0;     ///< a sender's map frame farther from the ego: too_far
+  double max_sigma_position_m = 5.0; ///< a sender's position class above this: uncertain
+  double max_sigma_yaw_rad = 0.1;    ///< a sender's heading class above this: uncertain
+  int queue_slots = 16;              ///< decoded samples waiting for the pipeline thread
+};
+
 struct V2vOptions {
   bool enabled = true;
   /// Where the V2V participant lives: "in_process" (pfsd's own) or "separate" (the radio
@@ -81,6 +94,30 @@ struct V2vOptions {
   /// and the V2V sample stay one map.
   bool fit_to_sample = true;
   int min_control_points = 50;
+  V2vReceiveOptions receive;
+};
+
+/// The shared frame (rt/vehicle/global_pose): a local ENU plane around a WGS84 origin every
+/// vehicle is configured with. Without it (enabled false) pfsd has no shared frame: it does not
+/// read global poses, its V2V samples say so and it places no received map.
+struct SharedFrameConfig {
+  bool enabled = false;
+  double latitude_deg = 0.0;
+  double longitude_deg = 0.0;
+  double altitude_m = 0.0;
+  std::string frame_id = "enu";  ///< the global poses' header.frame_id; another is rejected
+  double timeout_s = 1.0;        ///< global pose silent longer: stale in Status
+  int queue_slots = 32;          ///< preallocated slots of the input
+  // The fit (pfs::SharedFrameOptions).
+  double max_sigma_m = 10.0;
+  double max_age_s = 2.0;
+  double window_s = 60.0;
+  int max_pairs = 256;
+  double gate_sigma = 4.0;
+  double gate_floor_m = 1.0;
+  int restart_confirm_samples = 10;
+  double drift_fraction = 0.01;
+  double yaw_drift_rad_per_m = 8.7e-5;
 };
 
 /// The laser input (rt/sensors/laser/scan, sensor_msgs/LaserScan). pfsd reads one laser; the
@@ -98,6 +135,7 @@ struct DaemonConfig {
   RealtimeOptions realtime;
   PipelineOptions pipeline;
   V2vOptions v2v;
+  SharedFrameConfig shared_frame;
   LaserInputOptions laser;
   RadarInputOptions radar;  ///< the radars and the geometry their scans must agree with
   /// Sections grid, ego_motion, radar_model, stereo_model, laser_model (mapping.laser), limits.
@@ -107,6 +145,8 @@ struct DaemonConfig {
 
 /// The pipeline the configuration describes (pfsd and pfs replay --offline run the same one).
 pfs::MapPipelineOptions pipeline_options(const DaemonConfig& config);
+/// The shared-frame fit the configuration describes.
+pfs::SharedFrameOptions shared_frame_options(const SharedFrameConfig& c);
 /// Bytes of the in-vehicle participant's socket buffers: service.socket_buffer_bytes, or room
 /// for dds::kImagesPerSocketBuffer images of limits.max_image_pixels when it is 0.
 std::uint32_t in_vehicle_socket_buffer_bytes(const DaemonConfig& config);

@@ -30,6 +30,8 @@ struct DaemonStats {
   /// decode. Updated on a DDS thread.
   std::atomic<std::uint64_t> v2v_received{0};
   std::atomic<std::uint64_t> v2v_rejected{0};
+  /// Other vehicles' maps placed in our frame and written on rt/pfs/v2v/received.
+  std::atomic<std::uint64_t> v2v_placed_published{0};
   /// V2V samples sent above the codec's error target (V2vEncodeReport::error_within_target),
   /// and how often v2v.fit_to_sample changed the number of control points.
   std::atomic<std::uint64_t> v2v_above_target{0};

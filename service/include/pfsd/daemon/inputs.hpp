@@ -195,6 +195,11 @@ class Input {
   std::optional<WriterOwnership> ownership_;
 };
 
+/// A global pose's checks against the configuration (admission): kFrameMismatch (header frame_id
+/// is not shared_frame.frame_id), kUncertain (position sigma, larger axis, above max_sigma_m).
+pfs::SampleError check_global_pose(const SharedFrameConfig& config, std::string_view frame_id,
+                                   const pfs::GlobalPose& g);
+
 /// The daemon's inputs. Construction prepares every slot (capacities from the configuration);
 /// readers are created by the daemon and call admit().
 struct Inputs {
@@ -204,7 +209,11 @@ struct Inputs {
   Input<pfs::DisparityImage> stereo;
   Input<pfs::EgoMotion> ego;
   Input<pfs::LaserScan> laser;  ///< read only when laser.enabled
+  /// rt/vehicle/global_pose, read only when shared_frame.enabled; never required (a vehicle
+  /// without GNSS maps as before, its V2V samples say they have no shared frame).
+  Input<pfs::GlobalPose> global_pose;
   bool laser_enabled;
+  bool shared_frame_enabled;
 
   /// Wakes the pipeline thread after a sample was queued.
   void set_notify(const std::function<void()>& notify);

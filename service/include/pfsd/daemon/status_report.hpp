@@ -13,6 +13,7 @@
 #include "pfsd/daemon/health.hpp"
 #include "pfsd/daemon/inputs.hpp"
 #include "pfsd/daemon/radio_watch.hpp"
+#include "pfsd/daemon/v2v_placer.hpp"
 #include "pfsd/daemon/v2v_receiver.hpp"
 #include "pfsd/daemon/v2v_sender.hpp"
 
@@ -43,6 +44,10 @@ class StatusReport {
     const V2vReceiver* v2v_in = nullptr;  ///< null when pfsd does not listen (v2v.subscribe)
     const RadioWatch* radio = nullptr;    ///< v2v.radio: separate; null otherwise
     const pfs::GroundPlaneEstimator* ground_plane = nullptr;  ///< the stereo camera's road plane
+    /// The shared-frame fit; null when shared_frame is not configured.
+    const pfs::SharedFrameEstimator* shared_frame = nullptr;
+    /// Other vehicles' maps placed (null when pfsd does not receive them in its process).
+    const V2vPlacer* placer = nullptr;
   };
   std::string summary(std::int64_t now_ns, const Snapshot& s);
   /// Builds the Status sample (the rates are since the previous call).
@@ -61,7 +66,8 @@ class StatusReport {
   PercentileWindow pipeline_ms_;
   PercentileWindow latency_ms_;
   PercentileWindow dds_in_ms_, queue_wait_ms_, processing_ms_, write_ms_;
-  RateMeter map_rate_, radar_rate_, stereo_rate_, ego_rate_, laser_rate_, v2v_in_rate_;
+  RateMeter map_rate_, radar_rate_, stereo_rate_, ego_rate_, laser_rate_, v2v_in_rate_,
+      global_pose_rate_, placed_rate_;
   ArrivalRateCheck radar_arrival_, stereo_arrival_, ego_arrival_;
   bool radar_was_low_ = false, stereo_was_low_ = false, ego_was_low_ = false;
   double last_map_rate_hz_ = 0.0;

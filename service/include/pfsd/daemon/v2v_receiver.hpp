@@ -10,6 +10,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <memory>
 #include <span>
 
 #include "pfs/pfs_map.hpp"
@@ -17,12 +18,21 @@
 #include "pfs_msgs/msg/PfsMapV2V.h"
 #include "pfsd/daemon/health.hpp"
 #include "pfsd/daemon/inputs.hpp"
+#include "pfsd/daemon/slot_queue.hpp"
 
 namespace pfsd {
 
 /// Reads a serialized PfsMapV2V (encapsulation + CDR) into `msg` without allocating beyond
 /// msg's payload capacity. False when the bytes are not one (never throws).
 bool read_v2v_sample(std::span<const std::uint8_t> serialized, pfs_msgs::msg::PfsMapV2V& msg);
+
+/// A decoded sample from another vehicle, handed from the V2V DDS thread to the pipeline thread
+/// (which places it: V2vPlacer).
+struct DecodedV2v {
+  pfs::PfsMap map;
+  pfs::V2vHeader header;
+  std::int64_t arrival_ns = 0;  ///< wall clock
+};
 
 /// Thread-compatible: admit() runs on one DDS thread at a time (a reader's callbacks are
 /// serialised); the counters are atomics another thread may read.
@@ -31,6 +41,15 @@ class V2vReceiver {
   enum class Outcome { kAccepted, kRejected, kOwnEcho };
 
   V2vReceiver(std::uint32_t own_vehicle_id, double timeout_s);
+
+  /// Accepted samples are also queued for the pipeline thread in `slots` preallocated slots;
+  /// each is counted as received in `placement` (the placement's health, whose outcomes the
+  /// pipeline thread counts), and one that a full queue drops as queue_evicted there (newest
+  /// data wins). Call before the reader exists; `placement` must outlive this.
+  void enable_handoff(std::size_t slots, InputHealth& placement);
+  /// The queue of decoded samples (null without enable_handoff).
+  SlotQueue<DecodedV2v>* handoff() { return handoff_.get(); }
+  bool hands_off() const { return handoff_ != nullptr; }
 
   /// One sample as it travelled; `from_own_writer` when our V2V writer wrote it.
   Outcome admit(std::span<const std::uint8_t> serialized, bool from_own_writer,
@@ -55,6 +74,8 @@ class V2vReceiver {
   pfs_msgs::msg::PfsMapV2V msg_;
   pfs::PfsMap map_;
   pfs::V2vHeader header_;
+  std::unique_ptr<SlotQueue<DecodedV2v>> handoff_;
+  InputHealth* placement_ = nullptr;
 };
 
 }  // namespace pfsd

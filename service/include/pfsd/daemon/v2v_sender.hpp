@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "pfs/pfs_map.hpp"
+#include "pfs/pipeline/map_pipeline.hpp"
 #include "pfs/v2v_codec.hpp"
 #include "pfs_msgs/msg/PfsMapV2V.h"
 #include "pfsd/config/daemon_config.hpp"
@@ -24,8 +25,10 @@ class V2vSender {
   /// maps (at the radar rate) go out at v2v.max_rate_hz on average and never faster, by map stamp.
   bool due(pfs::StampNs stamp_ns) const { return rate_rule_.due(stamp_ns); }
 
-  /// Encodes the map into `msg` (throws std::logic_error when it cannot be encoded).
-  const pfs_msgs::msg::PfsMapV2V& encode(const pfs::PfsMap& map_in_map_frame);
+  /// Encodes the map into `msg` with its map frame's pose in the shared frame (none: the sample
+  /// says the sender has no shared frame). Throws std::logic_error when it cannot be encoded.
+  const pfs_msgs::msg::PfsMapV2V& encode(const pfs::PfsMap& map_in_map_frame,
+                                         const std::optional<pfs::SharedPlacement>& shared);
   /// After encode(): bookkeeping when the sample was written, then the rate control (it judges
   /// the encoding either way). Returns the new number of control points when it changed it.
   std::optional<int> sent(pfs::StampNs stamp_ns, bool written);

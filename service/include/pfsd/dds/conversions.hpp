@@ -26,6 +26,8 @@
 #include "pfs_msgs/msg/PfsMap.h"
 #include "pfs_msgs/msg/PfsMapV2V.h"
 #include "pfs_msgs/msg/RadarScan.h"
+#include "pfs_msgs/msg/ReceivedPfsMap.h"
+#include "pfs/v2v_placement.hpp"
 #include "pfs_msgs/msg/Status.h"
 #include "pfsd/dds/msg_bounds.hpp"
 #include "sensor_msgs/msg/LaserScan.h"
@@ -103,6 +105,14 @@ void to_msg(const pfs::PfsMap& in, const pfs::PfsMapParameters& params, bool inp
             std::string_view world_frame_id, pfs_msgs::msg::PfsMap& out);
 CheckResult from_msg(const pfs_msgs::msg::PfsMap& in, pfs::PfsMap& out,
                      pfs::PfsMapParameters* params = nullptr);
+
+/// Another vehicle's placed map (rt/pfs/v2v/received): map_pose_in_world in our odometry frame
+/// (header.frame_id = world_frame_id), header.stamp = the sender's map stamp. Throws
+/// std::invalid_argument when the map exceeds the IDL bounds. from_msg checks the map as
+/// from_msg(PfsMap) does and the numbers for finiteness (placed_ns is not carried: 0).
+void to_msg(const pfs::PlacedMap& in, const pfs::PfsMapParameters& params,
+            std::string_view world_frame_id, pfs_msgs::msg::ReceivedPfsMap& out);
+CheckResult from_msg(const pfs_msgs::msg::ReceivedPfsMap& in, pfs::PlacedMap& out);
 
 /// The V2V envelope around a codec payload (the codec itself lives in core): only the DDS key.
 /// The payload is self-contained (vehicle id, stamp and reference pose are inside it), so the

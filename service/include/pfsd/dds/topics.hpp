@@ -50,6 +50,8 @@ inline constexpr const char* kStatusWriter = "pfsd.status.writer";
 inline constexpr const char* kStatusReader = "pfsd.status.reader";
 inline constexpr const char* kGridWriter = "pfsd.grid.writer";
 inline constexpr const char* kGridReader = "pfsd.grid.reader";
+inline constexpr const char* kV2vReceivedWriter = "pfsd.v2v_received.writer";
+inline constexpr const char* kV2vReceivedReader = "pfsd.v2v_received.reader";
 inline constexpr const char* kV2vOutboxWriter = "pfsd.v2v_outbox.writer";
 inline constexpr const char* kV2vOutboxReader = "pfsd.v2v_outbox.reader";
 

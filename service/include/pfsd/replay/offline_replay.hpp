@@ -18,6 +18,7 @@ struct OfflineReplayStats {
   std::uint64_t inputs = 0;            ///< input samples handed to the pipeline
   std::uint64_t maps = 0;              ///< maps written
   std::uint64_t v2v = 0;               ///< V2V samples written
+  std::uint64_t maps_with_shared_frame = 0;  ///< of those, with a shared-frame pose
   std::uint64_t skipped = 0;           ///< messages of channels replay does not take (outputs,
                                        ///< unknown topics, other encodings)
   std::map<std::string, std::uint64_t> rejected;  ///< by reason (structural or core)
