@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 namespace pfsd {
@@ -72,6 +73,41 @@ TEST(Inputs, AdmissionSwapsBuffersInsteadOfCopying) {
   EXPECT_EQ(s->sample.detections.size(), 10u);
   EXPECT_GE(s->sample.detections.capacity(), 64u);  // a prepared buffer, not a fresh one
   in.queue().release(s);
+}
+
+}  // namespace
+}  // namespace pfsd
+
+namespace pfsd {
+namespace {
+
+geometry_msgs::msg::PoseWithCovarianceStamped global_msg(const char* frame, double var_m2,
+                                                         int sec) {
+  geometry_msgs::msg::PoseWithCovarianceStamped m;
+  m.header().stamp().sec(sec);
+  m.header().frame_id(frame);
+  m.pose().pose().orientation().w(1.0);
+  std::array<double, 36> c{};
+  c[0] = c[7] = var_m2;
+  c[35] = 0.01;
+  m.pose().covariance(c);
+  return m;
+}
+
+TEST(Inputs, GlobalPosesInAnotherFrameOrAbsurdlyVagueAreRefusedBeforeASlot) {
+  DaemonConfig config;
+  config.shared_frame.enabled = true;
+  config.shared_frame.max_sigma_m = 10.0;
+  Inputs inputs(config);
+  Input<pfs::GlobalPose>& in = inputs.global_pose;
+  in.admit(global_msg("enu", 0.25, 1), 0);
+  in.admit(global_msg("map", 0.25, 2), 0);   // another frame
+  in.admit(global_msg("enu", 1e12, 3), 0);   // sigma 1e6 m
+  in.admit(global_msg("enu", 99.0, 4), 0);   // sigma 9.95 m: within the limit
+  EXPECT_EQ(count(in.health(), "frame_mismatch"), 1u);
+  EXPECT_EQ(count(in.health(), "uncertain"), 1u);
+  EXPECT_EQ(in.queue().queued(), 2u);
+  EXPECT_EQ(inputs.rejected_total(), 2u);
 }
 
 }  // namespace
