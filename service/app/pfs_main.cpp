@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   pfsd::cli::add_replay_command(app, exit_code);
   pfsd::cli::add_convert_command(app, exit_code);
   pfsd::cli::add_eval_command(app, exit_code);
+  pfsd::cli::add_eval_coop_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -69,8 +69,13 @@ PfsMap plaza_map(const Pose2& pose) {
   return m;
 }
 
+// The ego map as the pipeline makes it: extracted from the ego grid at `pose`, in the map frame.
 PfsMap ego_map_at(const Pose2& pose) {
+  static const EgoGrid grid;
+  pfs::Extractor extractor({});
+  const pfs::ExtractionResult& r = extractor.extract(grid.view(), pose);
   PfsMap m;
+  pfs::transform_map(r.map, pose.inverse(), m);
   m.map_pose_in_world = pose;
   m.stamp_ns = 123;
   return m;
@@ -117,6 +122,39 @@ TEST(Cooperative, ReceivedFreeSpaceOpensThePlazaButNeverFreesEgoObstacles) {
   EXPECT_TRUE(q.is_free(kEgo.inverse_transform(Vec2(14.0, 7.0))));
   EXPECT_TRUE(q.is_free(kEgo.inverse_transform(Vec2(8.0, 0.0))));
   EXPECT_FALSE(q.is_free(kEgo.inverse_transform(Vec2(10.5, 3.3))));  // the wall
+  // The ego map alone stops at the wall's gap.
+  const pfs::MapQuery ego_only(ego_map_at(kEgo));
+  EXPECT_TRUE(ego_only.is_free(kEgo.inverse_transform(Vec2(8.0, 0.0))));
+  EXPECT_FALSE(ego_only.is_free(kEgo.inverse_transform(Vec2(14.0, 7.0))));
+}
+
+// Free cells the ego grid has beyond both maps (seen across an impassable row of posts) stay out
+// of the cooperative map even where received space touches them.
+TEST(Cooperative, FreeSpaceInNeitherMapStaysOut) {
+  EgoGrid ego;
+  // The ego sees a yard (x 17..28, y 4..12) as free beyond the wall it cannot pass (so it is
+  // not in the ego map); the received plaza, all of its boundary unknown, overlaps its side.
+  for (int r = 0; r < kSize; ++r)
+    for (int c = 0; c < kSize; ++c) {
+      const Vec2 x = EgoGrid::center(c, r);
+      if (x.x() > 17.0 && x.x() < 28.0 && x.y() > 4.0 && x.y() < 12.0)
+        ego.p[static_cast<std::size_t>(r * kSize + c)] = 0.9f;
+    }
+  CooperativeMapper mapper({}, {});
+  PfsMap received = plaza_map(kSenderFrame);
+  received.attributes.assign(received.attributes.size(), pfs::BoundaryAttribute::kUnknown);
+  const CooperativeInput in{7, &received, 0.1, 0.1, 0.002};
+  pfs::Extractor extractor({});
+  PfsMap ego_map;
+  pfs::transform_map(extractor.extract(ego.view(), kEgo).map, kEgo.inverse(), ego_map);
+  ego_map.map_pose_in_world = kEgo;
+  const PfsMap& coop = mapper.update(ego.view(), ego_map, {&in, 1});
+  const pfs::MapQuery q(coop);
+  EXPECT_TRUE(q.is_free(kEgo.inverse_transform(Vec2(14.0, 7.0))));   // the received plaza
+  EXPECT_FALSE(q.is_free(kEgo.inverse_transform(Vec2(24.0, 8.0))));  // the yard: in neither
+  EXPECT_EQ(mapper.fused().at(static_cast<int>((24.0 - kOrigin.x()) / kRes),
+                              static_cast<int>((8.0 - kOrigin.y()) / kRes)),
+            0.5f);
 }
 
 TEST(Cooperative, MarginOfThePlacementUncertaintyIsKeptOffTheReceivedBoundary) {

@@ -9,11 +9,15 @@
 //   margin_sigmas * (sigma_position + sigma_yaw * r) (r: the map's extent, so a heading error
 //   cannot push the region over a wall) gain w * free_log_odds;
 // - obstacle: cells on the region's obstacle stretches gain w * obstacle_log_odds of occupied
-//   evidence, unless the ego grid sees them free (its free threshold);
+//   evidence, also where the ego grid sees them free (occupied evidence only makes the
+//   cooperative map more cautious: it never touches the ego map);
 // - unknown stretches and primitives (often moving vehicles, the ego among them) add nothing,
 //   nor does anything within ego_clearance_m of the ego.
 // A cell the ego grid sees as occupied (free probability below ego_occupied_below) is never
-// changed by a received map: received free space never overrides the ego's own obstacle.
+// changed by a received map: received free space never overrides the ego's own obstacle. And a
+// free cell inside neither the ego map nor a received region is made unknown in the fused grid:
+// the cooperative map covers at most the union of the maps, so received space cannot join it to
+// free space both maps left out (a plaza the ego sees across bollards it cannot pass).
 //
 // core/: no DDS, no files. Thread-compatible: one instance per thread.
 #pragma once
@@ -87,14 +91,16 @@ class CooperativeMapper {
   const CooperativeOptions& options() const { return options_; }
 
  private:
-  bool fuse(const GridView& ego, const Pose2& ego_pose, std::span<const CooperativeInput> received,
-            CooperativeReport& report);
+  bool fuse(const GridView& ego, const PfsMap& ego_map, const Pose2& ego_pose,
+            std::span<const CooperativeInput> received, CooperativeReport& report);
 
   CooperativeOptions options_;
   Extractor extractor_;
   cv::Mat fused_;     // CV_32F free probabilities
   cv::Mat log_odds_;  // CV_32F evidence added by received maps
   cv::Mat mask_;      // CV_8U scratch
+  cv::Mat union_;     // CV_8U: inside the ego map or a received region (255)
+  PfsMap ego_in_odom_;
   cv::Mat dist_;      // CV_32F scratch
   GridView fused_view_;
   PfsMap out_;

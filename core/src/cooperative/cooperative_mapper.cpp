@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "pfs/map_query.hpp"
+#include "pfs/metrics.hpp"
 
 namespace pfs {
 namespace {
@@ -61,7 +62,7 @@ CooperativeMapper::CooperativeMapper(const CooperativeOptions& options,
 
 GridView CooperativeMapper::fused() const { return fused_view_; }
 
-bool CooperativeMapper::fuse(const GridView& ego, const Pose2& ego_pose,
+bool CooperativeMapper::fuse(const GridView& ego, const PfsMap& ego_map, const Pose2& ego_pose,
                              std::span<const CooperativeInput> received,
                              CooperativeReport& report) {
   const CooperativeOptions& o = options_;
@@ -75,6 +76,9 @@ bool CooperativeMapper::fuse(const GridView& ego, const Pose2& ego_pose,
   fused_view_ = GridView{fused_.ptr<float>(0), w, h, w, res, ego.origin_m};
   log_odds_.create(h, w, CV_32F);
   log_odds_.setTo(0.0f);
+  // What the cooperative map may cover: the ego map's region and the received regions.
+  transform_map(ego_map, ego_pose, ego_in_odom_);
+  rasterize_pfs_free(ego_in_odom_, ego, union_);
 
   // The freshest first, at most max_maps.
   std::vector<const CooperativeInput*> order;
@@ -85,7 +89,6 @@ bool CooperativeMapper::fuse(const GridView& ego, const Pose2& ego_pose,
             [](const CooperativeInput* a, const CooperativeInput* b) { return a->age_s < b->age_s; });
   if (order.size() > o.max_maps) order.resize(o.max_maps);
 
-  const float free_threshold = static_cast<float>(extractor_.options().free_threshold);
   const double clearance2 = o.ego_clearance_m * o.ego_clearance_m;
   const auto near_ego = [&](int col, int row) {
     return (ego.cell_center(col, row) - ego_pose.position()).squaredNorm() < clearance2;
@@ -154,6 +157,7 @@ bool CooperativeMapper::fuse(const GridView& ego, const Pose2& ego_pose,
           continue;
         }
         log_odds_.at<float>(row, col) += free_gain;
+        union_.at<std::uint8_t>(row, col) = 255;
         ++report.cells_free_evidence;
       }
     }
@@ -178,7 +182,7 @@ bool CooperativeMapper::fuse(const GridView& ego, const Pose2& ego_pose,
       for (int c = 0; c < bw; ++c) {
         if (m[c] == 0) continue;
         const int col = c0 + c, row = r0 + r;
-        if (near_ego(col, row) || fused_.at<float>(row, col) >= free_threshold) continue;
+        if (near_ego(col, row)) continue;
         log_odds_.at<float>(row, col) -= obstacle_gain;
         ++report.cells_obstacle_evidence;
       }
@@ -188,7 +192,11 @@ bool CooperativeMapper::fuse(const GridView& ego, const Pose2& ego_pose,
   for (int r = 0; r < h; ++r) {
     float* f = fused_.ptr<float>(r);
     const float* l = log_odds_.ptr<float>(r);
+    const std::uint8_t* u = union_.ptr<std::uint8_t>(r);
     for (int c = 0; c < w; ++c) {
+      // Free space in neither map stays out: the grid's free cells beyond both maps' boundaries
+      // (say, a plaza the ego sees across but cannot reach) must not join through received space.
+      if (u[c] == 0 && f[c] > 0.5f) f[c] = 0.5f;
       if (l[c] == 0.0f) continue;
       const float fused = sigmoid(logit(f[c]) + l[c]);
       // Received evidence never frees what the ego sees occupied (free evidence was not added
@@ -207,7 +215,7 @@ const PfsMap& CooperativeMapper::update(const GridView& ego_grid, const PfsMap& 
   rep = CooperativeReport{};
   const Pose2& ego_pose = ego_map.map_pose_in_world;
   const auto t0 = Clock::now();
-  const bool fused = fuse(ego_grid, ego_pose, received, rep);
+  const bool fused = fuse(ego_grid, ego_map, ego_pose, received, rep);
   rep.fuse_ms = ms_since(t0);
   if (!fused) {
     out_ = ego_map;

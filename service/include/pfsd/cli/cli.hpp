@@ -23,5 +23,7 @@ void add_replay_command(CLI::App& app, int& exit_code);  ///< `pfs replay` (cli_
 /// `pfs convert carmen|comma2k19` (service/src/cli/cli_convert.cpp)
 void add_convert_command(CLI::App& app, int& exit_code);
 void add_eval_command(CLI::App& app, int& exit_code);  ///< `pfs eval-real` (cli_eval.cpp)
+/// `pfs eval-coop` (cli_eval_coop.cpp)
+void add_eval_coop_command(CLI::App& app, int& exit_code);
 
 }  // namespace pfsd::cli
