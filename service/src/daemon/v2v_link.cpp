@@ -17,9 +17,12 @@ V2vLink make_v2v_link(const DaemonConfig& config, V2vHeard heard) {
   vo.name = "pfsd.v2v." + std::to_string(config.service.vehicle_id);
   vo.profile = config.v2v.participant_profile;
   // The V2V participant is UDP only whatever the in-vehicle transport is; "loopback" (tests)
-  // keeps it on 127.0.0.1.
-  vo.transport = transport == dds::Transport::kLoopbackOnly ? dds::Transport::kLoopbackOnly
-                                                            : dds::Transport::kUdpOnly;
+  // keeps it on 127.0.0.1 unless v2v.interfaces names the radio: then the vehicle's in-vehicle
+  // network is its loopback and V2V goes on those interfaces only (scripts/experiment's
+  // vehicles, each in a network namespace: sim and pfsd on lo, the radio a veth).
+  vo.transport = transport == dds::Transport::kLoopbackOnly && config.v2v.interface_addresses.empty()
+                     ? dds::Transport::kLoopbackOnly
+                     : dds::Transport::kUdpOnly;
   vo.max_message_size = static_cast<std::uint32_t>(config.v2v.max_message_size);
   vo.interface_addresses = config.v2v.interface_addresses;  // the radio (v2v.interfaces)
   vo.strip_statistics_submessage = true;  // 60 bytes of every datagram no V2V receiver reads
