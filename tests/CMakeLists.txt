@@ -36,6 +36,14 @@ if(PFS_BUILD_SERVICE)
                    $<TARGET_FILE:pfs> ${PROJECT_SOURCE_DIR} 194 195)
   set_tests_properties(network.V2vLinkBetweenTwoVehicles
                        PROPERTIES LABELS network TIMEOUT 120 SKIP_RETURN_CODE 77)
+  # The CI experiment (config/experiments/ci.yaml, scripts/experiment): three vehicles in
+  # network namespaces through the experiment's radio channel, 0 % then 20 % loss; ~30 s. Needs
+  # root; skipped without.
+  add_test(NAME network.ExperimentThreeVehicles
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/network/experiment_test.sh $<TARGET_FILE:pfsd>
+                   $<TARGET_FILE:pfs> ${PROJECT_SOURCE_DIR} 226 227)
+  set_tests_properties(network.ExperimentThreeVehicles
+                       PROPERTIES LABELS network TIMEOUT 120 SKIP_RETURN_CODE 77)
   # The container image (docker/image runtime), built from a plain build tree and run with
   # podman or Docker: this tree, or build/ of the source tree when this is the sanitizer build
   # (CI runs the tests in build-asan/ after building build/). Needs root; skipped without.
