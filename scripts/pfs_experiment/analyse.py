@@ -4,6 +4,11 @@ Windows: `all` is the measured time (after the warm-up); each phase of the file 
 its own. Per ordered pair (sender A, receiver B) and window:
   sent       A's V2V samples that came up A's link in the window (after A's tbf)
   delivered  those of them the channel handed to B's link (matched by vehicle id and stamp)
+  app delivery ratio  per receiver and overall: samples B's pfsd accepted (its Status) / samples
+             the others published: what reached pfsd, not only its link
+  delivery ratio  delivered / published (end to end: A's own queue included; the Status counts
+             are interpolated to the window's ends, so at 0 % loss it can read 1.01);
+             link delivery ratio: delivered / sent (the channel's loss only)
   latency    delivery time - sample stamp (stamp to reception; one clock: one machine), p50/p99
   link latency  delivery time - time the sample came up A's link, p50/p99
   AoI        every 100 ms, now - stamp of the newest sample of A delivered to B so far: mean, p99, max
@@ -88,13 +93,50 @@ def analyse(run_dir):
     for (vid, stamp), (t, src) in sent.items():
         sent_by[src].append((t, stamp))
     senders = sorted(sent_by)
+    # Samples each sender's pfsd published (Status v2v_published, cumulative, every 0.5 s).
+    published, accepted = {}, {}
+    for v in vehicles:
+        path = os.path.join(run_dir, f'status-v{v["index"]}.jsonl')
+        if not os.path.exists(path):
+            continue
+        pts = []
+        for line in open(path):
+            try:
+                j = json.loads(line)
+                pts.append((j['stamp_ns'] / 1e9, j['v2v_published']))
+            except (ValueError, KeyError):
+                pass
+        published[v['index']] = sorted(pts)
+        acc = []
+        for line in open(path):
+            try:
+                j = json.loads(line)
+                n_acc = next(x['accepted'] for x in j['inputs'] if x['topic'] == 'rt/pfs/v2v')
+                acc.append((j['stamp_ns'] / 1e9, n_acc))
+            except (ValueError, KeyError, StopIteration):
+                pass
+        accepted[v['index']] = sorted(acc)
+
+    def published_in(i, w0, w1, series=published):
+        pts = series.get(i)
+        if not pts or pts[0][0] > w0 + 1.0 or pts[-1][0] < w1 - 1.0:
+            return None
+
+        def at(t):
+            if t <= pts[0][0]:
+                return pts[0][1]
+            for (t0, c0), (t1, c1) in zip(pts, pts[1:]):
+                if t0 <= t <= t1:
+                    return c0 + (c1 - c0) * (t - t0) / (t1 - t0) if t1 > t0 else c1
+            return pts[-1][1]
+        return at(w1) - at(w0)
     pair_rows, veh_rows, link_rows = [], [], []
     summary = {'name': meta['name'], 'vehicles': n, 'senders': sum(1 for v in vehicles if v['sends']),
                'windows': {}}
     for wname, w0, w1 in windows(meta):
         dur = w1 - w0
-        agg_sent = agg_deliv = 0
-        agg_lat, agg_aoi = [], []
+        agg_sent = agg_deliv = agg_pub = 0
+        agg_lat, agg_aoi, agg_link = [], [], []
         for a in senders:
             sent_w = {s for t, s in sent_by[a] if w0 <= t < w1}
             for b in range(n):
@@ -120,19 +162,33 @@ def analyse(run_dir):
                     if newest is not None:
                         aoi.append(tick - newest)
                     k += 1
-                ratio = len(got) / len(sent_w) if sent_w else float('nan')
+                pub = published_in(a, w0, w1)
+                link_ratio = len(got) / len(sent_w) if sent_w else float('nan')
+                ratio = len(got) / pub if pub else float('nan')
+                agg_pub += pub or 0
                 agg_sent += len(sent_w)
                 agg_deliv += len(got)
                 agg_lat += lat
+                agg_link += link_lat
                 agg_aoi += aoi
-                pair_rows.append({'window': wname, 'sender': a, 'receiver': b, 'sent': len(sent_w),
-                                  'delivered': len(got), 'delivery_ratio': ratio,
+                pair_rows.append({'window': wname, 'sender': a, 'receiver': b,
+                                  'published': '' if pub is None else round(pub), 'sent': len(sent_w),
+                                  'delivered': len(got), 'delivery_ratio': ratio, 'link_delivery_ratio': link_ratio,
                                   'latency_p50_ms': pct(lat, .5) * 1e3, 'latency_p99_ms': pct(lat, .99) * 1e3,
                                   'link_latency_p50_ms': pct(link_lat, .5) * 1e3,
                                   'link_latency_p99_ms': pct(link_lat, .99) * 1e3,
                                   'aoi_mean_ms': mean(aoi) * 1e3, 'aoi_p99_ms': pct(aoi, .99) * 1e3,
                                   'aoi_max_ms': max(aoi) * 1e3 if aoi else float('nan'),
                                   'aoi_samples': len(aoi)})
+        # What each receiver's pfsd accepted against what the others published (Status).
+        app_acc = app_exp = 0
+        for b in range(n):
+            got_b = published_in(b, w0, w1, accepted)
+            exp_b = [published_in(a, w0, w1) for a in senders if a != b]
+            if got_b is None or any(x is None for x in exp_b):
+                continue
+            app_acc += got_b
+            app_exp += sum(exp_b)
         # Per vehicle (and the discovery server's port): bytes on its link, by direction and kind.
         for p in range(n_ports):
             row = {'window': wname, 'vehicle': port_name[p]}
@@ -146,9 +202,12 @@ def analyse(run_dir):
                     row[f'{direction}_{kind}_Bps'] = by[kind] / dur
             link_rows.append(row)
         summary['windows'][wname] = {
-            'duration_s': dur, 'sent': agg_sent, 'delivered': agg_deliv,
-            'delivery_ratio': agg_deliv / agg_sent if agg_sent else float('nan'),
+            'duration_s': dur, 'published': round(agg_pub), 'sent': agg_sent, 'delivered': agg_deliv,
+            'delivery_ratio': agg_deliv / agg_pub if agg_pub else float('nan'),
+            'link_delivery_ratio': agg_deliv / agg_sent if agg_sent else float('nan'),
+            'app_delivery_ratio': app_acc / app_exp if app_exp else float('nan'),
             'latency_p50_ms': pct(agg_lat, .5) * 1e3, 'latency_p99_ms': pct(agg_lat, .99) * 1e3,
+            'link_latency_p50_ms': pct(agg_link, .5) * 1e3, 'link_latency_p99_ms': pct(agg_link, .99) * 1e3,
             'aoi_mean_ms': mean(agg_aoi) * 1e3, 'aoi_p99_ms': pct(agg_aoi, .99) * 1e3,
             'aoi_max_ms': max(agg_aoi) * 1e3 if agg_aoi else float('nan'),
             'tx_Bps_per_vehicle': {k: mean([r[f'tx_{k}_Bps'] for r in link_rows if r['window'] == wname and r['vehicle'] != 'ds']) for k in KINDS},
@@ -226,13 +285,19 @@ def analyse(run_dir):
         delivered_to = sum(1 for (a, b), dl in deliv.items() if b == i for _ in dl)
         veh_rows.append({'vehicle': i, 'vehicle_id': v['vehicle_id'], 'sends': int(v['sends']),
                          'scene': v['scene'] if v['sends'] else '',
+                         'samples_published': published_in(i, meta['t_measure'], meta['t_end']) or '',
                          'samples_sent': len([1 for t, s_ in sent_by.get(i, []) if meta['t_measure'] <= t < meta['t_end']]),
                          'delivery_ratio_in': (sum(r['delivered'] for r in rx) / sum(r['sent'] for r in rx)) if sum(r['sent'] for r in rx) else float('nan'),
+                         'app_delivery_ratio_in': _ratio(published_in(i, meta['t_measure'], meta['t_end'], accepted),
+                                                         [published_in(a, meta['t_measure'], meta['t_end']) for a in senders if a != i]),
                          'aoi_mean_ms_in': mean([r['aoi_mean_ms'] for r in rx if r['aoi_samples']]),
                          'aoi_p99_ms_in': max([r['aoi_p99_ms'] for r in rx if r['aoi_samples']], default=float('nan')),
                          'samples_delivered_whole_run': delivered_to, 'pfsd_heard': heard.get(i, ''),
-                         'tbf_drops': tbf.get(i, ''),
+                         'tbf_drops': tbf.get(i, ''), 'sim_speed': _sim_speed(run_dir, i),
                          'cpu_pct': cpu_pct, 'rss_max_mb': max((x[2] for x in s), default=0) / 1024.0})
+    ch = [x for x in cpu[-1] if meta['t_measure'] <= x[0] <= meta['t_end']]
+    summary['channel_cpu_pct'] = ((ch[-1][1] - ch[0][1]) / (ch[-1][0] - ch[0][0]) * 100) if len(ch) > 1 else float('nan')
+    summary['loadavg_end'] = meta.get('loadavg_end')
     summary['cpu_pct_mean'] = mean([r['cpu_pct'] for r in veh_rows if not math.isnan(r['cpu_pct'])])
     summary['rss_max_mb'] = max((r['rss_max_mb'] for r in veh_rows), default=0)
     summary['tbf_drops'] = sum(r['tbf_drops'] or 0 for r in veh_rows)
@@ -279,6 +344,24 @@ def analyse(run_dir):
     _write_csv(os.path.join(run_dir, 'aoi_timeline.csv'), timeline)
     json.dump(summary, open(os.path.join(run_dir, 'summary.json'), 'w'), indent=1, default=_nan)
     return summary
+
+
+def _ratio(num, dens):
+    if num is None or not dens or any(d is None for d in dens) or not sum(dens):
+        return float('nan')
+    return num / sum(dens)
+
+
+def _sim_speed(run_dir, i):
+    """pfs sim's own speed over real time (its last progress line, x1.00 = kept up)."""
+    try:
+        last = ''
+        for line in open(os.path.join(run_dir, f'sim-v{i}.log')):
+            if '(x' in line:
+                last = line
+        return float(last.split('(x')[1].split(')')[0]) if last else ''
+    except (OSError, ValueError, IndexError):
+        return ''
 
 
 def _nan(x):

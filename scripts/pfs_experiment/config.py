@@ -21,6 +21,7 @@ DEFAULTS = {
     'seed': 1,
     'domains': {'service': 0, 'v2v': 1},
     'discovery': 'simple',
+    'discovery_server': {'rate_bytes_per_s': 0.0},
     'vehicles': {
         'count': 2,
         'senders': None,
@@ -100,6 +101,7 @@ def check(cfg):
     _num(cfg, 'seed', 0, 2**31, integer=True)
     _num(cfg, 'domains.service', 0, 232, integer=True)
     _num(cfg, 'domains.v2v', 0, 232, integer=True)
+    _num(cfg, 'discovery_server.rate_bytes_per_s', 0)
     if cfg['discovery'] not in ('simple', 'server'):
         raise ConfigError(f'discovery: must be simple or server, got {cfg["discovery"]!r}')
     n = _num(cfg, 'vehicles.count', 2, 64, integer=True)

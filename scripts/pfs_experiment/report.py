@@ -48,13 +48,15 @@ def run_report(run_dir, s):
              f'{s["vehicles"]} vehicles, {s["senders"]} sending; full discovery '
              f'{f(s["full_discovery_s"], "%.2f")} s ({s["discovered_pairs"]}/{s["expected_pairs"]} pairs); '
              f'pfsd CPU {f(s["cpu_pct_mean"])} % of a core (mean), RSS max {f(s["rss_max_mb"])} MB; '
+             f'channel process CPU {f(s["channel_cpu_pct"])} %, load average at the end {s.get("loadavg_end") and "%.1f" % s["loadavg_end"][0]}; '
              f'tbf drops {s["tbf_drops"]}, channel queue drops {s["channel_queue_drops"]}.', '',
-             '| window | s | sent | delivered | delivery | latency p50 / p99 ms | AoI mean / p99 / max ms | tx B/s per vehicle: samples / discovery / other |',
-             '|---|---|---|---|---|---|---|---|']
+             '| window | s | published | up the links | delivered | delivery (link) | accepted by pfsd | latency p50 / p99 ms | link latency p50 / p99 ms | AoI mean / p99 / max ms | tx B/s per vehicle: samples / discovery / other |',
+             '|---|---|---|---|---|---|---|---|---|---|---|']
     for name, w in s['windows'].items():
         tx = w['tx_Bps_per_vehicle']
-        lines.append(f'| {name} | {w["duration_s"]:.0f} | {w["sent"]} | {w["delivered"]} | {f(w["delivery_ratio"], "%.3f")} | '
-                     f'{f(w["latency_p50_ms"])} / {f(w["latency_p99_ms"])} | {f(w["aoi_mean_ms"], "%.0f")} / '
+        lines.append(f'| {name} | {w["duration_s"]:.0f} | {w["published"]} | {w["sent"]} | {w["delivered"]} | '
+                     f'{f(w["delivery_ratio"], "%.3f")} ({f(w["link_delivery_ratio"], "%.3f")}) | {f(w["app_delivery_ratio"], "%.3f")} | '
+                     f'{f(w["latency_p50_ms"])} / {f(w["latency_p99_ms"])} | {f(w["link_latency_p50_ms"])} / {f(w["link_latency_p99_ms"])} | {f(w["aoi_mean_ms"], "%.0f")} / '
                      f'{f(w["aoi_p99_ms"], "%.0f")} / {f(w["aoi_max_ms"], "%.0f")} | '
                      f'{f(tx["sample"], "%.0f")} / {f(tx["discovery"], "%.0f")} / {f(tx["other"], "%.0f")} |')
     lines += ['', f'Discovery, whole run (start-up included): {f(s["discovery_tx_Bps_per_vehicle_whole_run"], "%.0f")} B/s sent per vehicle.', '',
@@ -75,8 +77,11 @@ def matrix_report(out, name, summaries):
         rows.append({'run': s['name'].split('/', 1)[1], 'vehicles': s['vehicles'], 'senders': s['senders'],
                      'loss_pct': s['config']['link']['loss_pct'], 'discovery': s['config']['discovery'],
                      'channel_rate_Bps': s['config']['channel']['rate_bytes_per_s'],
-                     'delivery_ratio': w['delivery_ratio'], 'latency_p50_ms': w['latency_p50_ms'],
-                     'latency_p99_ms': w['latency_p99_ms'], 'aoi_mean_ms': w['aoi_mean_ms'],
+                     'delivery_ratio': w['delivery_ratio'], 'link_delivery_ratio': w['link_delivery_ratio'],
+                     'app_delivery_ratio': w.get('app_delivery_ratio', float('nan')),
+                     'latency_p50_ms': w['latency_p50_ms'],
+                     'latency_p99_ms': w['latency_p99_ms'], 'link_latency_p50_ms': w['link_latency_p50_ms'],
+                     'link_latency_p99_ms': w['link_latency_p99_ms'], 'aoi_mean_ms': w['aoi_mean_ms'],
                      'aoi_p99_ms': w['aoi_p99_ms'], 'aoi_max_ms': w['aoi_max_ms'],
                      'tx_sample_Bps': w['tx_Bps_per_vehicle']['sample'],
                      'tx_discovery_Bps': w['tx_Bps_per_vehicle']['discovery'],
@@ -84,7 +89,8 @@ def matrix_report(out, name, summaries):
                      'rx_total_Bps': sum(w['rx_Bps_per_vehicle'].values()),
                      'discovery_Bps_whole_run': s['discovery_tx_Bps_per_vehicle_whole_run'],
                      'full_discovery_s': s['full_discovery_s'], 'cpu_pct': s['cpu_pct_mean'],
-                     'rss_max_mb': s['rss_max_mb'], 'tbf_drops': s['tbf_drops']})
+                     'rss_max_mb': s['rss_max_mb'], 'tbf_drops': s['tbf_drops'],
+                     'channel_cpu_pct': s['channel_cpu_pct'], 'load1_end': (s.get('loadavg_end') or [float('nan')])[0]})
     with open(os.path.join(out, 'summary.csv'), 'w', newline='') as fh:
         wr = csv.DictWriter(fh, fieldnames=list(rows[0]))
         wr.writeheader()
@@ -92,14 +98,14 @@ def matrix_report(out, name, summaries):
             wr.writerow({k: ('%.4g' % v if isinstance(v, float) and not math.isnan(v) else ('' if isinstance(v, float) or v is None else v)) for k, v in r.items()})
     lines = [f'# {name}', '', 'Simulated vehicles on veth links through a user-space radio channel on one machine '
              '(docs/experiments.md); not a real radio.', '',
-             '| run | N | senders | loss % | discovery | delivery | latency p50/p99 ms | AoI mean/p99/max ms | tx B/s samples/discovery/other | rx B/s | discovery s | pfsd CPU % | RSS MB |',
-             '|---|---|---|---|---|---|---|---|---|---|---|---|---|']
+             '| run | N | senders | loss % | discovery | delivery (link) | accepted by pfsd | latency p50/p99 ms | link latency p50/p99 ms | AoI mean/p99/max ms | tx B/s samples/discovery/other | rx B/s | discovery s | pfsd CPU % | RSS MB | tbf drops | channel CPU % | load |',
+             '|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|']
     for r in rows:
         lines.append(f'| {r["run"]} | {r["vehicles"]} | {r["senders"]} | {r["loss_pct"]:g} | {r["discovery"]} | '
-                     f'{f(r["delivery_ratio"], "%.3f")} | {f(r["latency_p50_ms"])}/{f(r["latency_p99_ms"])} | '
+                     f'{f(r["delivery_ratio"], "%.3f")} ({f(r["link_delivery_ratio"], "%.3f")}) | {f(r["app_delivery_ratio"], "%.3f")} | {f(r["latency_p50_ms"])}/{f(r["latency_p99_ms"])} | {f(r["link_latency_p50_ms"])}/{f(r["link_latency_p99_ms"])} | '
                      f'{f(r["aoi_mean_ms"], "%.0f")}/{f(r["aoi_p99_ms"], "%.0f")}/{f(r["aoi_max_ms"], "%.0f")} | '
                      f'{f(r["tx_sample_Bps"], "%.0f")}/{f(r["tx_discovery_Bps"], "%.0f")}/{f(r["tx_other_Bps"], "%.0f")} | '
-                     f'{f(r["rx_total_Bps"], "%.0f")} | {f(r["full_discovery_s"], "%.2f")} | {f(r["cpu_pct"])} | {f(r["rss_max_mb"])} |')
+                     f'{f(r["rx_total_Bps"], "%.0f")} | {f(r["full_discovery_s"], "%.2f")} | {f(r["cpu_pct"])} | {f(r["rss_max_mb"])} | {r["tbf_drops"]} | {f(r["channel_cpu_pct"])} | {f(r["load1_end"])} |')
     if plt is not None:
         grid = [r for r in rows if r['channel_rate_Bps'] == 0 and r['discovery'] == 'simple' and r['run'].startswith('n')]
         ns = sorted({r['vehicles'] for r in grid})

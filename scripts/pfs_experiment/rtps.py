@@ -56,6 +56,19 @@ def _params(pl):
         p += 4 + ln
 
 
+def _skip_inline_qos(body, le):
+    """The serialized payload of a DATA submessage body whose inline QoS (flag Q) comes first:
+    a parameter list without encapsulation, up to its sentinel."""
+    p = 0
+    fmt = '<HH' if le else '>HH'
+    while p + 4 <= len(body):
+        pid, ln = struct.unpack(fmt, body[p:p + 4])
+        p += 4 + ln
+        if pid == PID_SENTINEL:
+            return body[p:]
+    return b''
+
+
 def classify(frame):
     """One Ethernet frame -> (kind, info): kind 'sample', 'discovery' or 'other'; info a dict
     with 'prefix' (RTPS guid prefix of the sender, hex), for samples 'vid' and 'stamp', for SEDP
@@ -87,7 +100,7 @@ def classify(frame):
                     otiq = struct.unpack('<H' if le else '>H', body[2:4])[0]
                     pl = body[4 + otiq:]
                     if fl & 0x02:  # inline QoS first: skip it
-                        pl = b''
+                        pl = _skip_inline_qos(pl, le)
                     topic, ep = None, None
                     for pid, val, ple in _params(pl):
                         if pid == PID_TOPIC_NAME and len(val) >= 4:
@@ -102,9 +115,11 @@ def classify(frame):
                 sample = True
                 if sid == 0x15 and fl & 0x04:
                     otiq = struct.unpack('<H' if le else '>H', body[2:4])[0]
-                    if not fl & 0x02:
-                        vid, stamp = v2v_sample_ids(body[4 + otiq:])
-                        info['vid'], info['stamp'] = vid, stamp
+                    pl = body[4 + otiq:]
+                    if fl & 0x02:
+                        pl = _skip_inline_qos(pl, le)
+                    vid, stamp = v2v_sample_ids(pl)
+                    info['vid'], info['stamp'] = vid, stamp
         elif sid in (0x06, 0x07, 0x08, 0x12, 0x13) and len(body) >= 8:  # ACKNACK HB GAP NACK_FRAG HB_FRAG
             rid, wid = struct.unpack('>II', body[0:8])
             if (wid & 0xC0) == 0xC0 or (rid & 0xC0) == 0xC0:

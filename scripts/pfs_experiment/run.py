@@ -109,7 +109,11 @@ class Run:
         ends = [(self.vns(i), f'{SUBNET}{i + 1}', self.vehicle(i)['link']) for i in range(self.n)]
         if self.cfg['discovery'] == 'server':
             self.ds_ns = f'{NS_PREFIX}{self.tag}-ds'
-            ends.append((self.ds_ns, DS_ADDR, dict(self.cfg['link'])))
+            # The server is infrastructure (a road-side unit): the channel's loss and delay, its
+            # own transmit rate (discovery_server.rate_bytes_per_s, default none).
+            ds_link = dict(self.cfg['link'])
+            ds_link['rate_bytes_per_s'] = self.cfg['discovery_server']['rate_bytes_per_s']
+            ends.append((self.ds_ns, DS_ADDR, ds_link))
         for k, (ns, addr, link) in enumerate(ends):
             self.add_ns(ns)
             sh('ip', 'link', 'add', 'radio', 'netns', ns, 'type', 'veth', 'peer', 'name', f'p{k}', 'netns', self.ch)
@@ -186,7 +190,7 @@ class Run:
     def pfsd_config(self, v, qos, profile):
         c = {
             'service': {'domain_id': self.cfg['domains']['service'], 'transport': 'loopback',
-                        'vehicle_id': v['vehicle_id'], 'status_period_s': 1, 'qos_file': qos},
+                        'vehicle_id': v['vehicle_id'], 'status_period_s': 0.5, 'qos_file': qos},
             'pipeline': {'check_future_stamps': False},
             'v2v': {'domain_id': self.cfg['domains']['v2v'], 'interfaces': 'radio', 'max_rate_hz': 10},
         }
@@ -236,6 +240,15 @@ class Run:
             starts[v['index']] = time.time()
             p = self.spawn(f'pfsd-v{v["index"]}', self.vns(v['index']), [self.pfsd, '--config', path])
             pfsd_pids[v['index']] = p.pid
+        # What each pfsd published and accepted (its Status, on the vehicle's own loopback): the
+        # samples a sender's own tbf queue dropped never reach the link, so the link cannot count
+        # them, and a sample reaching a receiver whose DDS has not matched its writer yet is
+        # dropped there unseen.
+        for v in vehicles:
+            if True:  # every vehicle: its Status also counts the samples its pfsd accepted
+                self.spawn(f'status-v{v["index"]}', self.vns(v['index']),
+                           [self.pfs, 'echo', 'rt/pfs/status', '--domain', str(cfg['domains']['service']),
+                            '--transport', 'loopback'], stdout=os.path.join(self.out, f'status-v{v["index"]}.jsonl'))
         sim_s = t_end - time.time() + 1.0
         for v in vehicles:
             if not v['sends']:
@@ -263,12 +276,19 @@ class Run:
                     cpu.write('%.3f,%d,%.3f,%d\n' % (now, i, (int(st[11]) + int(st[12])) / tck, rss))
                 except (OSError, StopIteration, IndexError):
                     pass
+            chan = self.procs[0][1].pid
+            try:
+                st = open(f'/proc/{chan}/stat').read().rsplit(')', 1)[1].split()
+                cpu.write('%.3f,-1,%.3f,0\n' % (now, (int(st[11]) + int(st[12])) / tck))
+            except (OSError, IndexError):
+                pass
             for name, p in self.procs:
                 if name.startswith(('pfsd', 'channel')) and p.poll() is not None:
                     raise RuntimeError(f'{name} exited early ({p.returncode}): see {self.out}/{name}.log')
             time.sleep(max(0.0, min(0.5, t_end - time.time())))
         cpu.close()
         # The link's own counters and the vehicles' tbf statistics, before they are removed.
+        self.meta['loadavg_end'] = os.getloadavg()
         self.meta['veth_counters'] = json.loads(sh('ip', '-n', self.ch, '-s', '-j', 'link', 'show'))
         self.meta['tbf'] = {v['index']: json.loads(sh('tc', '-n', self.vns(v['index']), '-s', '-j', 'qdisc', 'show', 'dev', 'radio') or '[]')
                             for v in vehicles}
@@ -276,7 +296,8 @@ class Run:
 
     def stop_processes(self):
         # Senders first, then pfsd (it logs what it heard when it stops), the channel last.
-        order = sorted(self.procs, key=lambda np: (np[0].startswith('channel'), np[0].startswith('pfsd')))
+        order = sorted(self.procs, key=lambda np: (np[0].startswith('channel'), np[0].startswith('pfsd'),
+                                                   np[0].startswith('status')))
         for name, p in order:
             if p.poll() is None:
                 try:

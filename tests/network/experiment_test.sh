@@ -2,7 +2,8 @@
 # The CI experiment (config/experiments/ci.yaml) run by scripts/experiment: three vehicles, each
 # in a network namespace of its own with pfsd and `pfs sim`, on 10 kB/s links through the
 # experiment's radio channel; 6 s at 0 % loss, then 14 s at 20 % loss on every link. Asserts:
-#   - the delivery ratio of the lossy phase (all pairs) is within 5 points of 1 - 0.20,
+#   - the delivery ratio of the lossy phase (all pairs) is within 5 points of 1 - 0.20, both on
+#     the links and as samples the receivers' pfsd accepted (their Status),
 #   - the age of information's p99 in the clean phase is at most 3 sample periods (300 ms),
 #   - every vehicle discovered every other, each sender's samples came up its link at ~10 a
 #     second, and each pfsd heard (accepted) what the channel delivered to its link,
@@ -55,6 +56,10 @@ lossy, clean = s['windows']['lossy'], s['windows']['clean']
 print(f"lossy phase: delivery ratio {lossy['delivery_ratio']:.3f} of {lossy['sent']} sample-receptions (expected 0.80 +- 0.05)")
 if not abs(lossy['delivery_ratio'] - 0.80) <= 0.05:
     print('FAIL: delivery ratio at 20 % loss is not within 5 points of 0.80'); ok = False
+# What the receivers' pfsd accepted (their Status) against what the senders published.
+print(f"lossy phase: accepted by the receivers' pfsd {lossy['app_delivery_ratio']:.3f} of what the others published")
+if not abs(lossy['app_delivery_ratio'] - 0.80) <= 0.05:
+    print('FAIL: the samples pfsd accepted at 20 % loss are not within 5 points of 0.80'); ok = False
 print(f"clean phase: delivery ratio {clean['delivery_ratio']:.3f}, AoI mean {clean['aoi_mean_ms']:.0f} ms, p99 {clean['aoi_p99_ms']:.0f} ms (at most 300)")
 if not clean['aoi_p99_ms'] <= 300:
     print('FAIL: AoI p99 at 0 % loss above 3 sample periods'); ok = False
