@@ -44,6 +44,11 @@ if(PFS_BUILD_SERVICE)
                    $<TARGET_FILE:pfs> ${PROJECT_SOURCE_DIR} 226 227)
   set_tests_properties(network.ExperimentThreeVehicles
                        PROPERTIES LABELS network TIMEOUT 120 SKIP_RETURN_CODE 77)
+  # The experiment files: the shipped ones load, a bad field is an error naming it (no root).
+  add_test(NAME experiment.ConfigErrors
+           COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/experiment/experiment_config_test.py
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(experiment.ConfigErrors PROPERTIES LABELS experiment TIMEOUT 30)
   # The container image (docker/image runtime), built from a plain build tree and run with
   # podman or Docker: this tree, or build/ of the source tree when this is the sanitizer build
   # (CI runs the tests in build-asan/ after building build/). Needs root; skipped without.

@@ -109,20 +109,28 @@ def matrix_report(out, name, summaries):
     if plt is not None:
         grid = [r for r in rows if r['channel_rate_Bps'] == 0 and r['discovery'] == 'simple' and r['run'].startswith('n')]
         ns = sorted({r['vehicles'] for r in grid})
-        for key, ylabel, fname in (('delivery_ratio', 'delivery ratio', 'delivery_vs_loss.png'),
+        for key, ylabel, fname in (('delivery_ratio', 'delivery ratio (dashed: pfsd accepted)', 'delivery_vs_loss.png'),
                                    ('aoi_p99_ms', 'AoI p99 [ms] (dashed: mean)', 'aoi_vs_loss.png')):
             fig, ax = plt.subplots(figsize=(5, 3.2), dpi=80)
             for n in ns:
-                pts = sorted((r['loss_pct'], r[key], r['aoi_mean_ms']) for r in grid if r['vehicles'] == n)
+                pts = sorted((r['loss_pct'], r[key], r['aoi_mean_ms'], r['app_delivery_ratio']) for r in grid if r['vehicles'] == n)
                 line, = ax.plot([p[0] for p in pts], [p[1] for p in pts], marker='o', label=f'N={n}')
-                if key == 'aoi_p99_ms':
-                    ax.plot([p[0] for p in pts], [p[2] for p in pts], ls='--', color=line.get_color())
+                second = 2 if key == 'aoi_p99_ms' else 3  # dashed: AoI mean / accepted by pfsd
+                ax.plot([p[0] for p in pts], [p[second] for p in pts], ls='--', color=line.get_color())
+            ds = sorted((r['loss_pct'], r[key], r['aoi_mean_ms'], r['app_delivery_ratio'], r['vehicles'])
+                        for r in rows if r['discovery'] == 'server')
+            if ds:
+                ax.plot([p[0] for p in ds], [p[1] for p in ds], marker='s', ls='none', color='k',
+                        label=f'N={ds[0][4]}, discovery server')
             if key == 'delivery_ratio':
                 ax.plot([0, 40], [1, 0.6], color='k', lw=0.8, ls=':', label='1 - loss')
-            ax.set_xlabel('loss per link [%]')
+            ax.set_xlabel('loss per link [%] (10 kB/s per vehicle)')
+            if key == 'aoi_p99_ms':
+                ax.set_yscale('log')
             ax.set_ylabel(ylabel)
             ax.grid(alpha=0.3)
-            ax.legend(fontsize=8)
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(fontsize=7)
             fig.tight_layout()
             fig.savefig(os.path.join(out, fname))
             plt.close(fig)
@@ -134,7 +142,12 @@ def matrix_report(out, name, summaries):
             for k, lab in (('tx_sample_Bps', 'sent: samples'), ('tx_discovery_Bps', 'sent: discovery'),
                            ('tx_other_Bps', 'sent: other'), ('rx_total_Bps', 'received: all')):
                 ax.plot(x, [r[k] for r in zero], marker='o', label=lab)
-            ax.set_xlabel('vehicles N (0 % loss)')
+            for r in rows:
+                if r['vehicles'] and r['loss_pct'] == 0 and (r['discovery'] == 'server' or r['channel_rate_Bps']):
+                    lab = 'discovery server' if r['discovery'] == 'server' else 'shared 6 Mbit/s'
+                    ax.plot([r['vehicles']], [r['tx_discovery_Bps']], marker='s' if r['discovery'] == 'server' else '^',
+                            ls='none', color='C1', label=f'sent: discovery, {lab}')
+            ax.set_xlabel('vehicles N (0 % loss; lines: 10 kB/s per vehicle, SPDP)')
             ax.set_ylabel('B/s on one vehicle\'s link')
             ax.set_xscale('log', base=2)
             ax.set_yscale('log')
