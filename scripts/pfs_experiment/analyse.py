@@ -135,7 +135,7 @@ def analyse(run_dir):
                'windows': {}}
     for wname, w0, w1 in windows(meta):
         dur = w1 - w0
-        agg_sent = agg_deliv = agg_pub = 0
+        agg_sent = agg_deliv = agg_pub = agg_deliv_pub = 0
         agg_lat, agg_aoi, agg_link = [], [], []
         for a in senders:
             sent_w = {s for t, s in sent_by[a] if w0 <= t < w1}
@@ -165,7 +165,9 @@ def analyse(run_dir):
                 pub = published_in(a, w0, w1)
                 link_ratio = len(got) / len(sent_w) if sent_w else float('nan')
                 ratio = len(got) / pub if pub else float('nan')
-                agg_pub += pub or 0
+                if pub is not None:  # a sender whose Status does not cover the window: not counted
+                    agg_pub += pub
+                    agg_deliv_pub += len(got)
                 agg_sent += len(sent_w)
                 agg_deliv += len(got)
                 agg_lat += lat
@@ -203,7 +205,7 @@ def analyse(run_dir):
             link_rows.append(row)
         summary['windows'][wname] = {
             'duration_s': dur, 'published': round(agg_pub), 'sent': agg_sent, 'delivered': agg_deliv,
-            'delivery_ratio': agg_deliv / agg_pub if agg_pub else float('nan'),
+            'delivery_ratio': agg_deliv_pub / agg_pub if agg_pub else float('nan'),
             'link_delivery_ratio': agg_deliv / agg_sent if agg_sent else float('nan'),
             'app_delivery_ratio': app_acc / app_exp if app_exp else float('nan'),
             'latency_p50_ms': pct(agg_lat, .5) * 1e3, 'latency_p99_ms': pct(agg_lat, .99) * 1e3,
@@ -309,6 +311,22 @@ def analyse(run_dir):
             st = l.get('stats64', {})
             vc[l['ifname']] = {'rx_bytes': st.get('rx', {}).get('bytes'), 'tx_bytes': st.get('tx', {}).get('bytes')}
     summary['veth_counters'] = vc
+    # The channel's own count of the whole run (IP bytes + 14 of Ethernet a frame) against them.
+    t_read = meta.get('t_counters', float('inf'))  # frames after the counters were read: not counted
+    eth_up, eth_down = defaultdict(int), defaultdict(int)
+    for r in up:
+        if r[0] <= t_read:
+            eth_up[r[1]] += r[2] + 14
+    for r in down:
+        if r[0] <= t_read:
+            eth_down[r[1]] += r[3] + 14
+    worst = 0.0
+    for k in range(n_ports):
+        c = vc.get(f'p{k}')
+        if not c or not c['rx_bytes'] or not c['tx_bytes']:
+            continue
+        worst = max(worst, abs(eth_up[k] / c['rx_bytes'] - 1), abs(eth_down[k] / c['tx_bytes'] - 1))
+    summary['veth_vs_channel_max_diff'] = worst if vc else float('nan')
     # AoI timeline of one pair (the file's report.timeline_pair, else the first out-of-range
     # vehicle as receiver of vehicle 0 or 1).
     tp = meta['config']['report'].get('timeline_pair')

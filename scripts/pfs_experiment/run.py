@@ -290,6 +290,7 @@ class Run:
         # The link's own counters and the vehicles' tbf statistics, before they are removed.
         self.meta['loadavg_end'] = os.getloadavg()
         self.meta['veth_counters'] = json.loads(sh('ip', '-n', self.ch, '-s', '-j', 'link', 'show'))
+        self.meta['t_counters'] = time.time()
         self.meta['tbf'] = {v['index']: json.loads(sh('tc', '-n', self.vns(v['index']), '-s', '-j', 'qdisc', 'show', 'dev', 'radio') or '[]')
                             for v in vehicles}
         self.stop_processes()
@@ -316,6 +317,14 @@ class Run:
         self.procs = []
 
     def cleanup(self):
+        # A second Ctrl-C must not cut the removal short.
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            return self._cleanup()
+        finally:
+            signal.signal(signal.SIGINT, previous)
+
+    def _cleanup(self):
         self.stop_processes()
         for ns in reversed(self.namespaces):
             subprocess.run(['ip', 'netns', 'del', ns], capture_output=True)

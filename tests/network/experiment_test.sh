@@ -8,7 +8,8 @@
 #   - every vehicle discovered every other, each sender's samples came up its link at ~10 a
 #     second, and each pfsd heard (accepted) what the channel delivered to its link,
 #   - every namespace the run made is gone afterwards, with its veths and qdiscs (they live
-#     only inside those namespaces), and the host's own qdiscs and links are as before.
+#     only inside those namespaces), and the host's own qdiscs and links are as before,
+#   - and a second run interrupted with SIGINT (Ctrl-C) exits 130 and leaves nothing behind.
 #
 #   experiment_test.sh PFSD PFS SOURCE_DIR SERVICE_DOMAIN V2V_DOMAIN
 #
@@ -75,6 +76,10 @@ for v in veh:
         print(f"FAIL: vehicle {v['vehicle']} sent {sent / dur:.1f} samples a second, not 10"); ok = False
     if not v['pfsd_heard'] or int(v['pfsd_heard']) < 0.9 * int(v['samples_delivered_whole_run']):
         print(f"FAIL: vehicle {v['vehicle']}'s pfsd heard fewer than 90 % of the samples its link delivered"); ok = False
+# The link's bytes as the channel counted them against the veth counters of the same ports.
+print(f"channel's byte count against the veth counters: at most {100 * s['veth_vs_channel_max_diff']:.1f} % apart")
+if not s['veth_vs_channel_max_diff'] <= 0.05:
+    print('FAIL: the channel\'s byte count and the veth counters differ by more than 5 %'); ok = False
 if s['leftover_namespaces']:
     print(f"FAIL: the runner reports namespaces it could not remove: {s['leftover_namespaces']}"); ok = False
 sys.exit(0 if ok else 1)
@@ -83,4 +88,25 @@ if [ $ok -ne 0 ]; then
   for f in "$work"/out/pfsd-v*.log; do echo "--- $f"; tail -4 "$f"; done
   exit 1
 fi
+# Ctrl-C: a second run, interrupted (SIGINT) once its vehicles run, exits 130 and leaves no
+# namespace and no process behind.
+"$src/scripts/experiment" "$work/ci.yaml" --pfsd "$pfsd" --pfs "$pfs" --out "$work/int" --tag "${tag}i" \
+  >"$work/int.log" 2>&1 &
+runner=$!
+for _ in $(seq 150); do
+  [ -e "$work/int/pfsd-v2.log" ] && break
+  sleep 0.1
+done
+sleep 1
+during=$(ip netns list | grep -c "^pfsx-${tag}i" || true)
+kill -INT "$runner"
+rc=0
+wait "$runner" || rc=$?
+left=$(ip netns list | awk '{print $1}' | grep "^pfsx-${tag}i" || true)
+procs=$(pgrep -f "$work/int/" || true)
+echo "interrupted run: $during namespaces while running, exit status $rc, left: '${left}' '${procs}'"
+if [ "$during" -lt 4 ]; then echo "FAIL: the interrupted run had not made its namespaces"; exit 1; fi
+if [ "$rc" -ne 130 ]; then echo "FAIL: the interrupted run exited $rc, not 130"; cat "$work/int.log"; exit 1; fi
+if [ -n "$left" ] || [ -n "$procs" ]; then echo "FAIL: Ctrl-C left namespaces or processes behind"; exit 1; fi
+if [ "$(tc qdisc show | sort)" != "$qdiscs_before" ]; then echo "FAIL: the host's qdiscs changed"; exit 1; fi
 echo "PASS: three vehicles through the experiment's radio, measured, and nothing left behind"
