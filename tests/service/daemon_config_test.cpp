@@ -48,6 +48,7 @@ TEST(DaemonConfig, EveryShippedConfigurationLoads) {
   for (const auto& e : std::filesystem::recursive_directory_iterator(PFS_SOURCE_DIR "/config")) {
     if (e.path().extension() != ".yaml") continue;
     if (e.path().string().find("/scenarios/") != std::string::npos) continue;  // other format
+    if (e.path().string().find("/experiments/") != std::string::npos) continue;  // scripts/experiment's
     SCOPED_TRACE(e.path().string());
     EXPECT_NO_THROW(load_daemon_config(e.path().string()));
     ++n;
