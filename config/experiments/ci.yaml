@@ -4,6 +4,7 @@ name: ci
 description: "N = 3, 6 s at 0 % loss then 14 s at 20 % loss, 10 kB/s per vehicle"
 duration_s: 20
 warmup_s: 4
+warmup_until_heard_s: 30  # a sanitizer build in a loaded CI starts slowly: measure once all hear
 domains: {service: 226, v2v: 227}
 vehicles:
   count: 3

@@ -50,8 +50,12 @@ def main():
     state = [dict(loss=p.get('loss_pct', 0.0) / 100.0, tx_loss=p.get('tx_loss_pct', 0.0) / 100.0,
                   delay=p.get('delay_ms', 0.0) / 1000.0, jitter=p.get('jitter_ms', 0.0) / 1000.0)
              for p in ports]
-    # Scheduled changes: [{at (epoch s), port index, fields...}], in time order.
-    events = sorted(cfg.get('events', []), key=lambda e: e['at'])
+    # Scheduled changes: [{at (s after the measurement starts), port index, fields...}]. The
+    # runner writes the measurement's start (epoch s) into start_file once it knows it.
+    rel_events = sorted(cfg.get('events', []), key=lambda e: e['at'])
+    events = []
+    start_file = cfg['start_file']
+    next_poll = 0.0
     rate = cfg.get('channel_rate_bytes_per_s') or 0.0
     queue_limit = cfg.get('channel_queue_bytes') or 64000
     busy_until = 0.0
@@ -66,6 +70,13 @@ def main():
     n = len(ports)
     while not stop:
         now = time.time()
+        if not events and rel_events and now >= next_poll:
+            next_poll = now + 0.05
+            try:
+                t_measure = float(open(start_file).read())
+                events = [dict(e, at=e['at'] + t_measure) for e in rel_events]
+            except (OSError, ValueError):
+                pass
         while ev_i < len(events) and events[ev_i]['at'] <= now:
             e = events[ev_i]
             st = state[e['port']]
@@ -88,6 +99,8 @@ def main():
             timeout = min(timeout, max(0.0, pending[0][0] - now))
         if ev_i < len(events):
             timeout = min(timeout, max(0.0, events[ev_i]['at'] - now))
+        elif rel_events and not events:
+            timeout = min(timeout, 0.05)
         r, _, _ = select.select(socks, [], [], timeout)
         for s in r:
             src = by_fd[s.fileno()]

@@ -18,6 +18,7 @@ DEFAULTS = {
     'description': '',
     'duration_s': 15.0,
     'warmup_s': 5.0,
+    'warmup_until_heard_s': 0.0,
     'seed': 1,
     'domains': {'service': 0, 'v2v': 1},
     'discovery': 'simple',
@@ -98,6 +99,7 @@ def check(cfg):
         raise ConfigError(f'name: must be a non-empty string without spaces, got {cfg.get("name")!r}')
     _num(cfg, 'duration_s', 1, 3600)
     _num(cfg, 'warmup_s', 0, 600)
+    _num(cfg, 'warmup_until_heard_s', 0, 600)
     _num(cfg, 'seed', 0, 2**31, integer=True)
     _num(cfg, 'domains.service', 0, 232, integer=True)
     _num(cfg, 'domains.v2v', 0, 232, integer=True)

@@ -31,6 +31,16 @@ DS_PREFIX = '44.53.00.5f.45.50.52.4f.53.49.4d.41'  # Fast DDS's default server g
 
 _libc = ctypes.CDLL(None, use_errno=True)
 
+# Set by the runner's SIGINT / SIGTERM / SIGHUP handler, which also raises KeyboardInterrupt; a
+# KeyboardInterrupt raised while Python runs a finaliser is lost ("Exception ignored"), so the
+# loops below look at this too.
+STOP = []
+
+
+def check_stop():
+    if STOP:
+        raise KeyboardInterrupt
+
 
 def _die_with_parent():
     # A child outlives nothing: when the runner dies (even by SIGKILL) its children get SIGKILL.
@@ -199,6 +209,7 @@ class Run:
         return _deep(c, v['pfsd'])
 
     def spawn(self, name, ns, argv, stdout=None):
+        check_stop()
         out = open(stdout or os.path.join(self.out, f'{name}.log'), 'w')
         p = subprocess.Popen(['ip', 'netns', 'exec', ns] + argv, stdout=out, stderr=subprocess.STDOUT,
                              preexec_fn=_die_with_parent)
@@ -215,8 +226,12 @@ class Run:
         t0 = time.time()
         t_measure = t0 + 1.0 + cfg['warmup_s']  # 1 s for the channel and processes to start
         t_end = t_measure + cfg['duration_s']
+        adaptive = cfg['warmup_until_heard_s'] > 0
+        start_file = os.path.join(self.out, 'measure_start')
+        if os.path.exists(start_file):
+            os.unlink(start_file)
         chan_cfg = {'ports': [{k: p[k] for k in ('name', 'loss_pct', 'tx_loss_pct', 'delay_ms', 'jitter_ms')} for p in self.ports],
-                    'events': self.channel_events(t_measure), 'seed': cfg['seed'],
+                    'events': self.channel_events(0.0), 'start_file': start_file, 'seed': cfg['seed'],
                     'channel_rate_bytes_per_s': cfg['channel']['rate_bytes_per_s'],
                     'channel_queue_bytes': cfg['channel']['queue_bytes']}
         json.dump(chan_cfg, open(os.path.join(self.out, 'channel.json'), 'w'), indent=1)
@@ -226,6 +241,7 @@ class Run:
                                         os.path.join(self.out, 'channel.csv'), ready])
         deadline = time.time() + 10
         while not os.path.exists(ready):
+            check_stop()
             if time.time() > deadline or self.procs[-1][1].poll() is not None:
                 raise RuntimeError('the channel process did not start: ' + open(os.path.join(self.out, 'channel.log')).read()[-2000:])
             time.sleep(0.02)
@@ -249,7 +265,9 @@ class Run:
                 self.spawn(f'status-v{v["index"]}', self.vns(v['index']),
                            [self.pfs, 'echo', 'rt/pfs/status', '--domain', str(cfg['domains']['service']),
                             '--transport', 'loopback'], stdout=os.path.join(self.out, f'status-v{v["index"]}.jsonl'))
-        sim_s = t_end - time.time() + 1.0
+        if not adaptive:
+            open(start_file, 'w').write('%.6f' % t_measure)
+        sim_s = t_end - time.time() + 1.0 + cfg['warmup_until_heard_s']
         for v in vehicles:
             if not v['sends']:
                 continue
@@ -258,6 +276,14 @@ class Run:
                        [self.pfs, 'sim', v['scene'], '--duration', '%.1f' % sim_s, '--domain',
                         str(cfg['domains']['service']), '--transport', 'loopback', '--seed',
                         str(cfg['seed'] + v['index'])] + args)
+        if adaptive:
+            # Measure once every pfsd has accepted a sample of another vehicle and every sender has
+            # published (a slow start: a sanitizer build, a loaded machine), at least warmup_s.
+            t_heard = self.wait_until_heard(vehicles, t0 + 1.0 + cfg['warmup_s'] + cfg['warmup_until_heard_s'])
+            self.meta['warmup_heard'] = t_heard is not None
+            t_measure = max(t_measure, (t_heard or time.time()) + 1.0)
+            t_end = t_measure + cfg['duration_s']
+            open(start_file, 'w').write('%.6f' % t_measure)
         self.meta.update({'t0': t0, 't_measure': t_measure, 't_end': t_end, 'pfsd_start': starts,
                           'last_pfsd_start': max(starts.values()), 'vehicles': vehicles,
                           'ports': self.ports})
@@ -268,6 +294,7 @@ class Run:
         cpu = open(os.path.join(self.out, 'cpu.csv'), 'w')
         cpu.write('t,vehicle,cpu_s,rss_kb\n')
         while time.time() < t_end:
+            check_stop()
             now = time.time()
             for i, pid in pfsd_pids.items():
                 try:
@@ -294,6 +321,35 @@ class Run:
         self.meta['tbf'] = {v['index']: json.loads(sh('tc', '-n', self.vns(v['index']), '-s', '-j', 'qdisc', 'show', 'dev', 'radio') or '[]')
                             for v in vehicles}
         self.stop_processes()
+
+    def wait_until_heard(self, vehicles, deadline):
+        senders = [v['index'] for v in vehicles if v['sends']]
+        while time.time() < deadline:
+            ready = True
+            for v in vehicles:
+                i = v['index']
+                last = None
+                try:
+                    with open(os.path.join(self.out, f'status-v{i}.jsonl')) as f:
+                        lines = f.read().splitlines()
+                    last = json.loads(lines[-1]) if lines else None
+                except (OSError, ValueError):
+                    pass
+                if last is None:
+                    ready = False
+                    break
+                acc = next((x.get('accepted', 0) for x in last.get('inputs', []) if x.get('topic') == 'rt/pfs/v2v'), 0)
+                if (v['sends'] and last.get('v2v_published', 0) == 0) or (any(s != i for s in senders) and acc == 0):
+                    ready = False
+                    break
+            check_stop()
+            if ready:
+                return time.time()
+            for name, p in self.procs:
+                if name.startswith(('pfsd', 'channel')) and p.poll() is not None:
+                    raise RuntimeError(f'{name} exited early ({p.returncode}): see {self.out}/{name}.log')
+            time.sleep(0.2)
+        return None
 
     def stop_processes(self):
         # Senders first, then pfsd (it logs what it heard when it stops), the channel last.

@@ -124,16 +124,9 @@ int run(const SimArgs& a) {
   pfs::sim::Scenario sc = load_scenario(path);
   check_fits_messages(sc, path);
   if (a.duration_s > 0.0) sc.duration_s = a.duration_s;
-  // Stamps: simulated time on top of the wall clock at the start, so that a daemon sees current
-  // stamps (at --rate 1); a scene's own start_stamp_ns offsets them further.
-  const pfs::StampNs start_ns =
-      sc.start_stamp_ns + std::chrono::duration_cast<std::chrono::nanoseconds>(
-                              std::chrono::system_clock::now().time_since_epoch()).count();
-  sc.start_stamp_ns = start_ns;
   pfs::sim::SimulatorOptions opt;
   opt.seed = a.seed;
   opt.track_coverage = false;  // ground truth is for tests; publishing does not need it
-  pfs::sim::Simulator sim(sc, opt);
 
   std::unique_ptr<dds::Participant> participant;
   std::unique_ptr<Writers> writers;
@@ -153,6 +146,16 @@ int run(const SimArgs& a) {
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   }
+
+  // Stamps: simulated time on top of the wall clock when publishing starts (after the DDS set-up
+  // and --wait, which took tenths of a second under load: stamps that old read as latency), so
+  // that a daemon sees current stamps (at --rate 1); a scene's own start_stamp_ns offsets them
+  // further.
+  const pfs::StampNs start_ns =
+      sc.start_stamp_ns + std::chrono::duration_cast<std::chrono::nanoseconds>(
+                              std::chrono::system_clock::now().time_since_epoch()).count();
+  sc.start_stamp_ns = start_ns;
+  pfs::sim::Simulator sim(sc, opt);
 
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   std::uint64_t n_ego = 0, n_radar = 0, n_stereo = 0, n_refused = 0;
