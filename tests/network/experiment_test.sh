@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The CI experiment (config/experiments/ci.yaml) run by scripts/experiment: three vehicles, each
 # in a network namespace of its own with pfsd and `pfs sim`, on 10 kB/s links through the
-# experiment's radio channel; 6 s at 0 % loss, then 14 s at 20 % loss on every link. Asserts:
+# experiment's radio channel; 5 s at 0 % loss, then 12 s at 20 % loss on every link. Asserts:
 #   - the delivery ratio of the lossy phase (all pairs) is within 5 points of 1 - 0.20, both on
 #     the links and as samples the receivers' pfsd accepted (their Status),
 #   - the age of information's p99 in the clean phase is at most 3 sample periods (300 ms),
@@ -88,16 +88,16 @@ if [ $ok -ne 0 ]; then
   for f in "$work"/out/pfsd-v*.log; do echo "--- $f"; tail -4 "$f"; done
   exit 1
 fi
-# Ctrl-C: a second run, interrupted (SIGINT) once its vehicles run, exits 130 and leaves no
+# Ctrl-C: a second run, interrupted (SIGINT) once its links and first pfsd are up, exits 130 and leaves no
 # namespace and no process behind.
 "$src/scripts/experiment" "$work/ci.yaml" --pfsd "$pfsd" --pfs "$pfs" --out "$work/int" --tag "${tag}i" \
   >"$work/int.log" 2>&1 &
 runner=$!
 for _ in $(seq 150); do
-  [ -e "$work/int/pfsd-v2.log" ] && break
+  [ -e "$work/int/pfsd-v0.log" ] && break
   sleep 0.1
 done
-sleep 1
+sleep 0.5
 during=$(ip netns list | grep -c "^pfsx-${tag}i" || true)
 kill -INT "$runner"
 rc=0
