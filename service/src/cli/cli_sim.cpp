@@ -179,12 +179,6 @@ int run(const SimArgs& a) {
               << a.dds.domain_id + static_cast<int>(selected.size()) - 1 << " (max 232)\n";
     return kExitConfigError;
   }
-  // Stamps: simulated time on top of the wall clock at the start, so that a daemon sees current
-  // stamps (at --rate 1); a scene's own start_stamp_ns offsets them further.
-  const pfs::StampNs start_ns =
-      sc.start_stamp_ns + std::chrono::duration_cast<std::chrono::nanoseconds>(
-                              std::chrono::system_clock::now().time_since_epoch()).count();
-  sc.start_stamp_ns = start_ns;
   pfs::sim::SimulatorOptions opt;
   opt.seed = a.seed;
   opt.track_coverage = false;  // ground truth is for tests; publishing does not need it
@@ -227,6 +221,17 @@ int run(const SimArgs& a) {
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   }
+
+  // Stamps: simulated time on top of the wall clock when publishing starts (after the DDS set-up
+  // and --wait, which took tenths of a second under load: stamps that old read as latency), so
+  // that a daemon sees current stamps (at --rate 1); a scene's own start_stamp_ns offsets them
+  // further. The simulators are made anew with that start.
+  const pfs::StampNs start_ns =
+      sc.start_stamp_ns + std::chrono::duration_cast<std::chrono::nanoseconds>(
+                              std::chrono::system_clock::now().time_since_epoch()).count();
+  sc.start_stamp_ns = start_ns;
+  for (std::size_t i = 0; i < selected.size(); ++i)
+    lanes[i].sim = std::make_unique<pfs::sim::Simulator>(sc, opt, selected[i]);
 
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   std::uint64_t n_ego = 0, n_radar = 0, n_stereo = 0, n_gnss = 0, n_refused = 0;
