@@ -6,7 +6,12 @@ set(PFS_MAP_SOURCES
     ${CMAKE_CURRENT_SOURCE_DIR}/src/bspline.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/types.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/geo/geo.cpp
-    ${CMAKE_CURRENT_SOURCE_DIR}/src/v2v_codec.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/v2v/bitstream.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/v2v/curve_search.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/v2v/decoder.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/v2v/encoder.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/v2v/lattice.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/v2v/primitives.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/query/map_query.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/query/cpm_region.cpp)
 set(PFS_MAP_HEADERS

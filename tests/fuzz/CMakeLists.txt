@@ -18,14 +18,17 @@ if(PFS_CLANGXX)
 endif()
 if(fuzzer)
   get_target_property(eigen_inc Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
-  file(GLOB codec_sources ${PROJECT_SOURCE_DIR}/core/src/v2v_*)
+  # The codec's sources (core/src/v2v/*.cpp) are compiled; its private headers are dependencies.
+  file(GLOB codec_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/core/src/v2v/*.cpp)
+  file(GLOB codec_headers CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/core/src/v2v/*.hpp)
   add_custom_command(
     OUTPUT ${fuzzer}
     COMMAND ${PFS_CLANGXX} -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined
             -fno-sanitize-recover=undefined -I${PROJECT_SOURCE_DIR}/core/include -I${eigen_inc}
-            ${CMAKE_CURRENT_SOURCE_DIR}/v2v_decode_fuzz.cpp ${PROJECT_SOURCE_DIR}/core/src/v2v_codec.cpp
+            ${CMAKE_CURRENT_SOURCE_DIR}/v2v_decode_fuzz.cpp ${codec_sources}
             ${PROJECT_SOURCE_DIR}/core/src/geo/geo.cpp -o ${fuzzer}
-    DEPENDS v2v_decode_fuzz.cpp ${codec_sources} ${PROJECT_SOURCE_DIR}/core/include/pfs/v2v_codec.hpp
+    DEPENDS v2v_decode_fuzz.cpp ${codec_sources} ${codec_headers}
+            ${PROJECT_SOURCE_DIR}/core/include/pfs/v2v_codec.hpp
             ${PROJECT_SOURCE_DIR}/core/src/geo/geo.cpp ${PROJECT_SOURCE_DIR}/core/include/pfs/geo.hpp
     COMMENT "Building the V2V decoder's fuzz target with clang (libFuzzer, ASan, UBSan)"
     VERBATIM)

@@ -3,7 +3,7 @@
 //
 //   clang++ -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
 //     -I core/include -I /usr/include/eigen3 \
-//     tests/fuzz/v2v_decode_fuzz.cpp core/src/v2v_codec.cpp -o /tmp/v2v_decode_fuzz
+//     tests/fuzz/v2v_decode_fuzz.cpp core/src/v2v/*.cpp core/src/geo/geo.cpp -o /tmp/v2v_decode_fuzz
 //   /tmp/v2v_decode_fuzz -max_len=512 -max_total_time=60
 //
 // Properties checked on every input: the decoder never crashes or reads out of bounds (ASan),

@@ -1,4 +1,4 @@
-// Bit-level helpers of the V2V codec (private to core/src): CRC-16, MSB-first bit writer,
+// Bit-level helpers of the V2V codec (private to core/src/v2v): CRC-16, MSB-first bit writer,
 // counter and bounds-checked reader, Rice codes with an escape, and the LOCO-I style adaptive
 // Rice parameter. The writer and the counter share one interface so the encoder computes the
 // exact size of a candidate with the very code that later writes it.
