@@ -54,5 +54,27 @@ void expect_no_allocation_after_warm_up(bool track_coverage) {
 TEST(SimAllocation, SteppingAllocatesNothingAfterWarmUp) { expect_no_allocation_after_warm_up(false); }
 TEST(SimAllocation, CoverageTrackingAllocatesNothingEither) { expect_no_allocation_after_warm_up(true); }
 
+// Other vehicles re-posed at every sensor event and the GNSS stream allocate nothing either.
+TEST(SimAllocation, OtherVehiclesAndTheGlobalPoseAllocateNothing) {
+  Scenario s = busy_street();
+  s.global_pose.enabled = true;
+  VehicleSpec ego = ego_vehicle(s);
+  VehicleSpec other = ego;
+  other.name = "other";
+  other.vehicle_id = 2;
+  other.trajectory.start_pose_in_world = Pose2{40.0, 2.0, M_PI};
+  other.cameras.clear();
+  s.vehicles = {ego, other};
+  Simulator sim(s, SimulatorOptions{}, 0);
+  SimEvent e;
+  while (sim.time_s() < 0.5 && sim.next(e)) {
+  }
+  const long long before = pfs_test::allocation_count();
+  long gnss = 0;
+  while (sim.next(e)) gnss += e.kind == SimEventKind::kGlobalPose ? 1 : 0;
+  EXPECT_GT(gnss, 30);
+  EXPECT_EQ(pfs_test::allocation_count() - before, 0);
+}
+
 }  // namespace
 }  // namespace pfs::sim

@@ -78,7 +78,7 @@ FidelityResult evaluate_scene(const Scenario& scenario, const FidelityOptions& o
     throw std::invalid_argument("evaluate_scene: duration_s must be > 0");
   SimulatorOptions so;
   so.seed = options.seed;
-  Simulator sim(scenario, so);
+  Simulator sim(scenario, so, options.vehicle_index);
   const double duration_s = std::min(options.duration_s, sim.duration_s());
   std::vector<double> times = options.score_times_s;
   times.push_back(duration_s);
@@ -169,7 +169,7 @@ FidelityResult evaluate_scene(const Scenario& scenario, const FidelityOptions& o
                      const_cast<float*>(out.grid.free_probability),
                      static_cast<std::size_t>(out.grid.stride) * sizeof(float));
     }
-  } scorer(scenario, options, times, duration_s, sim, result, window, half_m, truth, pfs_free,
+  } scorer(sim.scenario(), options, times, duration_s, sim, result, window, half_m, truth, pfs_free,
            map_in_world, on_frame);
   scorer.radars = &radars;
   scorer.images = &images;

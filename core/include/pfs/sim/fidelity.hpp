@@ -23,6 +23,7 @@ struct FidelityOptions {
   GridMapperOptions mapping;      ///< pfsd's defaults unless changed
   ExtractorOptions extractor;     ///< pfsd's defaults unless changed
   std::uint64_t seed = 1;         ///< the simulator's seed
+  std::size_t vehicle_index = 0;  ///< the vehicle of a multi-vehicle scene that maps and is scored
   double max_ego_wait_s = 0.05;   ///< pfsd's pipeline.max_ego_wait_s (MapPipelineOptions)
   double scan_timeout_s = 0.5;    ///< pfsd's pipeline.radar_timeout_s (MapPipelineOptions)
   double max_map_rate_hz = 100.0; ///< pfsd's pipeline.max_map_rate_hz (MapPipelineOptions)
