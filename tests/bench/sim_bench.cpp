@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 
 #include <memory>
+#include <vector>
 
 #include "pfs/sim/simulator.hpp"
 
@@ -56,6 +57,44 @@ BENCHMARK(BM_InnerCityRadarOnlyOneSecond)->Unit(benchmark::kMillisecond);
 
 void BM_CountryRoadOneSecond(benchmark::State& state) { simulate_seconds(state, "country_road", true); }
 BENCHMARK(BM_CountryRoadOneSecond)->Unit(benchmark::kMillisecond);
+
+// Every vehicle of a multi-vehicle scene, one simulated second per iteration, without coverage:
+// what `pfs sim SCENE --vehicle all` computes (before the DDS conversion and writes).
+void simulate_all_vehicles(benchmark::State& state, const char* scene) {
+  const pfs::sim::Scenario sc = pfsd::load_scenario(pfsd::resolve_scenario(scene));
+  pfs::sim::SimulatorOptions opt;
+  opt.track_coverage = false;
+  const auto make = [&] {
+    std::vector<std::unique_ptr<pfs::sim::Simulator>> sims;
+    for (std::size_t k = 0; k < pfs::sim::vehicle_count(sc); ++k)
+      sims.push_back(std::make_unique<pfs::sim::Simulator>(sc, opt, k));
+    return sims;
+  };
+  auto sims = make();
+  pfs::sim::SimEvent e;
+  double t_end = 1.0;
+  for (auto _ : state) {
+    if (t_end > sc.duration_s) {
+      state.PauseTiming();
+      sims = make();
+      t_end = 1.0;
+      state.ResumeTiming();
+    }
+    for (auto& sim : sims)
+      while (sim->time_s() < t_end - 1e-9 && sim->next(e)) benchmark::DoNotOptimize(e.stamp_ns);
+    t_end += 1.0;
+  }
+  state.counters["vehicles"] = static_cast<double>(sims.size());
+}
+
+void BM_LeftTurnV2vAllVehiclesOneSecond(benchmark::State& state) { simulate_all_vehicles(state, "left_turn_v2v"); }
+BENCHMARK(BM_LeftTurnV2vAllVehiclesOneSecond)->Unit(benchmark::kMillisecond);
+
+void BM_PlatoonAllVehiclesOneSecond(benchmark::State& state) { simulate_all_vehicles(state, "country_road_platoon"); }
+BENCHMARK(BM_PlatoonAllVehiclesOneSecond)->Unit(benchmark::kMillisecond);
+
+void BM_FourWayAllVehiclesOneSecond(benchmark::State& state) { simulate_all_vehicles(state, "four_way_intersection"); }
+BENCHMARK(BM_FourWayAllVehiclesOneSecond)->Unit(benchmark::kMillisecond);
 
 #else
 
