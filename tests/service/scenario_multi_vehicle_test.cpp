@@ -108,23 +108,26 @@ TEST(MultiVehicleScenes, EveryVehicleDrivesItsSceneWithoutTouchingAnything) {
 // The plaza of left_turn_v2v (x 6..40, y -70..-30), 0.5 m inside its walls.
 bool on_plaza(const Vec2& p) { return p.x() > 6.5 && p.x() < 39.5 && p.y() > -69.5 && p.y() < -30.5; }
 
-// Seen area of the plaza [m^2] after vehicle k's whole drive (radars and stereo, the stereo at
-// half resolution to keep the test quick), and its reachable free space in k's truth [m^2].
-std::pair<double, double> plaza_seen_and_reachable(std::size_t k) {
+// Seen area of the plaza [m^2] after vehicle k's drive up to `until_s` (radars and stereo; the
+// stereo at a quarter of its resolution and rate and the radar rays 1.5x as far apart to keep
+// the test quick under ASan), and its reachable free space in k's truth [m^2].
+std::pair<double, double> plaza_seen_and_reachable(std::size_t k, double until_s) {
   auto sc = load_scenario(resolve_scenario("left_turn_v2v"));
-  for (auto& v : sc.vehicles)
+  for (auto& v : sc.vehicles) {
     for (auto& c : v.cameras) {
-      c.width_px /= 2;
-      c.height_px /= 2;
-      c.fx_px /= 2;
-      c.fy_px /= 2;
+      c.width_px /= 4;
+      c.height_px /= 4;
+      c.fx_px /= 4;
+      c.fy_px /= 4;
       c.cx_px = 0.5 * (c.width_px - 1.0);
       c.cy_px = 0.5 * (c.height_px - 1.0);
-      c.period_ns *= 2;
+      c.period_ns *= 4;
     }
+    for (auto& r : v.radars) r.ray_spacing_rad *= 1.5;
+  }
   pfs::sim::Simulator sim(sc, pfs::sim::SimulatorOptions{}, k);
   pfs::sim::SimEvent e;
-  while (sim.next(e)) {
+  while (sim.time_s() < until_s && sim.next(e)) {
   }
   const double res = 0.25;
   double seen = 0.0;
@@ -143,8 +146,9 @@ std::pair<double, double> plaza_seen_and_reachable(std::size_t k) {
 }
 
 TEST(MultiVehicleScenes, LeftTurnPlazaIsSeenByTheCarFromTheRightOnly) {
-  const auto [ego_seen, ego_reachable] = plaza_seen_and_reachable(0);
-  const auto [right_seen, right_reachable] = plaza_seen_and_reachable(1);
+  // The ego's whole drive; the car from the right until it stands at the crossing (13 s).
+  const auto [ego_seen, ego_reachable] = plaza_seen_and_reachable(0, 100.0);
+  const auto [right_seen, right_reachable] = plaza_seen_and_reachable(1, 13.0);
   std::printf("plaza (1 287 m^2): ego seen %.0f m^2, reachable %.0f m^2; right seen %.0f m^2, reachable %.0f m^2\n",
               ego_seen, ego_reachable, right_seen, right_reachable);
   EXPECT_LT(ego_seen, 30.0);
