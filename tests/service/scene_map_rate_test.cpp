@@ -17,9 +17,9 @@ TEST(SceneMapRate, TheDefaultLimitKeepsEveryMapOfEveryScene) {
   int scenes = 0;
   for (const auto& e : std::filesystem::directory_iterator(PFS_SOURCE_DIR "/config/scenarios")) {
     const pfs::sim::Scenario sc = load_scenario(e.path().string());
-    // The map rate depends on the sensors' timing only: these V2V scenes' egos carry exactly
-    // left_turn's and country_road's sensor sections (copied; scenario_multi_vehicle_test compares left_turn_v2v's
-    // sensor counts with left_turn's), so they would repeat those runs (~2.5 s under ASan).
+    // The map rate depends on the sensors' timing only: these V2V scenes' egos carry copies of
+    // left_turn's and country_road's sensor sections (scenario_multi_vehicle_test compares
+    // left_turn_v2v's with left_turn's), so they would repeat those runs (~2.5 s under ASan).
     if (sc.name == "left_turn_v2v" || sc.name == "country_road_platoon") continue;
     pfs::sim::FidelityOptions o;  // max_map_rate_hz: the default, as pfsd's
     o.duration_s = 3.0;
