@@ -35,6 +35,11 @@ pfs::SharedFrameEstimator ego_fit() {
   return est;
 }
 
+const pfs::geo::EnuFrame& enu() {
+  static const pfs::geo::EnuFrame frame(pfs::geo::Wgs84{48.1351, 11.5820, 520.0});
+  return frame;
+}
+
 /// Serialised PfsMapV2V samples of worst-case maps (70 control points, 5 primitives), under
 /// `ids` vehicle ids.
 std::vector<std::vector<std::uint8_t>> samples(std::uint32_t ids) {
@@ -45,7 +50,8 @@ std::vector<std::vector<std::uint8_t>> samples(std::uint32_t ids) {
   for (std::uint32_t i = 0; i < ids; ++i) {
     pfs::PfsMap m = pfs::v2v_test::road_map(rng, pfs::v2v_test::Spacing::kCurvature, 0.02);
     m.stamp_ns = kNow;
-    pfs::encode_v2v(m, 100 + i, {}, payload);
+    pfs::encode_v2v(m, 100 + i, pfs::shared_pose_of(enu(), {-200.0, 100.0, 0.3}, 0.4, 0.005), {},
+                    payload);
     pfsd::to_msg(100 + i, payload, msg);
     out.emplace_back();
     pfsd::dds::serialize_reusing(msg, out.back());
@@ -61,15 +67,14 @@ void receive_loop(benchmark::State& state, std::uint32_t ids) {
   pfsd::V2vReceiver receiver(1, 1.0);
   receiver.enable_handoff(16, placer.health());
   const pfs::SharedFrameEstimator ego = ego_fit();
-  // Format v4 samples carry no shared-frame pose: the sender's is given, as v5 would decode it.
-  const pfs::SenderSharedPose sender{true, {-200.0, 100.0, 0.3}, 0.5, 0.01};
   std::size_t i = 0;
   std::uint64_t placed = 0;
   for (auto _ : state) {
     receiver.admit(bytes[i++ % bytes.size()], false, kNow);
     pfsd::DecodedV2v* slot = receiver.handoff()->take();
     const pfs::PlacedMap* p =
-        placer.place(slot->map, slot->header.vehicle_id, sender, ego, {49.0, 0.0, 0.0}, kNow);
+        placer.place(slot->map, slot->header.vehicle_id, pfsd::sender_pose(slot->header, &enu()),
+                     ego, {49.0, 0.0, 0.0}, kNow);
     if (p != nullptr) {
       benchmark::DoNotOptimize(&placer.to_message(*p));
       ++placed;
@@ -97,8 +102,8 @@ void BM_V2vPlaceAndConvert(benchmark::State& state) {
   receiver.admit(bytes[0], false, kNow);
   pfsd::DecodedV2v* slot = receiver.handoff()->take();
   const pfs::SharedFrameEstimator ego = ego_fit();
-  const pfs::SenderSharedPose sender{true, {-200.0, 100.0, 0.3}, 0.5, 0.01};
   for (auto _ : state) {
+    const pfs::SenderSharedPose sender = pfsd::sender_pose(slot->header, &enu());
     const pfs::PlacedMap* p =
         placer.place(slot->map, slot->header.vehicle_id, sender, ego, {49.0, 0.0, 0.0}, kNow);
     benchmark::DoNotOptimize(&placer.to_message(*p));

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 
+#include "pfs/v2v_codec.hpp"
 #include "pfsd/daemon/received_maps.hpp"
 
 namespace pfsd {
@@ -101,6 +102,43 @@ TEST(V2vPlacer, TheReceivedMapsPointsLandAtTheTruth) {
   EXPECT_EQ(back.vehicle_id, 42u);
   EXPECT_EQ(placer.health().accepted_count(), 1u);
   EXPECT_EQ(placer.placed(), 1u);
+}
+
+TEST(V2vPlacer, ThroughTheCodecThePointsLandWithinItsQuantisation) {
+  // Both vehicles' shared poses go through format 5 (WGS84 at 1e-7 deg, heading classes): the
+  // sender encodes its map frame's ENU pose, we decode it in our own ENU plane.
+  const pfs::geo::EnuFrame enu(pfs::geo::Wgs84{48.1351, 11.5820, 520.0});
+  const pfs::Pose2 sender_in_shared{-190.0, 120.0, M_PI - 0.1};
+  pfs::PfsMap m = sender_map(kNow - kS / 10);
+  std::vector<std::uint8_t> bytes;
+  pfs::encode_v2v(m, 42, pfs::shared_pose_of(enu, sender_in_shared, 0.4, 0.005), {}, bytes);
+  pfs::PfsMap decoded;
+  pfs::V2vHeader header;
+  ASSERT_TRUE(pfs::decode_v2v(bytes, decoded, header).ok());
+  ASSERT_TRUE(header.shared.valid);
+  V2vPlacer placer(config_with());
+  const pfs::SharedFrameEstimator ego = ego_fit();
+  const pfs::PlacedMap* placed = placer.place(decoded, header.vehicle_id,
+                                              sender_pose(header, &enu), ego, {49.0, 0.0, 0.0},
+                                              kNow);
+  ASSERT_NE(placed, nullptr);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < m.control_points.size(); ++k) {
+    const pfs::Vec2 got = placed->map.map_pose_in_world.transform(placed->map.control_points[k]);
+    const pfs::Vec2 truth =
+        kEgoSharedFromOdom.inverse_transform(sender_in_shared.transform(m.control_points[k]));
+    worst = std::max(worst, (got - truth).norm());
+  }
+  // 1e-7 deg of latitude is 1.1 cm, the control-point lattice 1.9 cm, the heading's quantum
+  // over the map's 18 m extent a few mm.
+  EXPECT_LT(worst, 0.05);
+  EXPECT_GT(worst, 0.0);
+  // The class upper bounds: at least what was sent.
+  EXPECT_GE(placed->sigma_position_m, 0.4);
+  // Without an ENU plane of our own the sender's pose cannot be read: no_own_shared_frame.
+  const pfs::SharedFrameEstimator none{pfs::SharedFrameOptions{}};
+  EXPECT_EQ(placer.place(decoded, 42, sender_pose(header, nullptr), none, {}, kNow), nullptr);
+  EXPECT_EQ(count(placer.health(), pfs::SampleError::kNoOwnSharedFrame), 1u);
 }
 
 TEST(V2vPlacer, EachRefusalHasItsReason) {

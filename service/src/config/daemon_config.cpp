@@ -555,7 +555,10 @@ DaemonConfig daemon_config_from_text(const std::string& text, const std::string&
         dds::resolve_interfaces(dds::split_list(c.v2v.interfaces), dds::host_interfaces());
   });
   check(root, "grid", [&] { c.mapping.validate(); });
-  check(root, "shared_frame", [&] { shared_frame_options(c.shared_frame).validate(); });
+  check(root, "shared_frame", [&] {
+    shared_frame_options(c.shared_frame).validate();
+    (void)enu_frame(c.shared_frame);
+  });
   check(root, "extractor", [&] { pfs::validate(c.extractor); });
   if (c.extractor.vehicle_radius_m < c.mapping.grid.resolution_m) {
     throw root.error("extractor", "vehicle_radius_m is smaller than one grid cell");
@@ -638,6 +641,11 @@ pfs::MapPipelineOptions pipeline_options(const DaemonConfig& c) {
   o.max_map_rate_hz = c.pipeline.max_map_rate_hz;
   o.shared_frame = shared_frame_options(c.shared_frame);
   return o;
+}
+
+std::optional<pfs::geo::EnuFrame> enu_frame(const SharedFrameConfig& c) {
+  if (!c.enabled) return std::nullopt;
+  return pfs::geo::EnuFrame(pfs::geo::Wgs84{c.latitude_deg, c.longitude_deg, c.altitude_m});
 }
 
 pfs::SharedFrameOptions shared_frame_options(const SharedFrameConfig& c) {

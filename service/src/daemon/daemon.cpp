@@ -117,6 +117,8 @@ struct Daemon::Impl : pfs::PipelineSink {
   // Other vehicles' samples: read from their bytes, checked and counted (V2V DDS thread), then
   // placed in our frame (pipeline thread).
   V2vPlacer placer;
+  std::optional<pfs::geo::EnuFrame> enu;  // shared_frame's plane (none: not configured)
+  pfs_msgs::msg::ReceivedPfsMap gone_msg;  // the key of an unregistered vehicle
   V2vReceiver v2v_in;
   // v2v.radio: separate. The radio process' Status (in-vehicle DDS thread).
   RadioWatch radio_watch;
@@ -162,6 +164,7 @@ struct Daemon::Impl : pfs::PipelineSink {
         v2v(config),
         status(config),
         placer(config),
+        enu(enu_frame(config.shared_frame)),
         v2v_in(static_cast<std::uint32_t>(config.service.vehicle_id), tuning::kV2vTimeoutS),
         radio_watch(static_cast<std::uint32_t>(config.service.vehicle_id),
                     std::max(tuning::kRadioMinTimeoutS,
@@ -310,10 +313,6 @@ struct Daemon::Impl : pfs::PipelineSink {
     }
   }
 
-  /// The sender's map frame in our ENU frame, as its sample says. Format v4 samples carry no
-  /// shared-frame pose: every sender has none until the codec's v5 (issue #20 part 2).
-  pfs::SenderSharedPose sender_pose_of(const pfs::V2vHeader&) const { return {}; }
-
   /// Other vehicles' decoded samples: placed in our odometry frame, kept, published. The queue
   /// is bounded (v2v.receive.queue_slots), so is the work per cycle.
   void drain_received() {
@@ -322,11 +321,19 @@ struct Daemon::Impl : pfs::PipelineSink {
     while (DecodedV2v* slot = queue->take()) {
       const std::int64_t now = wall_ns();
       const pfs::PlacedMap* placed =
-          placer.place(slot->map, slot->header.vehicle_id, sender_pose_of(slot->header),
+          placer.place(slot->map, slot->header.vehicle_id,
+                       sender_pose(slot->header, enu ? &*enu : nullptr),
                        pipeline.shared_frame(), pipeline.mapper().ego_motion().latest_pose(),
                        now);
       queue->release(slot);
-      if (placed == nullptr || !received_writer) continue;
+      if (!received_writer) continue;
+      if (const std::optional<std::uint32_t> gone = placer.take_evicted()) {
+        // The table forgot that vehicle: so does the topic (its instance would hold a slot of
+        // the writer's bounded history for good).
+        gone_msg.vehicle_id(*gone);
+        received_writer->get()->unregister_instance(&gone_msg, dds::fdds::HANDLE_NIL);
+      }
+      if (placed == nullptr) continue;
       try {
         if (received_writer->write(placer.to_message(*placed))) ++stats.v2v_placed_published;
       } catch (const std::invalid_argument& e) {  // cannot happen: decoded maps are in bounds

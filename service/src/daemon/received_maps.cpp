@@ -21,7 +21,8 @@ ReceivedMaps::ReceivedMaps(std::size_t max_vehicles, std::size_t points_reserve)
   reserve(scratch_, points_reserve);
 }
 
-void ReceivedMaps::commit() {
+std::optional<std::uint32_t> ReceivedMaps::commit() {
+  std::optional<std::uint32_t> evicted;
   std::size_t i = 0;
   while (i < count_ && entries_[i].vehicle_id != scratch_.vehicle_id) ++i;
   if (i == count_) {
@@ -33,9 +34,11 @@ void ReceivedMaps::commit() {
       for (std::size_t k = 1; k < count_; ++k)
         if (entries_[k].placed_ns < entries_[i].placed_ns) i = k;
       ++evictions_;
+      evicted = entries_[i].vehicle_id;
     }
   }
   std::swap(entries_[i], scratch_);  // the old entry's buffers become the next scratch
+  return evicted;
 }
 
 void ReceivedMaps::expire(std::int64_t now_ns, double max_age_s) {

@@ -9,6 +9,15 @@
 
 namespace pfsd {
 
+pfs::SenderSharedPose sender_pose(const pfs::V2vHeader& header, const pfs::geo::EnuFrame* enu) {
+  pfs::SenderSharedPose s;
+  s.valid = header.shared.valid;
+  s.sigma_position_m = header.shared.sigma_position_m;
+  s.sigma_yaw_rad = header.shared.sigma_heading_rad;
+  if (s.valid && enu != nullptr) s.map_pose_in_shared = pfs::pose_in_enu(*enu, header.shared);
+  return s;
+}
+
 pfs::PlacementLimits placement_limits(const V2vReceiveOptions& o) {
   pfs::PlacementLimits l;
   l.max_age_s = o.max_age_s;
@@ -47,7 +56,7 @@ const pfs::PlacedMap* V2vPlacer::place(const pfs::PfsMap& map, std::uint32_t veh
   health_.accepted(now_ns);
   ++placed_;
   const std::uint32_t id = maps_.scratch().vehicle_id;
-  maps_.commit();
+  evicted_ = maps_.commit();
   for (const pfs::PlacedMap& m : maps_.current())
     if (m.vehicle_id == id) return &m;
   return nullptr;  // unreachable: commit() stored it

@@ -12,6 +12,7 @@ namespace pfsd {
 
 V2vSender::V2vSender(const DaemonConfig& config)
     : vehicle_id_(static_cast<std::uint32_t>(config.service.vehicle_id)),
+      enu_(enu_frame(config.shared_frame)),
       rate_rule_(config.v2v.max_rate_hz, tuning::kV2vRateSlackNs),
       position_step_m_(config.v2v.position_step_m) {
   bytes_.reserve(tuning::kV2vPayloadReserve);
@@ -25,11 +26,18 @@ void V2vSender::configure(const DaemonConfig& config) {
 }
 
 const pfs_msgs::msg::PfsMapV2V& V2vSender::encode(
-    const pfs::PfsMap& map, const std::optional<pfs::SharedPlacement>& /*shared*/) {
+    const pfs::PfsMap& map, const std::optional<pfs::SharedPlacement>& shared) {
   pfs::V2vEncodeOptions eo;
   eo.position_step_m = position_step_m_;
   eo.max_bytes = bounds::kV2vPayloadBytes;  // the whole CDR sample within 200 bytes
-  pfs::encode_v2v(map, vehicle_id_, eo, bytes_, &report_);
+  // The map frame's pose in the shared frame, as WGS84 (none: the sample says so).
+  pfs::V2vSharedPose pose;
+  if (shared && enu_) {
+    pose = pfs::shared_pose_of(*enu_, shared->map_pose_in_shared, shared->sigma_position_m,
+                               shared->sigma_yaw_rad);
+  }
+  last_shared_ = pose.valid;
+  pfs::encode_v2v(map, vehicle_id_, pose, eo, bytes_, &report_);
   to_msg(vehicle_id_, bytes_, msg_);
   return msg_;
 }
@@ -38,6 +46,7 @@ std::optional<int> V2vSender::sent(pfs::StampNs stamp_ns, bool written) {
   if (written) {
     rate_rule_.sent(stamp_ns);
     ++published_;
+    if (last_shared_) ++with_shared_frame_;
     last_bytes_ = bytes_.size();
     last_error_m_ = std::max(report_.max_curve_error_m, report_.max_primitive_error_m);
     if (!report_.error_within_target) ++above_target_;

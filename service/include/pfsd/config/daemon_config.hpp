@@ -5,9 +5,11 @@
 #pragma once
 
 #include "pfs/pipeline/map_pipeline.hpp"
+#include "pfs/geo.hpp"
 #include "pfs/pfs_map.hpp"
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -145,6 +147,9 @@ struct DaemonConfig {
 
 /// The pipeline the configuration describes (pfsd and pfs replay --offline run the same one).
 pfs::MapPipelineOptions pipeline_options(const DaemonConfig& config);
+/// The shared frame's ENU plane (none when shared_frame.enabled is false). Throws
+/// std::invalid_argument for an origin pfs::geo cannot use.
+std::optional<pfs::geo::EnuFrame> enu_frame(const SharedFrameConfig& c);
 /// The shared-frame fit the configuration describes.
 pfs::SharedFrameOptions shared_frame_options(const SharedFrameConfig& c);
 /// Bytes of the in-vehicle participant's socket buffers: service.socket_buffer_bytes, or room

@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -22,8 +23,9 @@ class ReceivedMaps {
   /// Where the next placement is written (place_received_map's `out`), then commit() or not.
   pfs::PlacedMap& scratch() { return scratch_; }
   /// The scratch becomes its vehicle's latest map: replaces that vehicle's entry, or takes a
-  /// free one, or (full) the stalest vehicle's, which is forgotten (evictions()).
-  void commit();
+  /// free one, or (full) the stalest vehicle's, which is forgotten (evictions()): its id is
+  /// returned.
+  std::optional<std::uint32_t> commit();
   /// Forgets the maps placed more than `max_age_s` before `now_ns` (our clock).
   void expire(std::int64_t now_ns, double max_age_s);
 

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <optional>
 
+#include "pfs/geo.hpp"
 #include "pfs/mapping/shared_frame.hpp"
 #include "pfs/v2v_codec.hpp"
 #include "pfs/v2v_placement.hpp"
@@ -21,6 +22,11 @@
 #include "pfsd/daemon/received_maps.hpp"
 
 namespace pfsd {
+
+/// The sender's map frame in our ENU plane, as its sample's header says. Without an ENU plane of
+/// our own (`enu` null) the pose is not converted (place_received_map then refuses the map as
+/// no_own_shared_frame, or no_shared_frame when the sender has none either).
+pfs::SenderSharedPose sender_pose(const pfs::V2vHeader& header, const pfs::geo::EnuFrame* enu);
 
 /// v2v.receive's limits as core takes them.
 pfs::PlacementLimits placement_limits(const V2vReceiveOptions& o);
@@ -44,6 +50,13 @@ class V2vPlacer {
   ReceivedMaps& maps() { return maps_; }
   const ReceivedMaps& maps() const { return maps_; }
   std::uint64_t placed() const { return placed_; }
+  /// The vehicle whose map the last place() pushed out of the full table, once (its DDS
+  /// instance on rt/pfs/v2v/received is to be unregistered).
+  std::optional<std::uint32_t> take_evicted() {
+    auto e = evicted_;
+    evicted_.reset();
+    return e;
+  }
 
  private:
   pfs::PlacementLimits limits_;
@@ -53,6 +66,7 @@ class V2vPlacer {
   RateLimitedLog log_;
   ReceivedMaps maps_;
   std::uint64_t placed_ = 0;
+  std::optional<std::uint32_t> evicted_;
   pfs_msgs::msg::ReceivedPfsMap msg_;
 };
 

@@ -7,6 +7,7 @@
 #include <optional>
 #include <vector>
 
+#include "pfs/geo.hpp"
 #include "pfs/pfs_map.hpp"
 #include "pfs/pipeline/map_pipeline.hpp"
 #include "pfs/v2v_codec.hpp"
@@ -44,9 +45,12 @@ class V2vSender {
   std::uint64_t bytes_total() const { return bytes_total_; }
   std::size_t last_bytes() const { return last_bytes_; }
   double last_error_m() const { return last_error_m_; }
+  /// Samples sent with a shared-frame pose (the others say the sender has none).
+  std::uint64_t with_shared_frame() const { return with_shared_frame_; }
 
  private:
   std::uint32_t vehicle_id_;
+  std::optional<pfs::geo::EnuFrame> enu_;  ///< shared_frame's origin (none: not configured)
   V2vRateRule rate_rule_;
   double position_step_m_;
   V2vRateControl rate_control_;
@@ -58,6 +62,8 @@ class V2vSender {
   std::uint64_t bytes_total_ = 0;
   std::size_t last_bytes_ = 0;
   double last_error_m_ = 0.0;
+  bool last_shared_ = false;
+  std::uint64_t with_shared_frame_ = 0;
 };
 
 }  // namespace pfsd
