@@ -42,7 +42,7 @@ const pfs::geo::EnuFrame& enu() {
 
 /// Serialised PfsMapV2V samples of worst-case maps (70 control points, 5 primitives), under
 /// `ids` vehicle ids.
-std::vector<std::vector<std::uint8_t>> samples(std::uint32_t ids) {
+std::vector<std::vector<std::uint8_t>> samples(std::uint32_t ids, bool one_id = false) {
   std::mt19937_64 rng(99);
   std::vector<std::vector<std::uint8_t>> out;
   pfs_msgs::msg::PfsMapV2V msg;
@@ -50,17 +50,18 @@ std::vector<std::vector<std::uint8_t>> samples(std::uint32_t ids) {
   for (std::uint32_t i = 0; i < ids; ++i) {
     pfs::PfsMap m = pfs::v2v_test::road_map(rng, pfs::v2v_test::Spacing::kCurvature, 0.02);
     m.stamp_ns = kNow;
-    pfs::encode_v2v(m, 100 + i, pfs::shared_pose_of(enu(), {-200.0, 100.0, 0.3}, 0.4, 0.005), {},
+    const std::uint32_t id = one_id ? 100 : 100 + i;
+    pfs::encode_v2v(m, id, pfs::shared_pose_of(enu(), {-200.0, 100.0, 0.3}, 0.4, 0.005), {},
                     payload);
-    pfsd::to_msg(100 + i, payload, msg);
+    pfsd::to_msg(id, payload, msg);
     out.emplace_back();
     pfsd::dds::serialize_reusing(msg, out.back());
   }
   return out;
 }
 
-void receive_loop(benchmark::State& state, std::uint32_t ids) {
-  const auto bytes = samples(ids);
+void receive_loop(benchmark::State& state, std::uint32_t ids, bool one_id = false) {
+  const auto bytes = samples(ids, one_id);
   pfsd::DaemonConfig config;
   config.v2v.receive.max_vehicles = 32;
   pfsd::V2vPlacer placer(config);
@@ -91,6 +92,11 @@ BENCHMARK(BM_V2vReceiveOneSender)->Unit(benchmark::kMicrosecond);
 
 void BM_V2vReceiveThousandForgedIds(benchmark::State& state) { receive_loop(state, 1000); }
 BENCHMARK(BM_V2vReceiveThousandForgedIds)->Unit(benchmark::kMicrosecond);
+
+// The same 1000 different samples under one vehicle id (no eviction): what the forged ids cost
+// beyond the samples being different.
+void BM_V2vReceiveThousandMapsOneId(benchmark::State& state) { receive_loop(state, 1000, true); }
+BENCHMARK(BM_V2vReceiveThousandMapsOneId)->Unit(benchmark::kMicrosecond);
 
 // The pipeline thread's part alone: checks + placement + table + message.
 void BM_V2vPlaceAndConvert(benchmark::State& state) {

@@ -135,6 +135,8 @@ struct Daemon::Impl : pfs::PipelineSink {
   std::unique_ptr<dds::RawWriter> v2v_outbox;
   std::unique_ptr<dds::Reader<pfs_msgs::msg::Status, pfs_msgs::msg::StatusPubSubType>>
       radio_status_reader;
+  // v2v.radio: separate. The other vehicles' samples the radio process accepted.
+  std::unique_ptr<dds::RawReader> v2v_inbox;
   dds::RawWriter* v2v_writer = nullptr;  // where our V2V samples are written: one of the above
   std::unique_ptr<dds::Writer<pfs_msgs::msg::Status, pfs_msgs::msg::StatusPubSubType>>
       status_writer;
@@ -170,7 +172,7 @@ struct Daemon::Impl : pfs::PipelineSink {
                     std::max(tuning::kRadioMinTimeoutS,
                              tuning::kRadioTimeoutPeriods * config.service.status_period_s)) {
     v2v_out.bytes.reserve(tuning::kV2vPayloadReserve);
-    if (config.v2v.enabled && config.v2v.radio == "in_process" && config.v2v.subscribe) {
+    if (config.v2v.enabled && config.v2v.subscribe) {  // in this process or from pfsd-radio
       v2v_in.enable_handoff(static_cast<std::size_t>(config.v2v.receive.queue_slots),
                             placer.health());
     }
@@ -233,6 +235,17 @@ struct Daemon::Impl : pfs::PipelineSink {
           [this](const pfs_msgs::msg::Status& s, const dds::fdds::SampleInfo&) {
             radio_watch.heard(s, mono_ns());
           });
+      if (config.v2v.subscribe) {
+        dds::RawOptions io;
+        io.max_bytes = tuning::kV2vMaxReceivedBytes;
+        v2v_inbox = std::make_unique<dds::RawReader>(
+            *participant, *topics::find(topics::kV2vInbox),
+            [this](const dds::RawSample& sample, const dds::fdds::SampleInfo&) {
+              // Decoded and checked again: pfsd trusts no other process with its state.
+              v2v_in.admit(sample.bytes, false, wall_ns());
+            },
+            io);
+      }
     } else if (config.v2v.enabled) {
       v2v_link = make_v2v_link(config, [this](const dds::RawSample& sample, bool own) {
         // Checked and counted (the map fusion of V2V maps is not part of pfsd; consumers
@@ -318,6 +331,10 @@ struct Daemon::Impl : pfs::PipelineSink {
   void drain_received() {
     SlotQueue<DecodedV2v>* queue = v2v_in.handoff();
     if (queue == nullptr) return;
+    // A vehicle not heard from for v2v.receive.max_age_s is forgotten, table and topic.
+    placer.maps().expire(wall_ns(), config.v2v.receive.max_age_s, [this](std::uint32_t id) {
+      unregister_received(id);
+    });
     while (DecodedV2v* slot = queue->take()) {
       const std::int64_t now = wall_ns();
       const pfs::PlacedMap* placed =
@@ -327,12 +344,8 @@ struct Daemon::Impl : pfs::PipelineSink {
                        now);
       queue->release(slot);
       if (!received_writer) continue;
-      if (const std::optional<std::uint32_t> gone = placer.take_evicted()) {
-        // The table forgot that vehicle: so does the topic (its instance would hold a slot of
-        // the writer's bounded history for good).
-        gone_msg.vehicle_id(*gone);
-        received_writer->get()->unregister_instance(&gone_msg, dds::fdds::HANDLE_NIL);
-      }
+      if (const std::optional<std::uint32_t> gone = placer.take_evicted())
+        unregister_received(*gone);
       if (placed == nullptr) continue;
       try {
         if (received_writer->write(placer.to_message(*placed))) ++stats.v2v_placed_published;
@@ -340,6 +353,14 @@ struct Daemon::Impl : pfs::PipelineSink {
         spdlog::error("placed map not published: {}", e.what());
       }
     }
+  }
+
+  /// The table forgot that vehicle: so does rt/pfs/v2v/received (its instance would hold a
+  /// slot of the writer's bounded history for good, and late joiners would get its old map).
+  void unregister_received(std::uint32_t vehicle_id) {
+    if (!received_writer) return;
+    gone_msg.vehicle_id(vehicle_id);
+    received_writer->get()->unregister_instance(&gone_msg, dds::fdds::HANDLE_NIL);
   }
 
   void run_cycle() {

@@ -41,16 +41,4 @@ std::optional<std::uint32_t> ReceivedMaps::commit() {
   return evicted;
 }
 
-void ReceivedMaps::expire(std::int64_t now_ns, double max_age_s) {
-  const auto max_ns = static_cast<std::int64_t>(max_age_s * 1e9);
-  for (std::size_t i = 0; i < count_;) {
-    if (now_ns - entries_[i].placed_ns > max_ns) {
-      std::swap(entries_[i], entries_[count_ - 1]);
-      --count_;
-    } else {
-      ++i;
-    }
-  }
-}
-
 }  // namespace pfsd

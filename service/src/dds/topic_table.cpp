@@ -49,6 +49,8 @@ const TopicInfo kTopics[] = {
     {kV2vOutbox, "pfs_msgs/msg/PfsMapV2V", profiles::kV2vOutboxReader,
      profiles::kV2vOutboxWriter, Direction::kOutput, Domain::kVehicle,
      make<pfs_msgs::msg::PfsMapV2VPubSubType>},
+    {kV2vInbox, "pfs_msgs/msg/PfsMapV2V", profiles::kV2vInboxReader, profiles::kV2vInboxWriter,
+     Direction::kOutput, Domain::kVehicle, make<pfs_msgs::msg::PfsMapV2VPubSubType>},
     {kRadioStatus, "pfs_msgs/msg/Status", profiles::kStatusReader, profiles::kStatusWriter,
      Direction::kOutput, Domain::kVehicle, make<pfs_msgs::msg::StatusPubSubType>},
 };

@@ -43,6 +43,8 @@ struct Radio::Impl {
   std::unique_ptr<dds::Participant> vehicle;
   V2vLink link;
   std::unique_ptr<dds::RawReader> outbox;
+  // Other vehicles' accepted samples, to pfsd (which places them in its frame).
+  std::unique_ptr<dds::RawWriter> inbox;
   std::unique_ptr<dds::Writer<pfs_msgs::msg::Status, pfs_msgs::msg::StatusPubSubType>> status;
 
   Impl(DaemonConfig c, SignalFlags& f)
@@ -64,9 +66,18 @@ struct Radio::Impl {
     po.profile = profiles::kParticipant;
     po.transport = dds::transport_from_name(config.service.transport);
     vehicle = std::make_unique<dds::Participant>(po);
+    {
+      dds::RawOptions io;
+      io.max_bytes = tuning::kV2vMaxReceivedBytes;
+      io.max_write_bytes = static_cast<std::uint32_t>(bounds::kV2vSampleBytes);
+      inbox = std::make_unique<dds::RawWriter>(*vehicle, *topics::find(topics::kV2vInbox), io);
+    }
     link = make_v2v_link(config, [this](const dds::RawSample& sample, bool own) {
       if (heard.admit(sample.bytes, own, wall_ns()) == V2vReceiver::Outcome::kAccepted) {
         ++stats.heard_accepted;
+        // Checked here (decoded, within its bound, not our id): pfsd decodes it again and
+        // places it; the radio side never touches pfsd's state.
+        inbox->write(sample);
       }
     });
     status = std::make_unique<std::decay_t<decltype(*status)>>(*vehicle, topics::kRadioStatus,

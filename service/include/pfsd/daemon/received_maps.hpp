@@ -26,8 +26,24 @@ class ReceivedMaps {
   /// free one, or (full) the stalest vehicle's, which is forgotten (evictions()): its id is
   /// returned.
   std::optional<std::uint32_t> commit();
-  /// Forgets the maps placed more than `max_age_s` before `now_ns` (our clock).
-  void expire(std::int64_t now_ns, double max_age_s);
+  /// Forgets the maps placed more than `max_age_s` before `now_ns` (our clock), calling
+  /// `gone(vehicle_id)` for each.
+  template <class Gone>
+  void expire(std::int64_t now_ns, double max_age_s, Gone&& gone) {
+    const auto max_ns = static_cast<std::int64_t>(max_age_s * 1e9);
+    for (std::size_t i = 0; i < count_;) {
+      if (now_ns - entries_[i].placed_ns > max_ns) {
+        gone(entries_[i].vehicle_id);
+        std::swap(entries_[i], entries_[count_ - 1]);
+        --count_;
+      } else {
+        ++i;
+      }
+    }
+  }
+  void expire(std::int64_t now_ns, double max_age_s) {
+    expire(now_ns, max_age_s, [](std::uint32_t) {});
+  }
 
   /// The current set, in no particular order.
   std::span<const pfs::PlacedMap> current() const {

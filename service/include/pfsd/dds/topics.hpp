@@ -23,6 +23,9 @@ inline constexpr const char* kPfsMapCooperative = "rt/pfs/map/cooperative";
 /// process' own Status (what it sent and heard).
 inline constexpr const char* kV2vOutbox = "rt/pfs/v2v/outbox";
 inline constexpr const char* kRadioStatus = "rt/pfs/radio/status";
+/// v2v.radio: separate. Other vehicles' samples the radio process accepted, to pfsd (which
+/// places them).
+inline constexpr const char* kV2vInbox = "rt/pfs/v2v/inbox";
 
 }  // namespace pfsd::topics
 
@@ -54,5 +57,7 @@ inline constexpr const char* kV2vReceivedWriter = "pfsd.v2v_received.writer";
 inline constexpr const char* kV2vReceivedReader = "pfsd.v2v_received.reader";
 inline constexpr const char* kV2vOutboxWriter = "pfsd.v2v_outbox.writer";
 inline constexpr const char* kV2vOutboxReader = "pfsd.v2v_outbox.reader";
+inline constexpr const char* kV2vInboxWriter = "pfsd.v2v_inbox.writer";
+inline constexpr const char* kV2vInboxReader = "pfsd.v2v_inbox.reader";
 
 }  // namespace pfsd::profiles
