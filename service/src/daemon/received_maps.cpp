@@ -21,7 +21,8 @@ ReceivedMaps::ReceivedMaps(std::size_t max_vehicles, std::size_t points_reserve)
   reserve(scratch_, points_reserve);
 }
 
-void ReceivedMaps::commit() {
+std::optional<std::uint32_t> ReceivedMaps::commit() {
+  std::optional<std::uint32_t> evicted;
   std::size_t i = 0;
   while (i < count_ && entries_[i].vehicle_id != scratch_.vehicle_id) ++i;
   if (i == count_) {
@@ -33,21 +34,11 @@ void ReceivedMaps::commit() {
       for (std::size_t k = 1; k < count_; ++k)
         if (entries_[k].placed_ns < entries_[i].placed_ns) i = k;
       ++evictions_;
+      evicted = entries_[i].vehicle_id;
     }
   }
   std::swap(entries_[i], scratch_);  // the old entry's buffers become the next scratch
-}
-
-void ReceivedMaps::expire(std::int64_t now_ns, double max_age_s) {
-  const auto max_ns = static_cast<std::int64_t>(max_age_s * 1e9);
-  for (std::size_t i = 0; i < count_;) {
-    if (now_ns - entries_[i].placed_ns > max_ns) {
-      std::swap(entries_[i], entries_[count_ - 1]);
-      --count_;
-    } else {
-      ++i;
-    }
-  }
+  return evicted;
 }
 
 }  // namespace pfsd
