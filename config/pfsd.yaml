@@ -74,8 +74,21 @@ shared_frame:
   gate_sigma: 4  # a global pose off the fit by more than this many sigmas (its own and the fit's) plus gate_floor_m is rejected (outlier)
   gate_floor_m: 1  # [m] the gate's allowance for odometry drift inside the window
   restart_confirm_samples: 10  # this many consecutive outliers that agree with one another restart the fit (at most max_pairs)
-  drift_fraction: 0.01  # odometry position drift per metre travelled (weights older poses down)
-  yaw_drift_rad_per_m: 8.7e-05  # [rad/m] odometry yaw drift per metre travelled
+  drift_fraction: 0.05  # odometry position drift per metre travelled that weights older poses down (above the odometry's own: a rigid fit cannot follow a drifting track)
+  yaw_drift_rad_per_m: 0.001  # [rad/m] odometry yaw drift per metre travelled that weights older poses down
+
+cooperative:
+  enabled: false  # publish rt/pfs/map/cooperative: the received maps (v2v.receive, shared_frame) fused into a copy of the ego grid; the ego map stays ego-only (docs/v2v.md)
+  free_log_odds: 1.4  # free evidence a fresh, exactly placed received free cell adds
+  obstacle_log_odds: 1.4  # occupied evidence a fresh received obstacle cell adds
+  age_time_constant_s: 2  # [s] a received map's weight is exp(-age / this)
+  max_age_s: 1  # [s] older received maps add nothing
+  sigma_reference_m: 1  # [m] a received map's weight is 1 / (1 + (placement sigma / this)^2)
+  max_sigma_m: 2  # [m] maps placed with a larger sigma add nothing
+  margin_sigmas: 2  # received free space is shrunk by this many placement sigmas
+  ego_occupied_below: 0.45  # a cell the ego grid has below this free probability is never changed
+  ego_clearance_m: 3  # [m] nothing received is written this close to the ego
+  max_maps: 16  # received maps fused per ego map at most (the freshest first)
 
 laser:
   enabled: false  # subscribe to rt/sensors/laser/scan (sensor_msgs/LaserScan; one laser, its mounting below: the message's frame_id is not looked up)

@@ -46,7 +46,7 @@ fs::path write_config(const std::string& name, int domain, int vehicle_id, bool 
                       << "  qos_file: " << PFS_SOURCE_DIR << "/config/qos/pfsd_qos.xml\n"
                       << "pipeline:\n  check_future_stamps: false\n  cycle_budget_ms: 1000\n"
                       << "v2v:\n  domain_id: " << kV2vDomain << "\n  subscribe: true\n"
-                      << "shared_frame:\n  latitude_deg: 48.3985\n  longitude_deg: 9.9915\n"
+                      << "shared_frame:\n  enabled: true\n  latitude_deg: 48.3985\n  longitude_deg: 9.9915\n"
                       << "  altitude_m: 480\n"
                       << "cooperative:\n  enabled: " << (cooperative ? "true" : "false") << "\n";
   return path;
@@ -55,8 +55,7 @@ fs::path write_config(const std::string& name, int domain, int vehicle_id, bool 
 // Free area of a map (map frame), m^2, on a 160 m x 160 m raster at 0.25 m around its origin.
 double free_area_m2(const pfs_msgs::msg::PfsMap& msg) {
   pfs::PfsMap map;
-  pfs::PfsMapParameters params;
-  if (from_msg(msg, map, params)) return -1.0;
+  if (from_msg(msg, map)) return -1.0;
   map.map_pose_in_world = pfs::Pose2{};
   static const float kUnknown = 0.5f;
   const pfs::GridView view{&kUnknown, 640, 640, 640, 0.25, pfs::Vec2(-80.0, -80.0)};

@@ -218,13 +218,46 @@ const OptionTable<SharedFrameConfig>& shared_frame_table() {
                  "this many consecutive outliers that agree with one another restart the fit "
                  "(at most max_pairs)")
         .real("drift_fraction", &S::drift_fraction, 0, 1, "",
-              "odometry position drift per metre travelled (weights older poses down)")
+              "odometry position drift per metre travelled that weights older poses down "
+              "(above the odometry's own: a rigid fit cannot follow a drifting track)")
         .real("yaw_drift_rad_per_m", &S::yaw_drift_rad_per_m, 0, 1, "rad/m",
-              "odometry yaw drift per metre travelled");
+              "odometry yaw drift per metre travelled that weights older poses down");
     return t;
   }();
   return table;
 }
+
+const OptionTable<CooperativeConfig>& cooperative_table() {
+  static const auto table = [] {
+    using C = CooperativeConfig;
+    OptionTable<C> t;
+    t.boolean("enabled", &C::enabled,
+              "publish rt/pfs/map/cooperative: the received maps (v2v.receive, shared_frame) "
+              "fused into a copy of the ego grid; the ego map stays ego-only (docs/v2v.md)")
+        .real("free_log_odds", &C::free_log_odds, 0, 10, "",
+              "free evidence a fresh, exactly placed received free cell adds")
+        .real("obstacle_log_odds", &C::obstacle_log_odds, 0, 10, "",
+              "occupied evidence a fresh received obstacle cell adds")
+        .real("age_time_constant_s", &C::age_time_constant_s, 0, 3600, "s",
+              "a received map's weight is exp(-age / this)", true)
+        .real("max_age_s", &C::max_age_s, 0, 60, "s", "older received maps add nothing")
+        .real("sigma_reference_m", &C::sigma_reference_m, 0, 100, "m",
+              "a received map's weight is 1 / (1 + (placement sigma / this)^2)", true)
+        .real("max_sigma_m", &C::max_sigma_m, 0, 100, "m",
+              "maps placed with a larger sigma add nothing")
+        .real("margin_sigmas", &C::margin_sigmas, 0, 10, "",
+              "received free space is shrunk by this many placement sigmas")
+        .real("ego_occupied_below", &C::ego_occupied_below, 0, 0.5, "",
+              "a cell the ego grid has below this free probability is never changed")
+        .real("ego_clearance_m", &C::ego_clearance_m, 0, 100, "m",
+              "nothing received is written this close to the ego")
+        .integer("max_maps", &C::max_maps, 1, 1024, "",
+                 "received maps fused per ego map at most (the freshest first)");
+    return t;
+  }();
+  return table;
+}
+
 
 const OptionTable<LaserInputOptions>& laser_table() {
   static const auto table = [] {
@@ -524,6 +557,7 @@ DaemonConfig daemon_config_from_text(const std::string& text, const std::string&
     section.finish();
   }
   read_section(root, "shared_frame", shared_frame_table(), c.shared_frame);
+  read_section(root, "cooperative", cooperative_table(), c.cooperative);
   {
     YamlMap section = root.get_map("laser");
     laser_table().read(section, c.laser);
@@ -555,6 +589,9 @@ DaemonConfig daemon_config_from_text(const std::string& text, const std::string&
         dds::resolve_interfaces(dds::split_list(c.v2v.interfaces), dds::host_interfaces());
   });
   check(root, "grid", [&] { c.mapping.validate(); });
+  check(root, "cooperative", [&] {
+    (void)pfs::CooperativeMapper(cooperative_options(c.cooperative), pfs::ExtractorOptions{});
+  });
   check(root, "shared_frame", [&] {
     shared_frame_options(c.shared_frame).validate();
     (void)enu_frame(c.shared_frame);
@@ -585,6 +622,7 @@ std::string config_reference_markdown() {
   append_table(s, "v2v", v2v_table().describe());
   append_table(s, "v2v.receive", receive_table().describe());
   append_table(s, "shared_frame", shared_frame_table().describe());
+  append_table(s, "cooperative", cooperative_table().describe());
   append_table(s, "laser", laser_table().describe());
   append_table(s, "laser.mounting", mounting_table().describe());
   append_table(s, "radar", radar_input_table().describe());
@@ -615,6 +653,7 @@ std::string default_config_yaml() {
   append_yaml(s, "v2v", v2v_table().describe());
   append_yaml(s, "receive", receive_table().describe(), 1);
   append_yaml(s, "shared_frame", shared_frame_table().describe());
+  append_yaml(s, "cooperative", cooperative_table().describe());
   append_yaml(s, "laser", laser_table().describe());
   append_yaml(s, "mounting", mounting_table().describe(), 1);
   append_yaml(s, "radar", radar_input_table().describe());
@@ -646,6 +685,21 @@ pfs::MapPipelineOptions pipeline_options(const DaemonConfig& c) {
 std::optional<pfs::geo::EnuFrame> enu_frame(const SharedFrameConfig& c) {
   if (!c.enabled) return std::nullopt;
   return pfs::geo::EnuFrame(pfs::geo::Wgs84{c.latitude_deg, c.longitude_deg, c.altitude_m});
+}
+
+pfs::CooperativeOptions cooperative_options(const CooperativeConfig& c) {
+  pfs::CooperativeOptions o;
+  o.free_log_odds = c.free_log_odds;
+  o.obstacle_log_odds = c.obstacle_log_odds;
+  o.age_time_constant_s = c.age_time_constant_s;
+  o.max_age_s = c.max_age_s;
+  o.sigma_reference_m = c.sigma_reference_m;
+  o.max_sigma_m = c.max_sigma_m;
+  o.margin_sigmas = c.margin_sigmas;
+  o.ego_occupied_below = c.ego_occupied_below;
+  o.ego_clearance_m = c.ego_clearance_m;
+  o.max_maps = static_cast<std::size_t>(c.max_maps);
+  return o;
 }
 
 pfs::SharedFrameOptions shared_frame_options(const SharedFrameConfig& c) {

@@ -12,6 +12,7 @@
 #include <sched.h>
 
 #include "nav_msgs/msg/OccupancyGridPubSubTypes.h"
+#include "pfs/cooperative.hpp"
 #include "pfs/pipeline/map_pipeline.hpp"
 #include "pfs_msgs/msg/DisparityImagePubSubTypes.h"
 #include "pfs_msgs/msg/EgoMotionPubSubTypes.h"
@@ -124,6 +125,10 @@ struct Daemon::Impl : pfs::PipelineSink {
   RadioWatch radio_watch;
   // Our V2V sample as bytes (pipeline thread), capacity reused.
   dds::RawSample v2v_out;
+  // cooperative.enabled: the received maps fused into a copy of the ego grid (pipeline thread).
+  std::optional<pfs::CooperativeMapper> cooperative;
+  std::vector<pfs::CooperativeInput> cooperative_inputs;
+  pfs_msgs::msg::PfsMap cooperative_msg;
 
   // DDS entities: declared last so they are destroyed first (no callback outlives the state).
   std::unique_ptr<dds::Participant> participant;
@@ -131,6 +136,8 @@ struct Daemon::Impl : pfs::PipelineSink {
   // type per participant, and the reader must see the samples that are not a PfsMapV2V.
   V2vLink v2v_link;
   std::unique_ptr<dds::Writer<pfs_msgs::msg::PfsMap, pfs_msgs::msg::PfsMapPubSubType>> map_writer;
+  std::unique_ptr<dds::Writer<pfs_msgs::msg::PfsMap, pfs_msgs::msg::PfsMapPubSubType>>
+      cooperative_writer;
   // v2v.radio: separate. Our samples go to the radio process on the in-vehicle domain.
   std::unique_ptr<dds::RawWriter> v2v_outbox;
   std::unique_ptr<dds::Reader<pfs_msgs::msg::Status, pfs_msgs::msg::StatusPubSubType>>
@@ -215,6 +222,12 @@ struct Daemon::Impl : pfs::PipelineSink {
 
     map_writer = std::make_unique<std::decay_t<decltype(*map_writer)>>(
         *participant, topics::kPfsMap, profiles::kMapWriter);
+    if (config.cooperative.enabled) {
+      cooperative.emplace(cooperative_options(config.cooperative),
+                          pipeline_options(config).extractor);
+      cooperative_writer = std::make_unique<std::decay_t<decltype(*cooperative_writer)>>(
+          *participant, topics::kPfsMapCooperative, profiles::kMapWriter);
+    }
     status_writer = std::make_unique<std::decay_t<decltype(*status_writer)>>(
         *participant, topics::kStatus, profiles::kStatusWriter);
     if (config.service.debug_grid) {
@@ -429,6 +442,29 @@ struct Daemon::Impl : pfs::PipelineSink {
       arrival_ns = slot->arrival_ns;
     });
     publish_map(out.map, out.shared, source_ns, arrival_ns);
+    if (cooperative) publish_cooperative(out);
+  }
+
+  /// The cooperative map of this ego map: the latest placed map of each vehicle, aged on our
+  /// clock, fused into a copy of the grid the ego map came from (docs/v2v.md "Fusion").
+  void publish_cooperative(const pfs::PipelineMap& out) {
+    const std::int64_t now = wall_ns();
+    cooperative_inputs.clear();
+    for (const pfs::PlacedMap& p : placer.maps().current()) {
+      const double age_s = static_cast<double>(now - p.stamp_ns) * 1e-9;
+      cooperative_inputs.push_back(
+          {p.vehicle_id, &p.map, age_s, p.sigma_position_m, p.sigma_yaw_rad});
+    }
+    try {
+      pfs::CooperativeReport report;
+      const pfs::PfsMap& map = cooperative->update(out.grid, out.map, cooperative_inputs, &report);
+      to_msg(map, map_parameters(config), inputs.stale(now), config.service.world_frame_id,
+             cooperative_msg);
+      if (cooperative_writer->write(cooperative_msg)) ++stats.cooperative_published;
+      stats.cooperative_maps_fused = report.maps_used;
+    } catch (const std::invalid_argument& e) {  // the extractor refused the fused grid
+      extraction_log.warn(std::string("cooperative map not made: ") + e.what());
+    }
   }
 
   void publish_map(const pfs::PfsMap& map, const std::optional<pfs::SharedPlacement>& shared,

@@ -37,6 +37,8 @@ const TopicInfo kTopics[] = {
      make<sensor_msgs::msg::LaserScanPubSubType>},
     {kPfsMap, "pfs_msgs/msg/PfsMap", profiles::kMapReader, profiles::kMapWriter,
      Direction::kOutput, Domain::kVehicle, make<pfs_msgs::msg::PfsMapPubSubType>},
+    {kPfsMapCooperative, "pfs_msgs/msg/PfsMap", profiles::kMapReader, profiles::kMapWriter,
+     Direction::kOutput, Domain::kVehicle, make<pfs_msgs::msg::PfsMapPubSubType>},
     {kStatus, "pfs_msgs/msg/Status", profiles::kStatusReader, profiles::kStatusWriter,
      Direction::kOutput, Domain::kVehicle, make<pfs_msgs::msg::StatusPubSubType>},
     {kGrid, "nav_msgs/msg/OccupancyGrid", profiles::kGridReader, profiles::kGridWriter,

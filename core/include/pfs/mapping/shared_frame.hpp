@@ -49,9 +49,14 @@ struct SharedFrameOptions {
   /// sample, or a real jump of the GNSS solution).
   std::size_t restart_confirm_samples = 10;
   /// Odometry drift that weights older pairs down: position error per metre travelled, and
-  /// yaw error per metre travelled [rad/m] (0.5 deg / 100 m = 8.7e-5).
-  double drift_fraction = 0.01;
-  double yaw_drift_rad_per_m = 8.7e-5;
+  /// yaw error per metre travelled [rad/m]. Set well above an odometry's nominal drift (1 %,
+  /// 0.5 deg / 100 m = 8.7e-5): a rigid fit cannot follow a drifting track, so pairs further back
+  /// must count less than the drift alone says. At 0.01 / 8.7e-5 the placement error of received
+  /// maps on left_turn_v2v (where these were tuned) was p50 0.84 m, p95 1.15 m; at 0.05 / 1e-3
+  /// 0.38 / 0.70 m, and on the held-out country_road_platoon 0.39 / 2.58 -> 0.43 / 1.08 m and
+  /// four_way_intersection 0.50 / 0.94 -> 0.28 / 0.51 m (docs/v2v.md).
+  double drift_fraction = 0.05;
+  double yaw_drift_rad_per_m = 1e-3;
   /// Floors of a sample's variances (a GNSS that claims 0 m is not believed exactly) [m], [rad].
   double min_sigma_m = 0.02;
   double min_sigma_yaw_rad = 1e-3;

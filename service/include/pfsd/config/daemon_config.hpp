@@ -5,6 +5,7 @@
 #pragma once
 
 #include "pfs/pipeline/map_pipeline.hpp"
+#include "pfs/cooperative.hpp"
 #include "pfs/geo.hpp"
 #include "pfs/pfs_map.hpp"
 
@@ -118,8 +119,25 @@ struct SharedFrameConfig {
   double gate_sigma = 4.0;
   double gate_floor_m = 1.0;
   int restart_confirm_samples = 10;
-  double drift_fraction = 0.01;
-  double yaw_drift_rad_per_m = 8.7e-5;
+  double drift_fraction = 0.05;
+  double yaw_drift_rad_per_m = 1e-3;
+};
+
+/// The cooperative map (rt/pfs/map/cooperative): received maps fused into a copy of the ego grid
+/// (pfs::CooperativeMapper, docs/v2v.md "Fusion"). Off by default; the ego map stays ego-only.
+struct CooperativeConfig {
+  bool enabled = false;
+  // pfs::CooperativeOptions, with its defaults.
+  double free_log_odds = pfs::CooperativeOptions{}.free_log_odds;
+  double obstacle_log_odds = pfs::CooperativeOptions{}.obstacle_log_odds;
+  double age_time_constant_s = pfs::CooperativeOptions{}.age_time_constant_s;
+  double max_age_s = pfs::CooperativeOptions{}.max_age_s;
+  double sigma_reference_m = pfs::CooperativeOptions{}.sigma_reference_m;
+  double max_sigma_m = pfs::CooperativeOptions{}.max_sigma_m;
+  double margin_sigmas = pfs::CooperativeOptions{}.margin_sigmas;
+  double ego_occupied_below = pfs::CooperativeOptions{}.ego_occupied_below;
+  double ego_clearance_m = pfs::CooperativeOptions{}.ego_clearance_m;
+  int max_maps = static_cast<int>(pfs::CooperativeOptions{}.max_maps);
 };
 
 /// The laser input (rt/sensors/laser/scan, sensor_msgs/LaserScan). pfsd reads one laser; the
@@ -138,6 +156,7 @@ struct DaemonConfig {
   PipelineOptions pipeline;
   V2vOptions v2v;
   SharedFrameConfig shared_frame;
+  CooperativeConfig cooperative;
   LaserInputOptions laser;
   RadarInputOptions radar;  ///< the radars and the geometry their scans must agree with
   /// Sections grid, ego_motion, radar_model, stereo_model, laser_model (mapping.laser), limits.
@@ -152,6 +171,8 @@ pfs::MapPipelineOptions pipeline_options(const DaemonConfig& config);
 std::optional<pfs::geo::EnuFrame> enu_frame(const SharedFrameConfig& c);
 /// The shared-frame fit the configuration describes.
 pfs::SharedFrameOptions shared_frame_options(const SharedFrameConfig& c);
+/// The cooperative fusion the configuration describes.
+pfs::CooperativeOptions cooperative_options(const CooperativeConfig& c);
 /// Bytes of the in-vehicle participant's socket buffers: service.socket_buffer_bytes, or room
 /// for dds::kImagesPerSocketBuffer images of limits.max_image_pixels when it is 0.
 std::uint32_t in_vehicle_socket_buffer_bytes(const DaemonConfig& config);

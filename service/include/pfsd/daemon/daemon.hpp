@@ -32,6 +32,8 @@ struct DaemonStats {
   std::atomic<std::uint64_t> v2v_rejected{0};
   /// Other vehicles' maps placed in our frame and written on rt/pfs/v2v/received.
   std::atomic<std::uint64_t> v2v_placed_published{0};
+  std::atomic<std::uint64_t> cooperative_published{0};  ///< rt/pfs/map/cooperative
+  std::atomic<std::uint64_t> cooperative_maps_fused{0};  ///< received maps in the last one
   /// V2V samples sent above the codec's error target (V2vEncodeReport::error_within_target),
   /// and how often v2v.fit_to_sample changed the number of control points.
   std::atomic<std::uint64_t> v2v_above_target{0};
