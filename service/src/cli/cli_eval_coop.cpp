@@ -7,6 +7,7 @@
 #include <iostream>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
@@ -28,7 +29,27 @@ struct CoopArgs {
   double drift_fraction = -1.0;  // < 0: pfsd's default
   double window_s = -1.0;
   double yaw_drift = -1.0;
+  std::vector<double> roi;  // x0 y0 x1 y1 in the scene's world frame
 };
+
+// Truth cells of a world box that a map raster covers.
+struct RoiCount {
+  std::int64_t truth = 0, ego = 0, cooperative = 0;
+};
+RoiCount count_roi(const pfs::sim::CooperativeFrame& f, const std::vector<double>& roi) {
+  RoiCount n;
+  for (int r = 0; r < f.truth_all.rows; ++r)
+    for (int c = 0; c < f.truth_all.cols; ++c) {
+      const double x = f.window_origin_m.x() + (c + 0.5) * f.resolution_m;
+      const double y = f.window_origin_m.y() + (r + 0.5) * f.resolution_m;
+      if (x < roi[0] || x > roi[2] || y < roi[1] || y > roi[3]) continue;
+      if (f.truth_all.at<std::uint8_t>(r, c) == 0) continue;
+      ++n.truth;
+      n.ego += f.ego_free.at<std::uint8_t>(r, c) != 0;
+      n.cooperative += f.cooperative_free.at<std::uint8_t>(r, c) != 0;
+    }
+  return n;
+}
 
 // The truth as a grid to draw on: free (white) where some vehicle's truth is free, unknown
 // (gray) elsewhere.
@@ -75,7 +96,16 @@ int run(const CoopArgs& a) {
     if (a.yaw_drift >= 0.0) o.pipeline.shared_frame.yaw_drift_rad_per_m = a.yaw_drift;
     Pictures pics;
     double best_gain = -1e9;
+    RoiCount roi_best;
+    double roi_best_time = -1.0;
     const auto on_frame = [&](const pfs::sim::CooperativeFrame& f) {
+      if (a.roi.size() == 4) {
+        const RoiCount n = count_roi(f, a.roi);
+        if (n.cooperative - n.ego > roi_best.cooperative - roi_best.ego) {
+          roi_best = n;
+          roi_best_time = f.score.time_s;
+        }
+      }
       if (a.png_dir.empty()) return;
       const double gain = f.score.cooperative_vs_all.coverage - f.score.ego_vs_all.coverage;
       const bool take = a.png_time_s >= 0.0 ? f.score.time_s <= a.png_time_s + 1e-9
@@ -127,6 +157,15 @@ int run(const CoopArgs& a) {
                 sum_coop_iou / n, sum_coop / n, sum_wrong_coop / n);
     std::printf("  coverage gain %.4f; ego-occupied cells freed by received maps: %lld\n",
                 (sum_coop - sum_ego) / n, static_cast<long long>(freed));
+    if (a.roi.size() == 4) {
+      const double cell2 = o.window_resolution_m * o.window_resolution_m;
+      std::printf("region x %.1f..%.1f y %.1f..%.1f m: best frame t = %.1f s, of its %.0f m2 free "
+                  "in the truth the ego map covers %.0f m2, the cooperative map %.0f m2\n",
+                  a.roi[0], a.roi[2], a.roi[1], a.roi[3], roi_best_time,
+                  static_cast<double>(roi_best.truth) * cell2,
+                  static_cast<double>(roi_best.ego) * cell2,
+                  static_cast<double>(roi_best.cooperative) * cell2);
+    }
     if (!a.png_dir.empty() && pics.time_s >= 0.0) {
       write_png(a.png_dir + "/" + a.scene + "-ego.png", pics.ego);
       write_png(a.png_dir + "/" + a.scene + "-received.png", pics.received);
@@ -160,6 +199,10 @@ void add_eval_coop_command(CLI::App& app, int& exit_code) {
                   "Scene time of the pictures (default: the frame with the largest coverage gain)");
   sub->add_option("--drift-fraction", args->drift_fraction,
                   "shared_frame.drift_fraction of every vehicle (default: pfsd's)");
+  sub->add_option("--region", args->roi,
+                  "X0 Y0 X1 Y1: also count the truth's free area of this world box that each map "
+                  "covers (its best frame), e.g. a plaza only another vehicle sees")
+      ->expected(4);
   sub->add_option("--window", args->window_s, "shared_frame.window_s of every vehicle [s]");
   sub->add_option("--yaw-drift", args->yaw_drift,
                   "shared_frame.yaw_drift_rad_per_m of every vehicle (default: pfsd's)");
