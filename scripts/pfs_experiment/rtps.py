@@ -19,15 +19,15 @@ PID_SENTINEL = 0x0001
 
 def v2v_sample_ids(cdr):
     """(vehicle_id, stamp_ns) of a serialized pfs_msgs/msg/PfsMapV2V (CDR, encapsulation first),
-    or (vehicle_id, None) when the codec payload is not one this parser knows (format 0xB4:
-    docs/v2v-format.md: format byte, then S(vehicle id) = 6-bit length L and L bits, then the
-    64-bit stamp, most significant bit first)."""
+    or (vehicle_id, None) when the codec payload is not one this parser knows (formats 0xB4 and
+    0xB5, docs/v2v-format.md: format byte, then S(vehicle id) = 6-bit length L and L bits, then
+    the 64-bit stamp, most significant bit first)."""
     if len(cdr) < 12:
         return None, None
     le = cdr[1] & 1
     vid, n = struct.unpack('<II' if le else '>II', cdr[4:12])
     payload = cdr[12:12 + n]
-    if len(payload) < 12 or payload[0] != 0xB4:
+    if len(payload) < 12 or payload[0] not in (0xB4, 0xB5):
         return vid, None
     bits = int.from_bytes(payload[1:13], 'big')  # 96 bits: enough for 6 + 32 + 64
     total = 96

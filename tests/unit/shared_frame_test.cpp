@@ -34,7 +34,12 @@ GlobalPose gnss(StampNs stamp, const Pose2& truth_shared, double sigma_m, double
 const Pose2 kTruth{1234.5, -987.25, 0.7};  // T_shared_odom
 
 TEST(SharedFrame, RecoversTheTransformWithinItsSigma) {
-  SharedFrameEstimator est{SharedFrameOptions{}};
+  // An odometry without drift: down-weighted at its nominal drift (1 %, 0.5 deg / 100 m), not at
+  // the defaults' safety margin, so that every pair counts and the fit's sigma is ~sigma/sqrt(N).
+  SharedFrameOptions options;
+  options.drift_fraction = 0.01;
+  options.yaw_drift_rad_per_m = 8.7e-5;
+  SharedFrameEstimator est{options};
   std::mt19937 rng(7);
   const double sigma = 0.5;
   const int n = 200;  // 20 s, 200 m along the arc
