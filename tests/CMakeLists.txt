@@ -18,10 +18,17 @@ function(pfs_add_tests glob_dir)
                                                PFS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                PFS_BINARY_DIR="${PROJECT_BINARY_DIR}")
     pfs_project_target(${name})
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${glob_dir})
+    # The cases of a file that share one DDS domain must not run at once (ctest -j): one lock.
+    set(lock)
+    if(name IN_LIST PFS_ONE_DOMAIN_TESTS)
+      set(lock RESOURCE_LOCK ${name})
+    endif()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${glob_dir} ${lock})
   endforeach()
 endfunction()
 
+# Test files whose cases all use one DDS domain (the others give each case its own).
+set(PFS_ONE_DOMAIN_TESTS camera_only_test)
 pfs_add_tests(unit pfs_core)
 add_subdirectory(fuzz)  # the V2V decoder's fuzz target, run for a bounded time
 if(PFS_BUILD_SERVICE)
@@ -34,8 +41,12 @@ if(PFS_BUILD_SERVICE)
   add_test(NAME network.V2vLinkBetweenTwoVehicles
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/network/v2v_link_test.sh $<TARGET_FILE:pfsd>
                    $<TARGET_FILE:pfs> ${PROJECT_SOURCE_DIR} 194 195)
+  # pfs_host_links: the tests that add links to the host (veths before they move into their
+  # namespaces, podman's) never run beside the experiment test, which asserts that the host's
+  # links and qdiscs are what they were.
   set_tests_properties(network.V2vLinkBetweenTwoVehicles
-                       PROPERTIES LABELS network TIMEOUT 120 SKIP_RETURN_CODE 77)
+                       PROPERTIES LABELS network TIMEOUT 120 SKIP_RETURN_CODE 77
+                                  RESOURCE_LOCK pfs_host_links)
   # The CI experiment (config/experiments/ci.yaml, scripts/experiment): three vehicles in
   # network namespaces through the experiment's radio channel, 0 % then 20 % loss; ~30 s. Needs
   # root; skipped without.
@@ -43,7 +54,8 @@ if(PFS_BUILD_SERVICE)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/network/experiment_test.sh $<TARGET_FILE:pfsd>
                    $<TARGET_FILE:pfs> ${PROJECT_SOURCE_DIR} 226 227)
   set_tests_properties(network.ExperimentThreeVehicles
-                       PROPERTIES LABELS network TIMEOUT 120 SKIP_RETURN_CODE 77)
+                       PROPERTIES LABELS network TIMEOUT 120 SKIP_RETURN_CODE 77
+                                  RESOURCE_LOCK pfs_host_links)
   # The experiment files: the shipped ones load, a bad field is an error naming it (no root).
   add_test(NAME experiment.ConfigErrors
            COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/experiment/experiment_config_test.py
@@ -72,8 +84,10 @@ if(PFS_BUILD_SERVICE)
   # After the image test (which uses 214/215 itself and builds the layers this one reuses).
   set_tests_properties(container.ComposeThreeVehicles
                        PROPERTIES LABELS container TIMEOUT 600 SKIP_RETURN_CODE 77
-                                  DEPENDS container.ImageRunsPfsd RESOURCE_LOCK pfs_domains_214_217)
-  set_tests_properties(container.ImageRunsPfsd PROPERTIES RESOURCE_LOCK pfs_domains_214_217)
+                                  DEPENDS container.ImageRunsPfsd
+                                  RESOURCE_LOCK "pfs_domains_214_217;pfs_host_links")
+  set_tests_properties(container.ImageRunsPfsd
+                       PROPERTIES RESOURCE_LOCK "pfs_domains_214_217;pfs_host_links")
   # The full multi-stage build of docker/Dockerfile (it compiles pfsd inside the image): only
   # when something under docker/ or scripts/ changed (the script says how it decides).
   add_test(NAME container.FullImageBuild

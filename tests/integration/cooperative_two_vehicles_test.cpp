@@ -46,9 +46,14 @@ fs::path write_config(const std::string& name, int domain, int vehicle_id, bool 
                       << "  qos_file: " << PFS_SOURCE_DIR << "/config/qos/pfsd_qos.xml\n"
                       << "pipeline:\n  check_future_stamps: false\n  cycle_budget_ms: 1000\n"
                       << "v2v:\n  domain_id: " << kV2vDomain << "\n  subscribe: true\n"
+                      // Under the sanitizers pfs sim publishing two vehicles falls behind real
+                      // time, so its stamps age on the wall clock by seconds: the test is about
+                      // the plumbing, not the ages (the defaults refuse maps older than 1 s).
+                      << "  receive:\n    max_age_s: 60\n"
                       << "shared_frame:\n  enabled: true\n  latitude_deg: 48.3985\n  longitude_deg: 9.9915\n"
                       << "  altitude_m: 480\n"
-                      << "cooperative:\n  enabled: " << (cooperative ? "true" : "false") << "\n";
+                      << "cooperative:\n  enabled: " << (cooperative ? "true" : "false")
+                      << "\n  max_age_s: 60\n  age_time_constant_s: 3600\n";
   return path;
 }
 
