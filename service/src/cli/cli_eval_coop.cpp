@@ -3,7 +3,6 @@
 // cooperative map cover (docs/v2v.md, "Measured on the simulated scenes"), with pictures.
 #include <algorithm>
 #include <cstdio>
-#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -30,6 +29,7 @@ struct CoopArgs {
   double window_s = -1.0;
   double yaw_drift = -1.0;
   std::vector<double> roi;  // x0 y0 x1 y1 in the scene's world frame
+  bool placements = false;
 };
 
 // Truth cells of a world box that a map raster covers.
@@ -128,7 +128,7 @@ int run(const CoopArgs& a) {
     std::printf("placement error of received maps (largest control point): p50 %.3f m, p95 %.3f m"
                 " over %zu placements\n",
                 r.placement_p50_m(), r.placement_p95_m(), r.placement_errors_m.size());
-    if (std::getenv("PFS_EVAL_COOP_TRACE") != nullptr)
+    if (a.placements)
       for (std::size_t i = 0; i < r.placement_errors_m.size(); ++i)
         std::printf("  placement %zu: error %.3f m, sigma %.3f m\n", i, r.placement_errors_m[i],
                     r.placement_sigmas_m[i]);
@@ -203,6 +203,8 @@ void add_eval_coop_command(CLI::App& app, int& exit_code) {
                   "X0 Y0 X1 Y1: also count the truth's free area of this world box that each map "
                   "covers (its best frame), e.g. a plaza only another vehicle sees")
       ->expected(4);
+  sub->add_flag("--placements", args->placements,
+                "Print every placed sample's error against the truth and its own sigma");
   sub->add_option("--window", args->window_s, "shared_frame.window_s of every vehicle [s]");
   sub->add_option("--yaw-drift", args->yaw_drift,
                   "shared_frame.yaw_drift_rad_per_m of every vehicle (default: pfsd's)");
