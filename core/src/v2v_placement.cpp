@@ -6,6 +6,15 @@
 
 namespace pfs {
 
+SenderSharedPose sender_pose(const V2vHeader& header, const geo::EnuFrame* enu) {
+  SenderSharedPose s;
+  s.valid = header.shared.valid;
+  s.sigma_position_m = header.shared.sigma_position_m;
+  s.sigma_yaw_rad = header.shared.sigma_heading_rad;
+  if (s.valid && enu != nullptr) s.map_pose_in_shared = pose_in_enu(*enu, header.shared);
+  return s;
+}
+
 SampleError place_received_map(const PfsMap& map, std::uint32_t vehicle_id,
                                const SenderSharedPose& sender, const SharedFrameEstimator& ego,
                                const Pose2& ego_pose_in_odom, StampNs now_ns,

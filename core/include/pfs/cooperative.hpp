@@ -25,6 +25,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include <opencv2/core/mat.hpp>
 
@@ -101,6 +102,7 @@ class CooperativeMapper {
   cv::Mat mask_;      // CV_8U scratch
   cv::Mat union_;     // CV_8U: inside the ego map or a received region (255)
   PfsMap ego_in_odom_;
+  std::vector<const CooperativeInput*> order_;
   cv::Mat dist_;      // CV_32F scratch
   GridView fused_view_;
   PfsMap out_;

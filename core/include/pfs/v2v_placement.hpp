@@ -12,10 +12,12 @@
 #include <cstdint>
 #include <optional>
 
+#include "pfs/geo.hpp"
 #include "pfs/mapping/sample_validation.hpp"
 #include "pfs/mapping/shared_frame.hpp"
 #include "pfs/pfs_map.hpp"
 #include "pfs/types.hpp"
+#include "pfs/v2v_codec.hpp"
 
 namespace pfs {
 
@@ -28,6 +30,11 @@ struct SenderSharedPose {
   double sigma_position_m = 0.0;
   double sigma_yaw_rad = 0.0;
 };
+
+/// The sender's map frame in our ENU plane, as its sample's header says. Without an ENU plane of
+/// our own (`enu` null) the pose is not converted (place_received_map then refuses the map as
+/// kNoOwnSharedFrame, or kNoSharedFrame when the sender has none either).
+SenderSharedPose sender_pose(const V2vHeader& header, const geo::EnuFrame* enu);
 
 struct PlacementLimits {
   double max_age_s = 1.0;             ///< now - sample stamp above: kTooOld

@@ -81,8 +81,8 @@ bool CooperativeMapper::fuse(const GridView& ego, const PfsMap& ego_map, const P
   rasterize_pfs_free(ego_in_odom_, ego, union_);
 
   // The freshest first, at most max_maps.
-  std::vector<const CooperativeInput*> order;
-  order.reserve(received.size());
+  std::vector<const CooperativeInput*>& order = order_;  // capacity reused
+  order.clear();
   for (const CooperativeInput& in : received)
     if (in.map != nullptr) order.push_back(&in);
   std::sort(order.begin(), order.end(),

@@ -25,17 +25,6 @@ double percentile(std::vector<double> v, double q) {
   return v[i] + (pos - static_cast<double>(i)) * (v[j] - v[i]);
 }
 
-// The sender's map frame in our ENU plane, as the sample's header says.
-SenderSharedPose sender_pose(const V2vHeader& h, const geo::EnuFrame& enu) {
-  SenderSharedPose s;
-  if (!h.shared.valid) return s;
-  s.valid = true;
-  s.map_pose_in_shared = pose_in_enu(enu, h.shared);
-  s.sigma_position_m = h.shared.sigma_position_m;
-  s.sigma_yaw_rad = h.shared.sigma_heading_rad;
-  return s;
-}
-
 MapScore score(const cv::Mat& map_free, const cv::Mat& truth, double resolution_m) {
   std::int64_t both = 0, map_only = 0, truth_only = 0;
   for (int r = 0; r < truth.rows; ++r) {
@@ -192,7 +181,7 @@ CooperativeEvalResult evaluate_cooperative(
       if (!s.valid) continue;
       if (!decode_v2v(s.bytes, decoded, header).ok()) continue;  // cannot happen: our encoder
       const SampleError e =
-          place_received_map(decoded, header.vehicle_id, sender_pose(header, enu),
+          place_received_map(decoded, header.vehicle_id, sender_pose(header, &enu),
                              vehicles[0]->pipeline.shared_frame(), out.map.map_pose_in_world,
                              out.map.stamp_ns, options.placement, placed[k]);
       if (e != SampleError::kNone) {

@@ -9,15 +9,6 @@
 
 namespace pfsd {
 
-pfs::SenderSharedPose sender_pose(const pfs::V2vHeader& header, const pfs::geo::EnuFrame* enu) {
-  pfs::SenderSharedPose s;
-  s.valid = header.shared.valid;
-  s.sigma_position_m = header.shared.sigma_position_m;
-  s.sigma_yaw_rad = header.shared.sigma_heading_rad;
-  if (s.valid && enu != nullptr) s.map_pose_in_shared = pfs::pose_in_enu(*enu, header.shared);
-  return s;
-}
-
 pfs::PlacementLimits placement_limits(const V2vReceiveOptions& o) {
   pfs::PlacementLimits l;
   l.max_age_s = o.max_age_s;

@@ -23,10 +23,8 @@
 
 namespace pfsd {
 
-/// The sender's map frame in our ENU plane, as its sample's header says. Without an ENU plane of
-/// our own (`enu` null) the pose is not converted (place_received_map then refuses the map as
-/// no_own_shared_frame, or no_shared_frame when the sender has none either).
-pfs::SenderSharedPose sender_pose(const pfs::V2vHeader& header, const pfs::geo::EnuFrame* enu);
+/// Senders' poses in our ENU frame: pfs::sender_pose (pfs/v2v_placement.hpp).
+using pfs::sender_pose;
 
 /// v2v.receive's limits as core takes them.
 pfs::PlacementLimits placement_limits(const V2vReceiveOptions& o);
